@@ -1,0 +1,165 @@
+//! The preallocated workspace of one model.
+
+use nalgebra::{DMatrix, Matrix6};
+
+use crate::spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};
+use crate::{Error, Model};
+
+/// Rate of change of a world-frame spatial inertia, `İ = (v×*) I − I (v×)`,
+/// stored like [`Inertia`] without the (constant) mass: `ḣ` and `İ_o`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct InertiaRate {
+    pub(crate) first_moment: Vec3,
+    pub(crate) rot_origin: Mat3,
+}
+
+impl InertiaRate {
+    pub(crate) const ZERO: Self = Self {
+        first_moment: Vec3::new(0.0, 0.0, 0.0),
+        rot_origin: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+}
+
+/// Workspace for the algorithms of one [`Model`]: every buffer an algorithm
+/// writes is allocated here, once, so that no algorithm allocates.
+///
+/// Results are read through the algorithms' return values or the accessors
+/// below; each accessor documents which algorithm fills it.
+#[derive(Debug, Clone)]
+pub struct Data {
+    pub(crate) n: usize,
+    pub(crate) n_frames: usize,
+    /// Per body: placement in the parent body frame at the current `q`.
+    pub(crate) li_mi: Vec<Transform>,
+    /// Per body: placement in the world.
+    pub(crate) o_mi: Vec<Transform>,
+    /// Per frame: placement in the world.
+    pub(crate) o_mf: Vec<Transform>,
+    pub(crate) v: Vec<Motion>,
+    pub(crate) a: Vec<Motion>,
+    pub(crate) f: Vec<Force>,
+    pub(crate) tau: Vec<f64>,
+    pub(crate) g: Vec<f64>,
+    pub(crate) nle: Vec<f64>,
+    pub(crate) qdd: Vec<f64>,
+    pub(crate) mass: DMatrix<f64>,
+    pub(crate) coriolis: DMatrix<f64>,
+    pub(crate) jac: DMatrix<f64>,
+    pub(crate) jdot: DMatrix<f64>,
+    // articulated-body algorithm
+    pub(crate) ia: Vec<Matrix6<f64>>,
+    pub(crate) pa: Vec<Force>,
+    pub(crate) u_aba: Vec<Force>,
+    pub(crate) d_aba: Vec<f64>,
+    pub(crate) uu_aba: Vec<f64>,
+    pub(crate) c_aba: Vec<Motion>,
+    // world-frame quantities (CRBA, Coriolis, Jacobians)
+    pub(crate) s_w: Vec<Motion>,
+    pub(crate) sdot_w: Vec<Motion>,
+    pub(crate) v_w: Vec<Motion>,
+    pub(crate) ic_w: Vec<Inertia>,
+    pub(crate) icdot_w: Vec<InertiaRate>,
+    pub(crate) mu_w: Vec<Force>,
+    pub(crate) chain: Vec<usize>,
+}
+
+impl Data {
+    /// A workspace sized for `model`.
+    pub fn new(model: &Model) -> Self {
+        let n = model.nv();
+        let nb = n + 1;
+        let nf = model.frames.len();
+        Self {
+            n,
+            n_frames: nf,
+            li_mi: vec![Transform::IDENTITY; nb],
+            o_mi: vec![Transform::IDENTITY; nb],
+            o_mf: vec![Transform::IDENTITY; nf],
+            v: vec![Motion::ZERO; nb],
+            a: vec![Motion::ZERO; nb],
+            f: vec![Force::ZERO; nb],
+            tau: vec![0.0; n],
+            g: vec![0.0; n],
+            nle: vec![0.0; n],
+            qdd: vec![0.0; n],
+            mass: DMatrix::zeros(n, n),
+            coriolis: DMatrix::zeros(n, n),
+            jac: DMatrix::zeros(6, n),
+            jdot: DMatrix::zeros(6, n),
+            ia: vec![Matrix6::zeros(); nb],
+            pa: vec![Force::ZERO; nb],
+            u_aba: vec![Force::ZERO; nb],
+            d_aba: vec![0.0; nb],
+            uu_aba: vec![0.0; nb],
+            c_aba: vec![Motion::ZERO; nb],
+            s_w: vec![Motion::ZERO; nb],
+            sdot_w: vec![Motion::ZERO; nb],
+            v_w: vec![Motion::ZERO; nb],
+            ic_w: vec![Inertia::ZERO; nb],
+            icdot_w: vec![InertiaRate::ZERO; nb],
+            mu_w: vec![Force::ZERO; nb],
+            chain: Vec::with_capacity(nb),
+        }
+    }
+
+    pub(crate) fn check(&self, model: &Model) -> Result<(), Error> {
+        if self.n != model.nv() || self.n_frames != model.frames.len() {
+            return Err(Error::DataMismatch {
+                data_joints: self.n,
+                data_frames: self.n_frames,
+                model_joints: model.nv(),
+                model_frames: model.frames.len(),
+            });
+        }
+        Ok(())
+    }
+
+    /// World placement of each body (index 0 = world, `i` = body of joint
+    /// `i − 1`, i.e. the joint frame): filled by
+    /// [`forward_kinematics`](crate::forward_kinematics) and every algorithm
+    /// that takes `q`, except [`rnea`](crate::rnea),
+    /// [`aba`](crate::aba) and [`gravity`](crate::gravity), which work in
+    /// local frames and fill only [`Data::joint_placements_local`].
+    pub fn body_placements(&self) -> &[Transform] {
+        &self.o_mi
+    }
+
+    /// Placement of each body in its parent body's frame at the last `q`.
+    pub fn joint_placements_local(&self) -> &[Transform] {
+        &self.li_mi
+    }
+
+    /// World placement of every frame (link), filled by
+    /// [`update_frame_placements`](crate::update_frame_placements).
+    pub fn frame_placements(&self) -> &[Transform] {
+        &self.o_mf
+    }
+
+    /// Spatial velocity of each body in its own frame, filled by
+    /// [`rnea`](crate::rnea), [`aba`](crate::aba),
+    /// [`kinetic_energy`](crate::kinetic_energy).
+    pub fn body_velocities(&self) -> &[Motion] {
+        &self.v
+    }
+
+    /// The last mass matrix computed by [`crba`](crate::crba).
+    pub fn mass_matrix(&self) -> &DMatrix<f64> {
+        &self.mass
+    }
+
+    /// The last Coriolis matrix computed by [`coriolis_matrix`](crate::coriolis_matrix).
+    pub fn coriolis(&self) -> &DMatrix<f64> {
+        &self.coriolis
+    }
+
+    /// The last Jacobian computed by [`frame_jacobian`](crate::frame_jacobian)
+    /// or [`frame_jacobian_time_variation`](crate::frame_jacobian_time_variation).
+    pub fn jacobian(&self) -> &DMatrix<f64> {
+        &self.jac
+    }
+
+    /// The last `J̇` computed by [`frame_jacobian_time_variation`](crate::frame_jacobian_time_variation).
+    pub fn jacobian_time_variation(&self) -> &DMatrix<f64> {
+        &self.jdot
+    }
+}

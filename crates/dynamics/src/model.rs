@@ -1,0 +1,593 @@
+//! The immutable robot description and the builder that makes one in code.
+//!
+//! A [`Model`] is a tree of **bodies** connected by one-degree-of-freedom
+//! joints. Body 0 is the world (the URDF root link, welded to the world: fixed
+//! base); body `i ≥ 1` is moved by joint `i − 1`, whose coordinate is `q[i − 1]`.
+//! Parents always precede their children (`parent(i) < i`). Links attached by
+//! fixed joints are not bodies: their inertia is merged into the body they
+//! ride on, and their frame is kept as a [`Frame`] with a constant placement
+//! on that body.
+
+use crate::Error;
+use crate::spatial::{Inertia, Mat3, Motion, Transform, Vec3};
+
+/// The motion a joint allows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointType {
+    /// Rotation about the axis, `q` in rad, limited.
+    Revolute,
+    /// Rotation about the axis, `q` a plain angle in rad (no cos/sin pair, no
+    /// wrapping), unlimited.
+    Continuous,
+    /// Translation along the axis, `q` in m.
+    Prismatic,
+}
+
+impl JointType {
+    /// The URDF spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JointType::Revolute => "revolute",
+            JointType::Continuous => "continuous",
+            JointType::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// Joint limits as the URDF gives them; absent limits are infinite.
+/// Never enforced by the dynamics algorithms; controllers and IK read them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit (rad or m).
+    pub lower: f64,
+    /// Upper position limit (rad or m).
+    pub upper: f64,
+    /// Velocity limit (rad/s or m/s), `≥ 0`.
+    pub velocity: f64,
+    /// Effort limit (N·m or N), `≥ 0`.
+    pub effort: f64,
+}
+
+impl JointLimits {
+    /// No limits at all.
+    pub const NONE: Self = Self {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: f64::INFINITY,
+        effort: f64::INFINITY,
+    };
+}
+
+impl Default for JointLimits {
+    fn default() -> Self {
+        Self::NONE
+    }
+}
+
+/// A URDF `<mimic>` tag, kept for information only: the mimicking joint is an
+/// **independent coordinate** like any other (the URDF dynamics convention of
+/// Pinocchio's default parser and of `../shared/dynamics-schema.md`). A
+/// controller that wants the coupling must impose it itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mimic {
+    /// The joint mimicked.
+    pub joint: String,
+    /// `q = multiplier · q_joint + offset`.
+    pub multiplier: f64,
+    /// See `multiplier`.
+    pub offset: f64,
+}
+
+/// One moving joint (and the body it moves).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Joint type.
+    pub joint_type: JointType,
+    /// Unit axis in the joint frame (normalised from the URDF; may point any way).
+    pub axis: Vec3,
+    /// The parent body (0 = world).
+    pub parent: usize,
+    /// Placement of the joint frame in the parent body frame at `q = 0`.
+    pub placement: Transform,
+    /// Limits.
+    pub limits: JointLimits,
+    /// `<mimic>` tag, if any (information only).
+    pub mimic: Option<Mimic>,
+    /// Name of the link this joint moves (the body's own frame).
+    pub child_link: String,
+}
+
+/// A named frame rigidly attached to a body: every URDF link is one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Frame (link) name.
+    pub name: String,
+    /// The body it rides on (0 = world).
+    pub body: usize,
+    /// Its placement in the body frame.
+    pub placement: Transform,
+    /// The frame of the link's parent link (`None` for the root link).
+    pub parent_frame: Option<usize>,
+}
+
+/// Index of a [`Frame`] in a [`Model`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FrameId(pub usize);
+
+/// An immutable robot description. Build one with
+/// [`Model::from_urdf_str`] or [`ModelBuilder`]; compute with a
+/// [`Data`](crate::Data) made from it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub(crate) name: String,
+    pub(crate) gravity: Vec3,
+    pub(crate) joints: Vec<Joint>,
+    /// Per body (index 0 = world): parent body.
+    pub(crate) parents: Vec<usize>,
+    /// Per body: placement of the joint frame in the parent body frame.
+    pub(crate) placements: Vec<Transform>,
+    /// Per body: motion subspace `S` in the body frame (`(0, a)` revolute, `(a, 0)` prismatic).
+    pub(crate) subspaces: Vec<Motion>,
+    /// Per body: whether the joint is prismatic.
+    pub(crate) prismatic: Vec<bool>,
+    /// Per body: spatial inertia in the body frame (fixed children merged).
+    pub(crate) inertias: Vec<Inertia>,
+    pub(crate) frames: Vec<Frame>,
+    pub(crate) joint_names: Vec<String>,
+    pub(crate) fixed_joints: Vec<String>,
+}
+
+impl Model {
+    /// Robot name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Number of joint coordinates `n` (= number of moving bodies).
+    pub fn nv(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The moving joints, in coordinate order.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    /// Joint names in coordinate order.
+    pub fn joint_names(&self) -> &[String] {
+        &self.joint_names
+    }
+
+    /// Names of the URDF fixed joints (merged away).
+    pub fn fixed_joints(&self) -> &[String] {
+        &self.fixed_joints
+    }
+
+    /// Coordinate index of a joint.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joint_names.iter().position(|n| n == name)
+    }
+
+    /// Every frame (one per URDF link); `FrameId(0)` is the root link.
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+
+    /// The frame of a link.
+    pub fn frame_id(&self, name: &str) -> Option<FrameId> {
+        self.frames.iter().position(|f| f.name == name).map(FrameId)
+    }
+
+    /// Like [`frame_id`](Self::frame_id), as an error naming the frame.
+    ///
+    /// # Errors
+    /// [`Error::UnknownFrame`].
+    pub fn require_frame(&self, name: &str) -> Result<FrameId, Error> {
+        self.frame_id(name).ok_or_else(|| Error::UnknownFrame {
+            name: name.to_owned(),
+        })
+    }
+
+    /// The root link's name (the world frame).
+    pub fn root_link(&self) -> &str {
+        &self.frames[0].name
+    }
+
+    /// Links that are no other link's parent, in frame order.
+    pub fn leaf_links(&self) -> Vec<FrameId> {
+        let mut is_parent = vec![false; self.frames.len()];
+        for f in &self.frames {
+            if let Some(p) = f.parent_frame {
+                is_parent[p] = true;
+            }
+        }
+        (0..self.frames.len())
+            .filter(|&i| !is_parent[i])
+            .map(FrameId)
+            .collect()
+    }
+
+    /// Gravity acceleration in world coordinates (m/s²), `[0, 0, −9.81]` by default.
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+
+    /// Sets the gravity vector (world coordinates, m/s²).
+    pub fn set_gravity(&mut self, g: Vec3) {
+        self.gravity = g;
+    }
+
+    /// Parent body of body `i` (body `i ≥ 1` is moved by joint `i − 1`).
+    pub fn parent_body(&self, body: usize) -> usize {
+        self.parents[body]
+    }
+
+    /// Spatial inertia of body `i` in its own frame (fixed children merged).
+    pub fn body_inertia(&self, body: usize) -> &Inertia {
+        &self.inertias[body]
+    }
+
+    /// Total mass of the moving bodies (kg).
+    pub fn moving_mass(&self) -> f64 {
+        self.inertias[1..].iter().map(|i| i.mass).sum()
+    }
+
+    /// Position limits as `(lower, upper)` vectors.
+    pub fn position_limits(&self) -> (Vec<f64>, Vec<f64>) {
+        (
+            self.joints.iter().map(|j| j.limits.lower).collect(),
+            self.joints.iter().map(|j| j.limits.upper).collect(),
+        )
+    }
+}
+
+/// Makes a [`Model`] in code, link by link, the way a URDF describes it.
+///
+/// ```
+/// use shri_dynamics::{ModelBuilder, JointType, Transform, Inertia, Vec3, Mat3};
+/// // a planar 2R arm in the x–z plane, joint axes along −y (counter-clockwise
+/// // seen from +y... here: positive angles lift the arm)
+/// let rod = |m: f64, l: f64| Inertia::from_com(m, Vec3::new(l / 2.0, 0.0, 0.0),
+///     Mat3::from_diagonal(&Vec3::new(0.0, m * l * l / 12.0, m * l * l / 12.0)));
+/// let mut b = ModelBuilder::new("two_link", "base");
+/// b.add_joint("base", "j1", JointType::Revolute, Transform::IDENTITY, -Vec3::y(), "link1", rod(1.0, 1.0))?;
+/// b.add_joint("link1", "j2", JointType::Revolute,
+///     Transform::new(Mat3::identity(), Vec3::new(1.0, 0.0, 0.0)), -Vec3::y(), "link2", rod(1.0, 1.0))?;
+/// b.add_fixed_link("link2", "tip", Transform::new(Mat3::identity(), Vec3::new(1.0, 0.0, 0.0)), None)?;
+/// let model = b.build()?;
+/// assert_eq!(model.nv(), 2);
+/// # Ok::<(), shri_dynamics::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ModelBuilder {
+    model: Model,
+}
+
+impl ModelBuilder {
+    /// A robot with only its root link (welded to the world).
+    pub fn new(name: &str, root_link: &str) -> Self {
+        Self {
+            model: Model {
+                name: name.to_owned(),
+                gravity: Vec3::new(0.0, 0.0, -9.81),
+                joints: Vec::new(),
+                parents: vec![0],
+                placements: vec![Transform::IDENTITY],
+                subspaces: vec![Motion::ZERO],
+                prismatic: vec![false],
+                inertias: vec![Inertia::ZERO],
+                frames: vec![Frame {
+                    name: root_link.to_owned(),
+                    body: 0,
+                    placement: Transform::IDENTITY,
+                    parent_frame: None,
+                }],
+                joint_names: Vec::new(),
+                fixed_joints: Vec::new(),
+            },
+        }
+    }
+
+    fn link(&self, name: &str) -> Result<usize, Error> {
+        self.model
+            .frames
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| Error::UnknownFrame {
+                name: name.to_owned(),
+            })
+    }
+
+    fn check_new_link(&self, name: &str) -> Result<(), Error> {
+        if self.model.frames.iter().any(|f| f.name == name) {
+            return Err(Error::DuplicateName {
+                kind: "link",
+                name: name.to_owned(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds a moving joint from `parent_link` to a new link `child_link` with
+    /// inertia `inertia` (in the child link frame). `origin` places the joint
+    /// frame in the parent link frame at `q = 0`; `axis` (joint-frame
+    /// coordinates, any non-zero length) is normalised. Returns the child's
+    /// frame.
+    ///
+    /// # Errors
+    /// Unknown parent, duplicate names, a zero or non-finite axis, a non-finite
+    /// origin, an invalid inertia.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_joint(
+        &mut self,
+        parent_link: &str,
+        joint: &str,
+        joint_type: JointType,
+        origin: Transform,
+        axis: Vec3,
+        child_link: &str,
+        inertia: Inertia,
+    ) -> Result<FrameId, Error> {
+        let parent_frame = self.link(parent_link)?;
+        self.check_new_link(child_link)?;
+        if self
+            .model
+            .joint_names
+            .iter()
+            .chain(&self.model.fixed_joints)
+            .any(|n| n == joint)
+        {
+            return Err(Error::DuplicateName {
+                kind: "joint",
+                name: joint.to_owned(),
+            });
+        }
+        check_transform(&origin, &format!("joint '{joint}' <origin>"))?;
+        check_vec(&axis, &format!("joint '{joint}' <axis>"), "xyz")?;
+        let norm = axis.norm();
+        if norm == 0.0 {
+            return Err(Error::ZeroAxis {
+                joint: joint.to_owned(),
+            });
+        }
+        let axis = axis / norm;
+        check_inertia(&inertia, child_link)?;
+        let pf = &self.model.frames[parent_frame];
+        let parent = pf.body;
+        let placement = pf.placement.compose(&origin);
+        let body = self.model.parents.len();
+        let prismatic = joint_type == JointType::Prismatic;
+        let limits = JointLimits::NONE;
+        self.model.joints.push(Joint {
+            name: joint.to_owned(),
+            joint_type,
+            axis,
+            parent,
+            placement,
+            limits,
+            mimic: None,
+            child_link: child_link.to_owned(),
+        });
+        self.model.joint_names.push(joint.to_owned());
+        self.model.parents.push(parent);
+        self.model.placements.push(placement);
+        self.model.subspaces.push(if prismatic {
+            Motion::new(axis, Vec3::zeros())
+        } else {
+            Motion::new(Vec3::zeros(), axis)
+        });
+        self.model.prismatic.push(prismatic);
+        self.model.inertias.push(inertia);
+        self.model.frames.push(Frame {
+            name: child_link.to_owned(),
+            body,
+            placement: Transform::IDENTITY,
+            parent_frame: Some(parent_frame),
+        });
+        Ok(FrameId(self.model.frames.len() - 1))
+    }
+
+    /// Attaches a new link rigidly to `parent_link` at `origin` (a URDF fixed
+    /// joint; pass its name as `joint` through [`add_fixed_joint`](Self::add_fixed_joint)
+    /// to record it). Its inertia (in its own frame), if any, is merged into
+    /// the body it rides on.
+    ///
+    /// # Errors
+    /// As [`add_joint`](Self::add_joint).
+    pub fn add_fixed_link(
+        &mut self,
+        parent_link: &str,
+        link: &str,
+        origin: Transform,
+        inertia: Option<Inertia>,
+    ) -> Result<FrameId, Error> {
+        let parent_frame = self.link(parent_link)?;
+        self.check_new_link(link)?;
+        check_transform(&origin, &format!("link '{link}' fixed <origin>"))?;
+        let pf = &self.model.frames[parent_frame];
+        let body = pf.body;
+        let placement = pf.placement.compose(&origin);
+        if let Some(inertia) = inertia {
+            check_inertia(&inertia, link)?;
+            let merged = inertia.transformed(&placement);
+            self.model.inertias[body] += merged;
+        }
+        self.model.frames.push(Frame {
+            name: link.to_owned(),
+            body,
+            placement,
+            parent_frame: Some(parent_frame),
+        });
+        Ok(FrameId(self.model.frames.len() - 1))
+    }
+
+    /// [`add_fixed_link`](Self::add_fixed_link), recording the fixed joint's name.
+    ///
+    /// # Errors
+    /// As [`add_fixed_link`](Self::add_fixed_link), and a duplicate joint name.
+    pub fn add_fixed_joint(
+        &mut self,
+        parent_link: &str,
+        joint: &str,
+        origin: Transform,
+        child_link: &str,
+        inertia: Option<Inertia>,
+    ) -> Result<FrameId, Error> {
+        if self
+            .model
+            .joint_names
+            .iter()
+            .chain(&self.model.fixed_joints)
+            .any(|n| n == joint)
+        {
+            return Err(Error::DuplicateName {
+                kind: "joint",
+                name: joint.to_owned(),
+            });
+        }
+        let id = self.add_fixed_link(parent_link, child_link, origin, inertia)?;
+        self.model.fixed_joints.push(joint.to_owned());
+        Ok(id)
+    }
+
+    /// Sets the limits of a joint added before.
+    ///
+    /// # Errors
+    /// Unknown joint, NaN, `lower > upper`, negative velocity or effort.
+    pub fn set_limits(&mut self, joint: &str, limits: JointLimits) -> Result<(), Error> {
+        let idx = self
+            .model
+            .joint_names
+            .iter()
+            .position(|n| n == joint)
+            .ok_or_else(|| Error::UnknownJoint {
+                name: joint.to_owned(),
+            })?;
+        let bad = |reason: String| Error::InvalidLimits {
+            joint: joint.to_owned(),
+            reason,
+        };
+        let JointLimits {
+            lower,
+            upper,
+            velocity,
+            effort,
+        } = limits;
+        if [lower, upper, velocity, effort].iter().any(|v| v.is_nan()) {
+            return Err(bad("a limit is NaN".into()));
+        }
+        if lower > upper {
+            return Err(bad(format!("lower {lower} > upper {upper}")));
+        }
+        if velocity < 0.0 || effort < 0.0 {
+            return Err(bad(format!(
+                "negative velocity {velocity} or effort {effort} limit"
+            )));
+        }
+        self.model.joints[idx].limits = limits;
+        Ok(())
+    }
+
+    /// Records a `<mimic>` tag (information only; see [`Mimic`]).
+    ///
+    /// # Errors
+    /// Unknown joint.
+    pub fn set_mimic(&mut self, joint: &str, mimic: Mimic) -> Result<(), Error> {
+        let idx = self
+            .model
+            .joint_names
+            .iter()
+            .position(|n| n == joint)
+            .ok_or_else(|| Error::UnknownJoint {
+                name: joint.to_owned(),
+            })?;
+        self.model.joints[idx].mimic = Some(mimic);
+        Ok(())
+    }
+
+    /// Sets gravity (world coordinates, m/s²).
+    pub fn set_gravity(&mut self, g: Vec3) -> &mut Self {
+        self.model.gravity = g;
+        self
+    }
+
+    /// The model as built so far.
+    pub fn model_ref(&self) -> &Model {
+        &self.model
+    }
+
+    /// The finished model.
+    ///
+    /// # Errors
+    /// None at present (every check is done as links are added); kept
+    /// fallible so that future whole-model checks are not a breaking change.
+    pub fn build(self) -> Result<Model, Error> {
+        Ok(self.model)
+    }
+}
+
+pub(crate) fn check_vec(v: &Vec3, element: &str, attribute: &str) -> Result<(), Error> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::NonFinite {
+            element: element.to_owned(),
+            attribute: attribute.to_owned(),
+            value: format!("{} {} {}", v.x, v.y, v.z),
+        })
+    }
+}
+
+fn check_transform(x: &Transform, element: &str) -> Result<(), Error> {
+    check_vec(&x.trans, element, "xyz")?;
+    if x.rot.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(Error::NonFinite {
+            element: element.to_owned(),
+            attribute: "rpy".into(),
+            value: format!("{:?}", x.rot),
+        })
+    }
+}
+
+/// Mass must be finite and `≥ 0`; the rotational inertia about the centre of
+/// mass symmetric positive semi-definite (relative tolerance 1e-12).
+fn check_inertia(i: &Inertia, link: &str) -> Result<(), Error> {
+    let element = format!("link '{link}' <inertial>");
+    if !i.mass.is_finite() {
+        return Err(Error::NonFinite {
+            element,
+            attribute: "mass".into(),
+            value: i.mass.to_string(),
+        });
+    }
+    if i.mass < 0.0 {
+        return Err(Error::NegativeMass {
+            link: link.to_owned(),
+            mass: i.mass,
+        });
+    }
+    check_vec(&i.first_moment, &element, "origin")?;
+    if !i.rot_origin.iter().all(|v| v.is_finite()) {
+        return Err(Error::NonFinite {
+            element,
+            attribute: "inertia".into(),
+            value: format!("{:?}", i.rot_origin),
+        });
+    }
+    let ic: Mat3 = i.rot_com();
+    let sym = (ic + ic.transpose()) * 0.5;
+    let eig = sym.symmetric_eigenvalues();
+    let min = eig.min();
+    let scale = eig.amax().max(f64::MIN_POSITIVE);
+    if min < -1e-12 * scale {
+        return Err(Error::InvalidInertia {
+            link: link.to_owned(),
+            min_eigenvalue: min,
+        });
+    }
+    Ok(())
+}

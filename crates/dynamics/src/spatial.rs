@@ -1,0 +1,502 @@
+//! Spatial algebra: rigid transforms, twists, wrenches and rigid-body inertias.
+//!
+//! Conventions (as Pinocchio and Featherstone's *Rigid Body Dynamics
+//! Algorithms*, with Pinocchio's ordering):
+//!
+//! * a [`Motion`] (twist) is `(v, ω)`: linear velocity of the point at the
+//!   frame origin, then angular velocity, both in frame coordinates (m/s, rad/s);
+//! * a [`Force`] (wrench) is `(f, n)`: force, then moment about the frame
+//!   origin (N, N·m);
+//! * a [`Transform`] `(R, p)` maps frame coordinates to parent coordinates,
+//!   `x_parent = R x + p`: the columns of `R` are the frame's axes and `p` its
+//!   origin, in the parent;
+//! * an [`Inertia`] is stored as `(m, h, I_o)`: mass, first moment `h = m c`
+//!   (`c` the centre of mass) and the rotational inertia about the frame
+//!   **origin**; this form adds linearly (no division by the mass), so
+//!   composite and merged inertias, massless bodies included, are plain sums.
+
+use nalgebra::{Matrix3, Vector3};
+
+/// 3-vector.
+pub type Vec3 = Vector3<f64>;
+/// 3×3 matrix.
+pub type Mat3 = Matrix3<f64>;
+
+/// The cross-product matrix `[a]×`, with `[a]× b = a × b`.
+#[inline]
+pub fn skew(a: &Vec3) -> Mat3 {
+    Mat3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// Rotation by `angle` (rad) about the unit `axis` (Rodrigues' formula).
+#[inline]
+pub fn axis_angle(axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let t = 1.0 - c;
+    let (x, y, z) = (axis.x, axis.y, axis.z);
+    Mat3::new(
+        t * x * x + c,
+        t * x * y - s * z,
+        t * x * z + s * y,
+        t * x * y + s * z,
+        t * y * y + c,
+        t * y * z - s * x,
+        t * x * z - s * y,
+        t * y * z + s * x,
+        t * z * z + c,
+    )
+}
+
+/// Rotation from URDF roll–pitch–yaw: `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
+    let (sr, cr) = roll.sin_cos();
+    let (sp, cp) = pitch.sin_cos();
+    let (sy, cy) = yaw.sin_cos();
+    Mat3::new(
+        cy * cp,
+        cy * sp * sr - sy * cr,
+        cy * sp * cr + sy * sr,
+        sy * cp,
+        sy * sp * sr + cy * cr,
+        sy * sp * cr - cy * sr,
+        -sp,
+        cp * sr,
+        cp * cr,
+    )
+}
+
+/// A rigid transform `(R, p)`: `x_parent = R x + p`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transform {
+    /// Rotation: columns are the frame's axes in the parent.
+    pub rot: Mat3,
+    /// Translation: the frame's origin in the parent (m).
+    pub trans: Vec3,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl Transform {
+    /// The identity.
+    pub const IDENTITY: Self = Self {
+        rot: Mat3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        trans: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    /// From rotation and translation.
+    #[inline]
+    pub fn new(rot: Mat3, trans: Vec3) -> Self {
+        Self { rot, trans }
+    }
+
+    /// A URDF `<origin xyz rpy>`.
+    pub fn from_xyz_rpy(xyz: [f64; 3], rpy_: [f64; 3]) -> Self {
+        Self {
+            rot: rpy(rpy_[0], rpy_[1], rpy_[2]),
+            trans: Vec3::new(xyz[0], xyz[1], xyz[2]),
+        }
+    }
+
+    /// Composition `self ∘ other`: maps `other`'s frame to `self`'s parent.
+    #[inline]
+    pub fn compose(&self, other: &Self) -> Self {
+        Self {
+            rot: self.rot * other.rot,
+            trans: self.rot * other.trans + self.trans,
+        }
+    }
+
+    /// The inverse transform.
+    #[inline]
+    pub fn inverse(&self) -> Self {
+        let rt = self.rot.transpose();
+        Self {
+            rot: rt,
+            trans: -(rt * self.trans),
+        }
+    }
+
+    /// Maps a point from frame to parent coordinates.
+    #[inline]
+    pub fn apply(&self, x: &Vec3) -> Vec3 {
+        self.rot * x + self.trans
+    }
+
+    /// Motion from frame to parent coordinates.
+    #[inline]
+    pub fn act_motion(&self, m: &Motion) -> Motion {
+        let w = self.rot * m.ang;
+        Motion {
+            lin: self.rot * m.lin + self.trans.cross(&w),
+            ang: w,
+        }
+    }
+
+    /// Motion from parent to frame coordinates.
+    #[inline]
+    pub fn inv_act_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
+            ang: self.rot.tr_mul(&m.ang),
+        }
+    }
+
+    /// Force from frame to parent coordinates.
+    #[inline]
+    pub fn act_force(&self, f: &Force) -> Force {
+        let lin = self.rot * f.lin;
+        Force {
+            lin,
+            ang: self.rot * f.ang + self.trans.cross(&lin),
+        }
+    }
+
+    /// Force from parent to frame coordinates.
+    #[inline]
+    pub fn inv_act_force(&self, f: &Force) -> Force {
+        Force {
+            lin: self.rot.tr_mul(&f.lin),
+            ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))),
+        }
+    }
+}
+
+/// A twist `(v, ω)` (spatial motion vector).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Motion {
+    /// Linear part `v` (velocity of the point at the frame origin).
+    pub lin: Vec3,
+    /// Angular part `ω`.
+    pub ang: Vec3,
+}
+
+impl Motion {
+    /// Zero twist.
+    pub const ZERO: Self = Self {
+        lin: Vec3::new(0.0, 0.0, 0.0),
+        ang: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    /// From linear and angular parts.
+    #[inline]
+    pub fn new(lin: Vec3, ang: Vec3) -> Self {
+        Self { lin, ang }
+    }
+
+    /// Motion cross motion `self × m` (the Lie bracket).
+    #[inline]
+    pub fn cross(&self, m: &Motion) -> Motion {
+        Motion {
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+            ang: self.ang.cross(&m.ang),
+        }
+    }
+
+    /// Motion cross force `self ×* f`.
+    #[inline]
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            lin: self.ang.cross(&f.lin),
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+        }
+    }
+
+    /// The power pairing `self · f = v·f + ω·n`.
+    #[inline]
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.lin.dot(&f.lin) + self.ang.dot(&f.ang)
+    }
+
+    /// `self · s` with `s` read as a force (used on columns of motion subspaces).
+    #[inline]
+    pub fn scaled(&self, k: f64) -> Motion {
+        Motion {
+            lin: self.lin * k,
+            ang: self.ang * k,
+        }
+    }
+}
+
+impl std::ops::Add for Motion {
+    type Output = Motion;
+    #[inline]
+    fn add(self, o: Motion) -> Motion {
+        Motion {
+            lin: self.lin + o.lin,
+            ang: self.ang + o.ang,
+        }
+    }
+}
+
+impl std::ops::Sub for Motion {
+    type Output = Motion;
+    #[inline]
+    fn sub(self, o: Motion) -> Motion {
+        Motion {
+            lin: self.lin - o.lin,
+            ang: self.ang - o.ang,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Motion {
+    #[inline]
+    fn add_assign(&mut self, o: Motion) {
+        self.lin += o.lin;
+        self.ang += o.ang;
+    }
+}
+
+/// A wrench `(f, n)` (spatial force vector).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Force {
+    /// Force `f`.
+    pub lin: Vec3,
+    /// Moment `n` about the frame origin.
+    pub ang: Vec3,
+}
+
+impl Force {
+    /// Zero wrench.
+    pub const ZERO: Self = Self {
+        lin: Vec3::new(0.0, 0.0, 0.0),
+        ang: Vec3::new(0.0, 0.0, 0.0),
+    };
+
+    /// From force and moment.
+    #[inline]
+    pub fn new(lin: Vec3, ang: Vec3) -> Self {
+        Self { lin, ang }
+    }
+
+    /// Scaled by `k`.
+    #[inline]
+    pub fn scaled(&self, k: f64) -> Force {
+        Force {
+            lin: self.lin * k,
+            ang: self.ang * k,
+        }
+    }
+}
+
+impl std::ops::Add for Force {
+    type Output = Force;
+    #[inline]
+    fn add(self, o: Force) -> Force {
+        Force {
+            lin: self.lin + o.lin,
+            ang: self.ang + o.ang,
+        }
+    }
+}
+
+impl std::ops::Sub for Force {
+    type Output = Force;
+    #[inline]
+    fn sub(self, o: Force) -> Force {
+        Force {
+            lin: self.lin - o.lin,
+            ang: self.ang - o.ang,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Force {
+    #[inline]
+    fn add_assign(&mut self, o: Force) {
+        self.lin += o.lin;
+        self.ang += o.ang;
+    }
+}
+
+impl std::ops::SubAssign for Force {
+    #[inline]
+    fn sub_assign(&mut self, o: Force) {
+        self.lin -= o.lin;
+        self.ang -= o.ang;
+    }
+}
+
+/// A rigid-body spatial inertia as `(m, h = m c, I_o)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Mass `m` (kg).
+    pub mass: f64,
+    /// First moment of mass `h = m c` (kg·m), `c` the centre of mass.
+    pub first_moment: Vec3,
+    /// Rotational inertia about the frame origin (kg·m²), symmetric.
+    pub rot_origin: Mat3,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Self::ZERO
+    }
+}
+
+impl Inertia {
+    /// The massless body.
+    pub const ZERO: Self = Self {
+        mass: 0.0,
+        first_moment: Vec3::new(0.0, 0.0, 0.0),
+        rot_origin: Mat3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass, centre of mass `c` and rotational inertia about the centre
+    /// of mass `i_c` (all in this frame): `I_o = I_c + m [c]×ᵀ[c]×`.
+    pub fn from_com(mass: f64, com: Vec3, i_c: Mat3) -> Self {
+        let cx = skew(&com);
+        Self {
+            mass,
+            first_moment: com * mass,
+            rot_origin: i_c - cx * cx * mass,
+        }
+    }
+
+    /// Centre of mass (`None` for a massless body).
+    pub fn com(&self) -> Option<Vec3> {
+        (self.mass > 0.0).then(|| self.first_moment / self.mass)
+    }
+
+    /// Rotational inertia about the centre of mass (zero for a massless body).
+    pub fn rot_com(&self) -> Mat3 {
+        match self.com() {
+            Some(c) => {
+                let cx = skew(&c);
+                self.rot_origin + cx * cx * self.mass
+            }
+            None => self.rot_origin,
+        }
+    }
+
+    /// The momentum `I v` of a body moving with twist `v`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        let h = &self.first_moment;
+        Force {
+            lin: v.lin * self.mass - h.cross(&v.ang),
+            ang: self.rot_origin * v.ang + h.cross(&v.lin),
+        }
+    }
+
+    /// This inertia expressed in the parent frame of `x` (`x` maps this frame
+    /// to the parent).
+    #[inline]
+    pub fn transformed(&self, x: &Transform) -> Inertia {
+        let r = &x.rot;
+        let p = &x.trans;
+        let h = r * self.first_moment;
+        let io = r * self.rot_origin * r.transpose();
+        // I_o' = R I_o Rᵀ − [h]×[p]× − [p]×[h]× − m [p]×²
+        //      = R I_o Rᵀ + 2 (h·p) E − (p hᵀ + h pᵀ) + m (|p|² E − p pᵀ)
+        let hp = h.dot(p);
+        let pp = p.dot(p);
+        let mut out = io - (p * h.transpose() + h * p.transpose()) - p * p.transpose() * self.mass;
+        let d = 2.0 * hp + self.mass * pp;
+        out[(0, 0)] += d;
+        out[(1, 1)] += d;
+        out[(2, 2)] += d;
+        Inertia {
+            mass: self.mass,
+            first_moment: h + p * self.mass,
+            rot_origin: out,
+        }
+    }
+}
+
+impl std::ops::Add for Inertia {
+    type Output = Inertia;
+    #[inline]
+    fn add(self, o: Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            first_moment: self.first_moment + o.first_moment,
+            rot_origin: self.rot_origin + o.rot_origin,
+        }
+    }
+}
+
+impl std::ops::AddAssign for Inertia {
+    #[inline]
+    fn add_assign(&mut self, o: Inertia) {
+        self.mass += o.mass;
+        self.first_moment += o.first_moment;
+        self.rot_origin += o.rot_origin;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_inertia() -> Inertia {
+        let i_c = Mat3::new(0.3, 0.01, -0.02, 0.01, 0.25, 0.015, -0.02, 0.015, 0.2);
+        Inertia::from_com(2.5, Vec3::new(0.1, -0.05, 0.2), i_c)
+    }
+
+    fn sample_transform() -> Transform {
+        Transform::new(rpy(0.3, -0.7, 1.1), Vec3::new(0.4, -0.2, 0.9))
+    }
+
+    #[test]
+    fn rpy_and_axis_angle_agree() {
+        let r = rpy(0.0, 0.0, 0.7);
+        let a = axis_angle(&Vec3::z(), 0.7);
+        assert!((r - a).norm() < 1e-15);
+        let r = rpy(0.4, 0.0, 0.0);
+        let a = axis_angle(&Vec3::x(), 0.4);
+        assert!((r - a).norm() < 1e-15);
+        let r = rpy(0.1, 0.2, 0.3);
+        let composed =
+            axis_angle(&Vec3::z(), 0.3) * axis_angle(&Vec3::y(), 0.2) * axis_angle(&Vec3::x(), 0.1);
+        assert!((r - composed).norm() < 1e-15);
+        assert!((r * r.transpose() - Mat3::identity()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn power_is_frame_invariant() {
+        let x = sample_transform();
+        let v = Motion::new(Vec3::new(1.0, -2.0, 0.5), Vec3::new(0.3, 0.1, -0.7));
+        let f = Force::new(Vec3::new(-0.4, 2.0, 1.5), Vec3::new(0.9, -1.1, 0.2));
+        let p_child = v.dot(&f);
+        let p_parent = x.act_motion(&v).dot(&x.act_force(&f));
+        assert!((p_child - p_parent).abs() < 1e-13);
+        let back = x.inv_act_motion(&x.act_motion(&v));
+        assert!((back.lin - v.lin).norm() + (back.ang - v.ang).norm() < 1e-14);
+        let back = x.inv_act_force(&x.act_force(&f));
+        assert!((back.lin - f.lin).norm() + (back.ang - f.ang).norm() < 1e-14);
+        let xi = x.inverse().compose(&x);
+        assert!((xi.rot - Mat3::identity()).norm() + xi.trans.norm() < 1e-14);
+    }
+
+    #[test]
+    fn inertia_transform_commutes_with_momentum() {
+        // (X I) (X v) = X (I v): momentum transforms as a force.
+        let i = sample_inertia();
+        let x = sample_transform();
+        let v = Motion::new(Vec3::new(0.2, 0.1, -0.3), Vec3::new(1.0, -0.5, 0.25));
+        let lhs = i.transformed(&x).mul_motion(&x.act_motion(&v));
+        let rhs = x.act_force(&i.mul_motion(&v));
+        assert!((lhs.lin - rhs.lin).norm() + (lhs.ang - rhs.ang).norm() < 1e-13);
+        // the centre-of-mass inertia is invariant up to rotation
+        let t = i.transformed(&x);
+        let ic = x.rot * i.rot_com() * x.rot.transpose();
+        assert!((t.rot_com() - ic).norm() < 1e-13);
+        assert!((t.com().unwrap() - x.apply(&i.com().unwrap())).norm() < 1e-14);
+    }
+
+    #[test]
+    fn cross_products_are_dual() {
+        // (v × m) · f = −m · (v ×* f)
+        let v = Motion::new(Vec3::new(0.3, -0.1, 0.8), Vec3::new(-0.2, 0.5, 0.4));
+        let m = Motion::new(Vec3::new(1.0, 0.2, -0.6), Vec3::new(0.7, -0.3, 0.1));
+        let f = Force::new(Vec3::new(0.5, 0.5, -1.0), Vec3::new(-0.2, 0.9, 0.3));
+        let lhs = v.cross(&m).dot(&f);
+        let rhs = -m.dot(&v.cross_force(&f));
+        assert!((lhs - rhs).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,178 @@
+// Pinocchio speed baseline for shri (opt-in tool, see README.md / build.sh).
+//
+//   bench ROBOT.urdf [--frame NAME] [--inputs N] [--seed S] [--min-time SEC] [--check]
+//
+// Loads the URDF with a fixed base (no root joint; <mimic> joints independent),
+// draws N (default 1000) seeded random inputs (q = pinocchio::randomConfiguration
+// within the URDF limits, qd, qdd, tau uniform in [-2, 2]) and, after a warm-up,
+// measures the mean time per call, cycling through the inputs, of:
+//
+//   fk        forwardKinematics(model, data, q)
+//   jacobian  forwardKinematics(model, data, q)
+//             + computeFrameJacobian(model, data, q, ee, LOCAL_WORLD_ALIGNED, J)
+//             ee = the last leaf BODY frame (a BODY frame no other frame hangs
+//             from, highest index) or --frame NAME
+//   rnea      rnea(model, data, q, qd, qdd)
+//   crba      crba(model, data, q)      (upper triangle only, not symmetrised)
+//   coriolis  computeCoriolisMatrix(model, data, q, qd)
+//   gravity   computeGeneralizedGravity(model, data, q)
+//   aba       aba(model, data, q, qd, tau)
+//
+// Each quantity is timed in several batches of >= --min-time/5 seconds (default
+// total 1 s); the reported value is the mean over all timed calls, in ns. Prints
+// one JSON object on stdout. --check also prints (stderr) the results of the
+// first input, to be compared with the Python bindings.
+//
+// The algorithms are header-only templates instantiated here with -O3
+// -march=native (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION is deliberately not
+// defined); only the URDF tree walk comes from libpinocchio_parsers.
+
+#include <pinocchio/parsers/urdf.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+using namespace pinocchio;
+
+static volatile double g_sink = 0.0;
+
+template <class F>
+static double time_ns(F &&f, std::size_t n_inputs, double min_time) {
+  using clk = std::chrono::steady_clock;
+  // warm-up: two passes over the inputs and at least 0.1 s
+  {
+    auto t0 = clk::now();
+    std::size_t i = 0;
+    while (i < 2 * n_inputs || std::chrono::duration<double>(clk::now() - t0).count() < 0.1) {
+      f(i % n_inputs);
+      ++i;
+    }
+  }
+  const int batches = 5;
+  double total_ns = 0.0;
+  unsigned long long total_calls = 0;
+  for (int b = 0; b < batches; ++b) {
+    std::size_t calls = 0;
+    auto t0 = clk::now();
+    double el = 0.0;
+    do {
+      for (std::size_t k = 0; k < n_inputs; ++k) f(k);
+      calls += n_inputs;
+      el = std::chrono::duration<double>(clk::now() - t0).count();
+    } while (el < min_time / batches);
+    total_ns += el * 1e9;
+    total_calls += calls;
+  }
+  return total_ns / double(total_calls);
+}
+
+int main(int argc, char **argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s ROBOT.urdf [--frame NAME] [--inputs N] [--seed S] [--min-time SEC] [--check]\n", argv[0]);
+    return 2;
+  }
+  std::string urdf = argv[1], frame_name;
+  std::size_t n_inputs = 1000;
+  unsigned seed = 0;
+  double min_time = 1.0;
+  bool check = false;
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) { std::fprintf(stderr, "%s needs a value\n", a.c_str()); std::exit(2); }
+      return argv[++i];
+    };
+    if (a == "--frame") frame_name = next();
+    else if (a == "--inputs") n_inputs = std::stoul(next());
+    else if (a == "--seed") seed = unsigned(std::stoul(next()));
+    else if (a == "--min-time") min_time = std::stod(next());
+    else if (a == "--check") check = true;
+    else { std::fprintf(stderr, "unknown argument %s\n", a.c_str()); return 2; }
+  }
+
+  Model model;
+  pinocchio::urdf::buildModel(urdf, model, /*verbose=*/false, /*mimic=*/false);
+  Data data(model);
+
+  // end-effector frame
+  FrameIndex ee = 0;
+  if (!frame_name.empty()) {
+    if (!model.existFrame(frame_name, BODY)) { std::fprintf(stderr, "no BODY frame %s\n", frame_name.c_str()); return 2; }
+    ee = model.getFrameId(frame_name, BODY);
+  } else {
+    std::set<FrameIndex> parents;
+    for (std::size_t f = 0; f < model.frames.size(); ++f) parents.insert(model.frames[f].parentFrame);
+    for (std::size_t f = 0; f < model.frames.size(); ++f)
+      if (model.frames[f].type == BODY && !parents.count(f)) ee = f;
+  }
+
+  // inputs
+  std::srand(seed);  // randomConfiguration uses std::rand
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  Eigen::VectorXd lo = model.lowerPositionLimit, hi = model.upperPositionLimit;
+  for (Eigen::Index k = 0; k < lo.size(); ++k) {  // unbounded (continuous) -> [-pi, pi] on the angle
+    if (!std::isfinite(lo[k]) || !std::isfinite(hi[k]) || !(hi[k] > lo[k])) { lo[k] = -M_PI; hi[k] = M_PI; }
+  }
+  std::vector<Eigen::VectorXd> Q, V, A, T;
+  for (std::size_t i = 0; i < n_inputs; ++i) {
+    Q.push_back(randomConfiguration(model, lo, hi));
+    Eigen::VectorXd v(model.nv), a(model.nv), t(model.nv);
+    for (int k = 0; k < model.nv; ++k) { v[k] = u(rng); a[k] = u(rng); t[k] = u(rng); }
+    V.push_back(v); A.push_back(a); T.push_back(t);
+  }
+  Data::Matrix6x J(6, model.nv);
+  J.setZero();
+
+  if (check) {
+    const auto &q = Q[0], &v = V[0], &a = A[0], &t = T[0];
+    Eigen::IOFormat fmt(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", ", ", "", "", "[", "]");
+    std::cerr << "ee_frame " << model.frames[ee].name << "\nq " << q.transpose().format(fmt)
+              << "\nqd " << v.transpose().format(fmt) << "\nqdd " << a.transpose().format(fmt)
+              << "\ntau " << t.transpose().format(fmt) << "\n";
+    std::cerr << "rnea " << rnea(model, data, q, v, a).transpose().format(fmt) << "\n";
+    std::cerr << "aba " << aba(model, data, q, v, t).transpose().format(fmt) << "\n";
+    std::cerr << "gravity " << computeGeneralizedGravity(model, data, q).transpose().format(fmt) << "\n";
+    crba(model, data, q);
+    std::cerr << "crba_diag " << data.M.diagonal().transpose().format(fmt) << "\n";
+    std::cerr << "coriolis_row0 " << computeCoriolisMatrix(model, data, q, v).row(0).format(fmt) << "\n";
+    forwardKinematics(model, data, q);
+    computeFrameJacobian(model, data, q, ee, LOCAL_WORLD_ALIGNED, J);
+    std::cerr << "jacobian_row0 " << J.row(0).format(fmt) << "\n";
+  }
+
+  double fk = time_ns([&](std::size_t i) { forwardKinematics(model, data, Q[i]); g_sink = data.oMi[model.njoints - 1].translation()[0]; }, n_inputs, min_time);
+  double jac = time_ns([&](std::size_t i) {
+    forwardKinematics(model, data, Q[i]);
+    computeFrameJacobian(model, data, Q[i], ee, LOCAL_WORLD_ALIGNED, J);
+    g_sink = J(0, 0);
+  }, n_inputs, min_time);
+  double t_rnea = time_ns([&](std::size_t i) { g_sink = rnea(model, data, Q[i], V[i], A[i])[0]; }, n_inputs, min_time);
+  double t_crba = time_ns([&](std::size_t i) { g_sink = crba(model, data, Q[i])(0, 0); }, n_inputs, min_time);
+  double t_cor = time_ns([&](std::size_t i) { g_sink = computeCoriolisMatrix(model, data, Q[i], V[i])(0, 0); }, n_inputs, min_time);
+  double t_grav = time_ns([&](std::size_t i) { g_sink = computeGeneralizedGravity(model, data, Q[i])[0]; }, n_inputs, min_time);
+  double t_aba = time_ns([&](std::size_t i) { g_sink = aba(model, data, Q[i], V[i], T[i])[0]; }, n_inputs, min_time);
+
+  std::string robot = urdf.substr(urdf.find_last_of('/') + 1);
+  if (robot.size() > 5 && robot.substr(robot.size() - 5) == ".urdf") robot.resize(robot.size() - 5);
+  std::printf("{\"robot\": \"%s\", \"nv\": %d, \"fk\": %.1f, \"jacobian\": %.1f, \"rnea\": %.1f, \"crba\": %.1f, "
+              "\"coriolis\": %.1f, \"gravity\": %.1f, \"aba\": %.1f, \"ee_frame\": \"%s\", \"inputs\": %zu, "
+              "\"pinocchio\": \"%s\"}\n",
+              robot.c_str(), model.nv, fk, jac, t_rnea, t_crba, t_cor, t_grav, t_aba, model.frames[ee].name.c_str(),
+              n_inputs, PINOCCHIO_VERSION);
+  return 0;
+}
