@@ -1,8 +1,12 @@
 // Pinocchio speed baseline for shri (opt-in tool, see README.md / build.sh).
 //
-//   bench ROBOT.urdf [--frame NAME] [--inputs N] [--seed S] [--min-time SEC] [--check]
+//   bench ROBOT.urdf|ROBOT.model [--frame NAME] [--inputs N] [--seed S] [--min-time SEC] [--check]
 //
-// Loads the URDF with a fixed base (no root joint; <mimic> joints independent),
+// Loads the URDF with a fixed base (no root joint; <mimic> joints independent):
+// a .urdf is converted by the helper `urdf2model` (next to this binary, or
+// $URDF2MODEL) into a Boost binary archive that is then loaded here (see
+// urdf2model.cpp for why: Eigen ABI of -march=native vs the wheel's library).
+// It
 // draws N (default 1000) seeded random inputs (q = pinocchio::randomConfiguration
 // within the URDF limits, qd, qdd, tau uniform in [-2, 2]) and, after a warm-up,
 // measures the mean time per call, cycling through the inputs, of:
@@ -25,9 +29,9 @@
 //
 // The algorithms are header-only templates instantiated here with -O3
 // -march=native (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION is deliberately not
-// defined); only the URDF tree walk comes from libpinocchio_parsers.
+// defined); this binary links no pinocchio library at all.
 
-#include <pinocchio/parsers/urdf.hpp>
+#include <pinocchio/serialization.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -37,6 +41,7 @@
 #include <pinocchio/algorithm/aba.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -45,6 +50,8 @@
 #include <set>
 #include <string>
 #include <vector>
+#include <unistd.h>
+#include <limits.h>
 
 using namespace pinocchio;
 
@@ -105,7 +112,28 @@ int main(int argc, char **argv) {
   }
 
   Model model;
-  pinocchio::urdf::buildModel(urdf, model, /*verbose=*/false, /*mimic=*/false);
+  if (urdf.size() > 5 && urdf.substr(urdf.size() - 5) == ".urdf") {
+    std::string conv;
+    if (const char *e = std::getenv("URDF2MODEL")) conv = e;
+    else {
+      char buf[PATH_MAX];
+      ssize_t len = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+      if (len <= 0) { std::fprintf(stderr, "cannot locate urdf2model\n"); return 2; }
+      buf[len] = 0;
+      conv = std::string(buf);
+      conv = conv.substr(0, conv.find_last_of('/') + 1) + "urdf2model";
+    }
+    char tmpl[] = "/tmp/pinocchio-bench-XXXXXX";
+    int fd = mkstemp(tmpl);
+    if (fd < 0) { std::perror("mkstemp"); return 2; }
+    close(fd);
+    std::string cmd = "'" + conv + "' '" + urdf + "' '" + tmpl + "'";
+    if (std::system(cmd.c_str()) != 0) { std::fprintf(stderr, "failed: %s\n", cmd.c_str()); unlink(tmpl); return 2; }
+    model.loadFromBinary(tmpl);
+    unlink(tmpl);
+  } else {
+    model.loadFromBinary(urdf);
+  }
   Data data(model);
 
   // end-effector frame
@@ -168,7 +196,7 @@ int main(int argc, char **argv) {
   double t_aba = time_ns([&](std::size_t i) { g_sink = aba(model, data, Q[i], V[i], T[i])[0]; }, n_inputs, min_time);
 
   std::string robot = urdf.substr(urdf.find_last_of('/') + 1);
-  if (robot.size() > 5 && robot.substr(robot.size() - 5) == ".urdf") robot.resize(robot.size() - 5);
+  robot = robot.substr(0, robot.find_last_of('.'));
   std::printf("{\"robot\": \"%s\", \"nv\": %d, \"fk\": %.1f, \"jacobian\": %.1f, \"rnea\": %.1f, \"crba\": %.1f, "
               "\"coriolis\": %.1f, \"gravity\": %.1f, \"aba\": %.1f, \"ee_frame\": \"%s\", \"inputs\": %zu, "
               "\"pinocchio\": \"%s\"}\n",

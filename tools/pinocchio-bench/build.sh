@@ -7,6 +7,9 @@
 #
 #   tools/pinocchio-bench/build.sh [OUT_BINARY]      default /tmp/pinocchio-bench/bench
 #
+# Builds two programs (about 4 minutes on 2 cores): OUT_BINARY (bench.cpp, -O3
+# -march=native) and urdf2model next to it (urdf2model.cpp, -O3, default ABI).
+#
 # Environment: PYTHON (python3), CXX (g++), CXXFLAGS_EXTRA.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
@@ -47,9 +50,19 @@ for d in $mpl; do defs+=("-D$d"); done
 for d in $uh; do defs+=("-D$d"); done
 
 mkdir -p "$(dirname "$out")"
+conv="$(dirname "$out")/urdf2model"
+common=(-std=c++17 -O3 "${defs[@]}" -isystem "$inc" -isystem "$inc/eigen3" -isystem "$inc/urdfdom_headers")
+link=(-L"$lib" -Wl,-rpath,"$lib")
 set -x
+# the converter: default x86-64 flags = the wheel's Eigen ABI; links the wheel's URDF parser
+"$CXX" "${common[@]}" "$here/urdf2model.cpp" -o "$conv" \
+    "${link[@]}" -lpinocchio_parsers -lpinocchio_default -lurdfdom_model -lconsole_bridge -ltinyxml2 \
+    -lboost_serialization &
+pid=$!
+# the benchmark: -march=native, header-only pinocchio, no pinocchio library
 # shellcheck disable=SC2086
-"$CXX" -std=c++17 -O3 -march=native "${defs[@]}" ${CXXFLAGS_EXTRA:-} \
-    -isystem "$inc" -isystem "$inc/eigen3" -isystem "$inc/urdfdom_headers" \
-    "$here/bench.cpp" -o "$out" \
-    -L"$lib" -Wl,-rpath,"$lib" -lpinocchio_parsers -lpinocchio_default -lurdfdom_model -lconsole_bridge -ltinyxml2
+"$CXX" "${common[@]}" -march=native ${CXXFLAGS_EXTRA:-} "$here/bench.cpp" -o "$out" \
+    "${link[@]}" -lboost_serialization
+wait "$pid"
+set +x
+echo "built $out and $conv"

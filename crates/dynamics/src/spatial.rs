@@ -65,6 +65,39 @@ pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Mat3 {
     )
 }
 
+/// The rotation vector `θ u` of a rotation matrix (the inverse of
+/// [`axis_angle`]), robust near `θ = 0` and `θ = π`; `θ ∈ [0, π]`.
+pub fn log3(r: &Mat3) -> Vec3 {
+    let v = Vec3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    ) * 0.5;
+    let s = v.norm();
+    let c = ((r.trace() - 1.0) * 0.5).clamp(-1.0, 1.0);
+    let theta = s.atan2(c);
+    if s > 1e-6 {
+        return v * (theta / s);
+    }
+    if c > 0.0 {
+        // θ ≈ 0: θ/sin θ ≈ 1 + θ²/6
+        return v * (1.0 + theta * theta / 6.0);
+    }
+    // θ ≈ π: R ≈ 2 u uᵀ − I; take the largest diagonal for u, sign from v
+    let d = Vec3::new(r[(0, 0)], r[(1, 1)], r[(2, 2)]);
+    let k = d.imax();
+    let mut u = Vec3::zeros();
+    u[k] = ((d[k] + 1.0) * 0.5).max(0.0).sqrt();
+    for i in 0..3 {
+        if i != k {
+            u[i] = (r[(i, k)] + r[(k, i)]) / (4.0 * u[k]);
+        }
+    }
+    let u = u.normalize();
+    let u = if u.dot(&v) < 0.0 { -u } else { u };
+    u * theta
+}
+
 /// A rigid transform `(R, p)`: `x_parent = R x + p`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
@@ -455,6 +488,32 @@ mod tests {
             axis_angle(&Vec3::z(), 0.3) * axis_angle(&Vec3::y(), 0.2) * axis_angle(&Vec3::x(), 0.1);
         assert!((r - composed).norm() < 1e-15);
         assert!((r * r.transpose() - Mat3::identity()).norm() < 1e-15);
+    }
+
+    #[test]
+    fn log3_inverts_axis_angle_everywhere() {
+        let axis = Vec3::new(0.3, -0.5, 0.81).normalize();
+        for &theta in &[
+            0.0,
+            1e-9,
+            1e-4,
+            0.3,
+            1.5,
+            3.0,
+            std::f64::consts::PI - 1e-7,
+            std::f64::consts::PI,
+        ] {
+            let w = log3(&axis_angle(&axis, theta));
+            assert!(
+                (w - axis * theta).norm() < 1e-9 || theta > 3.14,
+                "θ = {theta}: {w}"
+            );
+            let u = if w.norm() > 0.0 { w.normalize() } else { axis };
+            assert!(
+                (axis_angle(&u, w.norm()) - axis_angle(&axis, theta)).norm() < 1e-9,
+                "θ = {theta}"
+            );
+        }
     }
 
     #[test]

@@ -1,0 +1,170 @@
+//! `shri`: the command line of the shri framework.
+//!
+//! ```text
+//! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
+//! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
+//! shri dynamics info  --urdf R.urdf
+//! ```
+//!
+//! Exit status: 0 on success, 1 on any error (printed on stderr as
+//! `error: …`, naming the file and the element at fault).
+
+mod bench;
+mod eval;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "shri",
+    version,
+    about = "Safe human-robot interaction control: dynamics, simulation, thesis case studies"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Rigid-body dynamics of a URDF robot.
+    Dynamics {
+        #[command(subcommand)]
+        command: DynamicsCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum DynamicsCommand {
+    /// Evaluate every quantity of the dynamics JSON schema on the samples of an input document.
+    Eval {
+        /// The robot's URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Input document (schema version 1: joint_names, samples with q, qd, qdd, tau).
+        #[arg(long)]
+        inputs: PathBuf,
+        /// Where to write the output document.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Mean time per call of each algorithm on seeded random inputs, in one process.
+    Bench {
+        /// The robot's URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Calls per algorithm (after a warm-up of a tenth as many).
+        #[arg(long, default_value_t = 100_000)]
+        calls: usize,
+        /// End-effector link for the Jacobian (default: the last leaf link).
+        #[arg(long)]
+        ee: Option<String>,
+        /// Seed of the random inputs.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Print one JSON object (otherwise a table).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Summarise a URDF: joints, types, limits, mass, frames.
+    Info {
+        /// The robot's URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+    },
+}
+
+/// An error with the context a user needs to fix it.
+#[derive(Debug)]
+pub struct CliError(pub String);
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl<E: std::error::Error> From<E> for CliError {
+    fn from(e: E) -> Self {
+        CliError(e.to_string())
+    }
+}
+
+/// Reads a URDF file and builds its model, naming the file in any error.
+pub fn load_model(path: &std::path::Path) -> Result<shri_dynamics::Model, CliError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    shri_dynamics::Model::from_urdf_str(&text)
+        .map_err(|e| CliError(format!("{}: {e}", path.display())))
+}
+
+fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Dynamics { command } => match command {
+            DynamicsCommand::Eval { urdf, inputs, out } => eval::run(&urdf, &inputs, &out),
+            DynamicsCommand::Bench {
+                urdf,
+                calls,
+                ee,
+                seed,
+                json,
+            } => bench::run(&urdf, calls, ee.as_deref(), seed, json),
+            DynamicsCommand::Info { urdf } => info(&urdf),
+        },
+    }
+}
+
+fn info(path: &std::path::Path) -> Result<(), CliError> {
+    let model = load_model(path)?;
+    println!(
+        "robot {} : {} joints, root link '{}', moving mass {:.4} kg",
+        model.name(),
+        model.nv(),
+        model.root_link(),
+        model.moving_mass()
+    );
+    for (k, j) in model.joints().iter().enumerate() {
+        let a = j.axis;
+        println!(
+            "  q[{k}] {:<28} {:<10} axis [{:+.3} {:+.3} {:+.3}] limits [{}, {}] vel {} effort {}{}",
+            j.name,
+            j.joint_type.as_str(),
+            a.x,
+            a.y,
+            a.z,
+            j.limits.lower,
+            j.limits.upper,
+            j.limits.velocity,
+            j.limits.effort,
+            j.mimic
+                .as_ref()
+                .map(|m| format!(" (mimics {}, independent here)", m.joint))
+                .unwrap_or_default()
+        );
+    }
+    let leaves: Vec<&str> = model
+        .leaf_links()
+        .iter()
+        .map(|f| model.frames()[f.0].name.as_str())
+        .collect();
+    println!(
+        "  {} frames; leaf links: {}",
+        model.frames().len(),
+        leaves.join(", ")
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
