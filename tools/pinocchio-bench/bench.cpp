@@ -22,9 +22,10 @@
 //   gravity   computeGeneralizedGravity(model, data, q)
 //   aba       aba(model, data, q, qd, tau)
 //
-// Each quantity is timed in several batches of >= --min-time/5 seconds (default
-// total 1 s); the reported value is the mean over all timed calls, in ns. Prints
-// one JSON object on stdout. --check also prints (stderr) the results of the
+// Each quantity is timed in 10 batches of >= --min-time/10 seconds (default
+// total 1 s); the reported value is the mean over all timed calls, in ns
+// ("min_batch" repeats the figures as the lowest batch mean). Prints one JSON
+// object on stdout. --check also prints (stderr) the results of the
 // first input, to be compared with the Python bindings.
 //
 // The algorithms are header-only templates instantiated here with -O3
@@ -40,6 +41,7 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -57,8 +59,13 @@ using namespace pinocchio;
 
 static volatile double g_sink = 0.0;
 
+struct Timing {
+  double mean;       // mean ns per call over all timed calls
+  double min_batch;  // lowest batch mean (less sensitive to a noisy machine)
+};
+
 template <class F>
-static double time_ns(F &&f, std::size_t n_inputs, double min_time) {
+static Timing time_ns(F &&f, std::size_t n_inputs, double min_time) {
   using clk = std::chrono::steady_clock;
   // warm-up: two passes over the inputs and at least 0.1 s
   {
@@ -69,8 +76,8 @@ static double time_ns(F &&f, std::size_t n_inputs, double min_time) {
       ++i;
     }
   }
-  const int batches = 5;
-  double total_ns = 0.0;
+  const int batches = 10;
+  double total_ns = 0.0, best = 1e300;
   unsigned long long total_calls = 0;
   for (int b = 0; b < batches; ++b) {
     std::size_t calls = 0;
@@ -83,8 +90,9 @@ static double time_ns(F &&f, std::size_t n_inputs, double min_time) {
     } while (el < min_time / batches);
     total_ns += el * 1e9;
     total_calls += calls;
+    best = std::min(best, el * 1e9 / double(calls));
   }
-  return total_ns / double(total_calls);
+  return Timing{total_ns / double(total_calls), best};
 }
 
 int main(int argc, char **argv) {
@@ -183,24 +191,31 @@ int main(int argc, char **argv) {
     std::cerr << "jacobian_row0 " << J.row(0).format(fmt) << "\n";
   }
 
-  double fk = time_ns([&](std::size_t i) { forwardKinematics(model, data, Q[i]); g_sink = data.oMi[model.njoints - 1].translation()[0]; }, n_inputs, min_time);
-  double jac = time_ns([&](std::size_t i) {
+  Timing fk = time_ns([&](std::size_t i) { forwardKinematics(model, data, Q[i]); g_sink = data.oMi[model.njoints - 1].translation()[0]; }, n_inputs, min_time);
+  Timing jac = time_ns([&](std::size_t i) {
     forwardKinematics(model, data, Q[i]);
     computeFrameJacobian(model, data, Q[i], ee, LOCAL_WORLD_ALIGNED, J);
     g_sink = J(0, 0);
   }, n_inputs, min_time);
-  double t_rnea = time_ns([&](std::size_t i) { g_sink = rnea(model, data, Q[i], V[i], A[i])[0]; }, n_inputs, min_time);
-  double t_crba = time_ns([&](std::size_t i) { g_sink = crba(model, data, Q[i])(0, 0); }, n_inputs, min_time);
-  double t_cor = time_ns([&](std::size_t i) { g_sink = computeCoriolisMatrix(model, data, Q[i], V[i])(0, 0); }, n_inputs, min_time);
-  double t_grav = time_ns([&](std::size_t i) { g_sink = computeGeneralizedGravity(model, data, Q[i])[0]; }, n_inputs, min_time);
-  double t_aba = time_ns([&](std::size_t i) { g_sink = aba(model, data, Q[i], V[i], T[i])[0]; }, n_inputs, min_time);
+  Timing t_rnea = time_ns([&](std::size_t i) { g_sink = rnea(model, data, Q[i], V[i], A[i])[0]; }, n_inputs, min_time);
+  Timing t_crba = time_ns([&](std::size_t i) { g_sink = crba(model, data, Q[i])(0, 0); }, n_inputs, min_time);
+  Timing t_cor = time_ns([&](std::size_t i) { g_sink = computeCoriolisMatrix(model, data, Q[i], V[i])(0, 0); }, n_inputs, min_time);
+  Timing t_grav = time_ns([&](std::size_t i) { g_sink = computeGeneralizedGravity(model, data, Q[i])[0]; }, n_inputs, min_time);
+  Timing t_aba = time_ns([&](std::size_t i) { g_sink = aba(model, data, Q[i], V[i], T[i])[0]; }, n_inputs, min_time);
 
   std::string robot = urdf.substr(urdf.find_last_of('/') + 1);
   robot = robot.substr(0, robot.find_last_of('.'));
-  std::printf("{\"robot\": \"%s\", \"nv\": %d, \"fk\": %.1f, \"jacobian\": %.1f, \"rnea\": %.1f, \"crba\": %.1f, "
-              "\"coriolis\": %.1f, \"gravity\": %.1f, \"aba\": %.1f, \"ee_frame\": \"%s\", \"inputs\": %zu, "
-              "\"pinocchio\": \"%s\"}\n",
-              robot.c_str(), model.nv, fk, jac, t_rnea, t_crba, t_cor, t_grav, t_aba, model.frames[ee].name.c_str(),
-              n_inputs, PINOCCHIO_VERSION);
+  auto fields = [&](double Timing::*m) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "\"fk\": %.1f, \"jacobian\": %.1f, \"rnea\": %.1f, \"crba\": %.1f, \"coriolis\": %.1f, "
+                  "\"gravity\": %.1f, \"aba\": %.1f",
+                  fk.*m, jac.*m, t_rnea.*m, t_crba.*m, t_cor.*m, t_grav.*m, t_aba.*m);
+    return std::string(buf);
+  };
+  std::printf("{\"robot\": \"%s\", \"nv\": %d, %s, \"min_batch\": {%s}, \"ee_frame\": \"%s\", "
+              "\"inputs\": %zu, \"pinocchio\": \"%s\"}\n",
+              robot.c_str(), model.nv, fields(&Timing::mean).c_str(), fields(&Timing::min_batch).c_str(),
+              model.frames[ee].name.c_str(), n_inputs, PINOCCHIO_VERSION);
   return 0;
 }

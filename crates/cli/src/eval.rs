@@ -60,6 +60,57 @@ pub fn run(urdf: &Path, inputs: &Path, out: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Writes an input document with `n` seeded samples: `q` uniform within the
+/// position limits (±π where unlimited), `qd`, `qdd`, `tau` uniform in ±2;
+/// `ee_links` are the leaf links.
+pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CliError> {
+    let model = load_model(urdf)?;
+    let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let nv = model.nv();
+    let samples: Vec<Value> = (0..n)
+        .map(|_| {
+            let q: Vec<f64> = model
+                .joints()
+                .iter()
+                .map(|j| {
+                    let lo = if j.limits.lower.is_finite() {
+                        j.limits.lower
+                    } else {
+                        -std::f64::consts::PI
+                    };
+                    let hi = if j.limits.upper.is_finite() {
+                        j.limits.upper
+                    } else {
+                        std::f64::consts::PI
+                    };
+                    rng.range(lo, hi)
+                })
+                .collect();
+            let mut v = || (0..nv).map(|_| rng.range(-2.0, 2.0)).collect::<Vec<f64>>();
+            json!({"q": q, "qd": v(), "qdd": v(), "tau": v()})
+        })
+        .collect();
+    let leaves: Vec<&str> = model
+        .leaf_links()
+        .iter()
+        .map(|f| model.frames()[f.0].name.as_str())
+        .collect();
+    let doc = json!({
+        "schema_version": 1,
+        "robot": model.name(),
+        "urdf": urdf.to_string_lossy(),
+        "gravity": [0.0, 0.0, -9.81],
+        "joint_names": model.joint_names(),
+        "ee_links": leaves,
+        "n_samples": n,
+        "generator": {"program": "shri dynamics sample", "seed": seed},
+        "samples": samples,
+    });
+    std::fs::write(out, serde_json::to_string_pretty(&doc)? + "\n")
+        .map_err(|e| err(format!("{}: {e}", out.display())))?;
+    Ok(())
+}
+
 /// The output document for an input document.
 pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
     let n = model.nv();

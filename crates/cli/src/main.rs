@@ -3,6 +3,7 @@
 //! ```text
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
+//! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] --out IN.json
 //! shri dynamics info  --urdf R.urdf
 //! ```
 //!
@@ -69,6 +70,21 @@ enum DynamicsCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Write a seeded input document (schema version 1) for `dynamics eval`.
+    Sample {
+        /// The robot's URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Number of samples.
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where to write the document.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Summarise a URDF: joints, types, limits, mass, frames.
     Info {
         /// The robot's URDF file.
@@ -112,6 +128,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 seed,
                 json,
             } => bench::run(&urdf, calls, ee.as_deref(), seed, json),
+            DynamicsCommand::Sample {
+                urdf,
+                samples,
+                seed,
+                out,
+            } => eval::sample(&urdf, samples, seed, &out),
             DynamicsCommand::Info { urdf } => info(&urdf),
         },
     }

@@ -61,3 +61,7 @@ mod system;
 pub use error::{ControlError, check_finite_output};
 pub use reference::{Reference, ReferenceSource};
 pub use system::{Controller, Plant};
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

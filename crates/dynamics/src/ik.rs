@@ -46,7 +46,7 @@ pub fn two_link_ik(l1: f64, l2: f64, x: f64, y: f64, elbow: Elbow) -> Result<[f6
     let r2 = x * x + y * y;
     let (min_reach, max_reach) = ((l1 - l2).abs(), l1 + l2);
     let c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-    if !(c2.abs() <= 1.0 + 1e-12) || l1 <= 0.0 || l2 <= 0.0 {
+    if c2.is_nan() || c2.abs() > 1.0 + 1e-12 || l1 <= 0.0 || l2 <= 0.0 {
         return Err(Error::Unreachable {
             distance: r2.sqrt(),
             min_reach,
@@ -87,6 +87,18 @@ impl Default for DlsConfig {
     }
 }
 
+/// What [`DlsIk::solve`] aims for: a frame at a world position and,
+/// optionally (with [`DlsConfig::orientation`]), a world orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkTarget {
+    /// The frame to place.
+    pub frame: FrameId,
+    /// Target origin in the world (m).
+    pub position: Vec3,
+    /// Target rotation (columns: the frame's axes in the world).
+    pub rotation: Option<Mat3>,
+}
+
 /// The outcome of a converged [`DlsIk::solve`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IkReport {
@@ -113,8 +125,8 @@ impl DlsIk {
         }
     }
 
-    /// Finds `q` (written into `q_out`) so that `frame` is at `target_position`
-    /// (world, m) and, if configured, has `target_rotation`, starting from `q0`.
+    /// Finds `q` (written into `q_out`) that places the target frame at the
+    /// target pose, starting from `q0`.
     ///
     /// # Errors
     /// [`Error::NotConverged`] with the residual when the tolerance is not
@@ -123,12 +135,12 @@ impl DlsIk {
         &mut self,
         model: &Model,
         data: &mut Data,
-        frame: FrameId,
-        target_position: &Vec3,
-        target_rotation: Option<&Mat3>,
+        target: &IkTarget,
         q0: &[f64],
         q_out: &mut [f64],
     ) -> Result<IkReport, Error> {
+        let (frame, target_position, target_rotation) =
+            (target.frame, &target.position, target.rotation.as_ref());
         let n = model.nv();
         forward_kinematics(model, data, q0)?;
         if q_out.len() != n {
@@ -158,8 +170,8 @@ impl DlsIk {
             let mut e = Vector6::zeros();
             let dp = target_position - pose.trans;
             e.fixed_rows_mut::<3>(0).copy_from(&dp);
-            if rows == 6 {
-                if let Some(rt) = target_rotation {
+            if let (6, Some(rt)) = (rows, target_rotation) {
+                {
                     e.fixed_rows_mut::<3>(3)
                         .copy_from(&log3(&(rt * pose.rot.transpose())));
                 }

@@ -1,21 +1,49 @@
 //! Forward kinematics: body and frame placements.
 
 use crate::error::check_input;
-use crate::spatial::{Transform, axis_angle};
+use crate::spatial::{Mat3, Transform, axis_angle, sin_cos};
 use crate::{Data, Error, FrameId, Model};
 
 /// Placement of body `i`'s joint frame in its parent body frame at `q_i`:
 /// `placement ∘ motion(q_i)`, with `motion` a rotation by `q_i` about the
 /// axis (revolute, continuous) or a translation by `q_i · axis` (prismatic).
+///
+/// Axis-aligned revolute joints (the common case) skip Rodrigues' formula:
+/// rotating by `θ` about `e_k` mixes only the two other columns of the
+/// placement rotation, `P_a ← c P_a + s P_b`, `P_b ← −s P_a + c P_b` with
+/// `(k, a, b)` cyclic.
 #[inline]
 pub(crate) fn joint_transform(model: &Model, i: usize, qi: f64) -> Transform {
     let p = &model.placements[i];
     let axis = &model.joints[i - 1].axis;
     if model.prismatic[i] {
-        Transform::new(p.rot, p.trans + p.rot * (axis * qi))
-    } else {
-        Transform::new(p.rot * axis_angle(axis, qi), p.trans)
+        return Transform::new(p.rot, p.trans + p.rot * (axis * qi));
     }
+    match model.axis_aligned[i] {
+        Some((k, sign)) => {
+            let (s, c) = sin_cos(qi);
+            let s = s * sign;
+            let rot = match k {
+                0 => mix_columns::<1, 2>(&p.rot, c, s),
+                1 => mix_columns::<2, 0>(&p.rot, c, s),
+                _ => mix_columns::<0, 1>(&p.rot, c, s),
+            };
+            Transform::new(rot, p.trans)
+        }
+        None => Transform::new(p.rot * axis_angle(axis, qi), p.trans),
+    }
+}
+
+/// `P · R_k(θ)` for a rotation about `e_k`, `(k, A, B)` cyclic.
+#[inline(always)]
+fn mix_columns<const A: usize, const B: usize>(p: &Mat3, c: f64, s: f64) -> Mat3 {
+    let mut rot = *p;
+    for r in 0..3 {
+        let (pa, pb) = (p[(r, A)], p[(r, B)]);
+        rot[(r, A)] = c * pa + s * pb;
+        rot[(r, B)] = c * pb - s * pa;
+    }
+    rot
 }
 
 /// Computes the world placement of every body (`data.body_placements()`).

@@ -62,3 +62,7 @@ pub use kinematics::{forward_kinematics, frame_placement, update_frame_placement
 pub use model::{Frame, FrameId, Joint, JointLimits, JointType, Mimic, Model, ModelBuilder};
 pub use rnea::rnea;
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -132,6 +132,9 @@ pub struct Model {
     pub(crate) subspaces: Vec<Motion>,
     /// Per body: whether the joint is prismatic.
     pub(crate) prismatic: Vec<bool>,
+    /// Per body: `Some((k, sign))` when the axis is `sign · e_k`, for the
+    /// specialised joint transforms.
+    pub(crate) axis_aligned: Vec<Option<(usize, f64)>>,
     /// Per body: spatial inertia in the body frame (fixed children merged).
     pub(crate) inertias: Vec<Inertia>,
     pub(crate) frames: Vec<Frame>,
@@ -277,6 +280,7 @@ impl ModelBuilder {
                 placements: vec![Transform::IDENTITY],
                 subspaces: vec![Motion::ZERO],
                 prismatic: vec![false],
+                axis_aligned: vec![None],
                 inertias: vec![Inertia::ZERO],
                 frames: vec![Frame {
                     name: root_link.to_owned(),
@@ -379,6 +383,11 @@ impl ModelBuilder {
             Motion::new(Vec3::zeros(), axis)
         });
         self.model.prismatic.push(prismatic);
+        let aligned = (0..3).find_map(|k| {
+            let others_zero = (0..3).all(|i| i == k || axis[i] == 0.0);
+            (others_zero && axis[k].abs() == 1.0).then_some((k, axis[k]))
+        });
+        self.model.axis_aligned.push(aligned);
         self.model.inertias.push(inertia);
         self.model.frames.push(Frame {
             name: child_link.to_owned(),

@@ -190,7 +190,7 @@ impl TaskSpace {
             jjt[(a, a)] = trace.max(1.0);
         }
         let sigma_min = jjt.symmetric_eigenvalues().min().max(0.0).sqrt();
-        if !(sigma_min >= self.min_singular_value) {
+        if sigma_min.is_nan() || sigma_min < self.min_singular_value {
             return Err(Error::SingularJacobian {
                 frame: model.frames()[self.frame.0].name.clone(),
                 sigma_min,

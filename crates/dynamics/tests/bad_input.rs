@@ -1,5 +1,7 @@
 //! Bad input is a typed error naming the element, never a panic.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use shri_dynamics::*;
 
 const GOOD_LINK: &str = r#"<inertial><origin xyz="0.1 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>"#;

@@ -1,6 +1,8 @@
 //! Mutated URDF text never panics: the parser returns `Ok` or a typed `Err`,
 //! and a model that parses computes finite dynamics or a typed error.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use proptest::prelude::*;
 use shri_dynamics::*;
 

@@ -2,6 +2,7 @@
 //! global allocator (per thread, so parallel tests do not interfere) sees
 //! zero allocations inside every call.
 #![allow(unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
@@ -10,7 +11,7 @@ use std::cell::Cell;
 
 use common::*;
 use shri_core::rng::SplitMix64;
-use shri_dynamics::ik::{DlsConfig, DlsIk};
+use shri_dynamics::ik::{DlsConfig, DlsIk, IkTarget};
 use shri_dynamics::task_space::TaskSpace;
 use shri_dynamics::*;
 
@@ -135,9 +136,11 @@ fn task_space_and_ik_do_not_allocate() {
         ik.solve(
             &model,
             &mut data,
-            ee,
-            &target.trans,
-            Some(&target.rot),
+            &IkTarget {
+                frame: ee,
+                position: target.trans,
+                rotation: Some(target.rot),
+            },
             &q0,
             &mut q,
         )

@@ -2,6 +2,8 @@
 //! differences and against energy balance, for every bundled robot on seeded
 //! random states.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::*;

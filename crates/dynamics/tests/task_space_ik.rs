@@ -1,11 +1,13 @@
 //! Task-space dynamics and inverse kinematics.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::*;
 use nalgebra::{DMatrix, DVector};
 use shri_core::rng::SplitMix64;
-use shri_dynamics::ik::{DlsConfig, DlsIk, Elbow, two_link_ik};
+use shri_dynamics::ik::{DlsConfig, DlsIk, Elbow, IkTarget, two_link_ik};
 use shri_dynamics::task_space::TaskSpace;
 use shri_dynamics::*;
 
@@ -200,16 +202,13 @@ fn dls_ik_reaches_reachable_poses_of_the_7_dof_arm() {
                 .map(|(q, j)| q.clamp(j.limits.lower, j.limits.upper))
                 .collect();
             let mut q = vec![0.0; model.nv()];
+            let goal_pose = IkTarget {
+                frame: ee,
+                position: target.trans,
+                rotation: Some(target.rot),
+            };
             let rep = ik
-                .solve(
-                    &model,
-                    &mut data,
-                    ee,
-                    &target.trans,
-                    Some(&target.rot),
-                    &q0,
-                    &mut q,
-                )
+                .solve(&model, &mut data, &goal_pose, &q0, &mut q)
                 .unwrap();
             forward_kinematics(&model, &mut data, &q).unwrap();
             let got = frame_placement(&model, &data, ee);
@@ -234,9 +233,11 @@ fn dls_ik_reaches_reachable_poses_of_the_7_dof_arm() {
         ik.solve(
             &model,
             &mut data,
-            ee,
-            &far,
-            None,
+            &IkTarget {
+                frame: ee,
+                position: far,
+                rotation: None
+            },
             &vec![0.1; model.nv()],
             &mut q
         ),
