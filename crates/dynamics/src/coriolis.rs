@@ -67,13 +67,16 @@ pub fn coriolis_matrix<'a>(
         // İ = (v×*) I − I (v×): ḣ = m v_lin + ω × h,
         // İ_o = [ω]× I_o − I_o [ω]× − [v]×[h]× − [h]×[v]×, and −I_o [ω]× = ([ω]× I_o)ᵀ
         let h = ic.first_moment;
-        let wx = skew(&v.ang);
-        let vx = skew(&v.lin);
-        let hx = skew(&h);
-        let wio = wx * ic.rot_origin;
+        let wio = skew(&v.ang) * ic.rot_origin;
+        // −[v]×[h]× − [h]×[v]× = 2 (v·h) E − (h vᵀ + v hᵀ)
+        let vh = 2.0 * v.lin.dot(&h);
+        let mut rate = wio + wio.transpose() - (h * v.lin.transpose() + v.lin * h.transpose());
+        rate[(0, 0)] += vh;
+        rate[(1, 1)] += vh;
+        rate[(2, 2)] += vh;
         data.icdot_w[i] = InertiaRate {
             first_moment: v.lin * ic.mass + v.ang.cross(&h),
-            rot_origin: wio + wio.transpose() - vx * hx - hx * vx,
+            rot_origin: rate,
         };
         data.ic_w[i] = ic;
     }

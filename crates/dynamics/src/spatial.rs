@@ -478,26 +478,34 @@ impl Inertia {
     }
 
     /// This inertia expressed in the parent frame of `x` (`x` maps this frame
-    /// to the parent).
+    /// to the parent): with `h̃ = R h`, `m' = m`, `h' = h̃ + m p` and
+    /// `I_o' = R I_o Rᵀ + 2 (h̃·p) E − (p h̃ᵀ + h̃ pᵀ) + m (|p|² E − p pᵀ)`
+    /// (the parallel-axis theorem in first-moment form), written out on the
+    /// six independent entries of the symmetric result.
     #[inline]
     pub fn transformed(&self, x: &Transform) -> Inertia {
         let r = &x.rot;
         let p = &x.trans;
+        let m = self.mass;
+        let io = &self.rot_origin;
         let h = r * self.first_moment;
-        let io = r * self.rot_origin * r.transpose();
-        // I_o' = R I_o Rᵀ − [h]×[p]× − [p]×[h]× − m [p]×²
-        //      = R I_o Rᵀ + 2 (h·p) E − (p hᵀ + h pᵀ) + m (|p|² E − p pᵀ)
-        let hp = h.dot(p);
-        let pp = p.dot(p);
-        let mut out = io - (p * h.transpose() + h * p.transpose()) - p * p.transpose() * self.mass;
-        let d = 2.0 * hp + self.mass * pp;
-        out[(0, 0)] += d;
-        out[(1, 1)] += d;
-        out[(2, 2)] += d;
+        // A = R I_o, then S = A Rᵀ (symmetric: six entries)
+        let a = r * io;
+        let dot_rows = |i: usize, j: usize| {
+            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)]
+        };
+        let d = 2.0 * h.dot(p) + m * p.dot(p);
+        let term = |i: usize, j: usize| -(p[i] * h[j] + h[i] * p[j]) - m * p[i] * p[j];
+        let s00 = dot_rows(0, 0) + term(0, 0) + d;
+        let s11 = dot_rows(1, 1) + term(1, 1) + d;
+        let s22 = dot_rows(2, 2) + term(2, 2) + d;
+        let s01 = dot_rows(0, 1) + term(0, 1);
+        let s02 = dot_rows(0, 2) + term(0, 2);
+        let s12 = dot_rows(1, 2) + term(1, 2);
         Inertia {
-            mass: self.mass,
-            first_moment: h + p * self.mass,
-            rot_origin: out,
+            mass: m,
+            first_moment: h + p * m,
+            rot_origin: Mat3::new(s00, s01, s02, s01, s11, s12, s02, s12, s22),
         }
     }
 }

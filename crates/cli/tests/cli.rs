@@ -1,0 +1,261 @@
+//! End-to-end tests of the `shri` binary.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::{Value, json};
+
+fn shri(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_shri"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn robot(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../dynamics/robots")
+        .join(format!("{name}.urdf"))
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shri-cli-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn read(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn vecf(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn matf(v: &Value) -> Vec<Vec<f64>> {
+    v.as_array().unwrap().iter().map(vecf).collect()
+}
+
+fn eval(urdf: &str, input: &Path, out: &Path) -> Value {
+    let o = shri(&[
+        "dynamics",
+        "eval",
+        "--urdf",
+        urdf,
+        "--inputs",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    read(out)
+}
+
+#[test]
+fn eval_writes_every_schema_field_consistently() {
+    for name in ["rrp", "two_link_ch6", "arm7", "tree"] {
+        let urdf = robot(name);
+        let input = tmp(&format!("{name}.in.json"));
+        let out = tmp(&format!("{name}.out.json"));
+        let o = shri(&[
+            "dynamics",
+            "sample",
+            "--urdf",
+            &urdf,
+            "--samples",
+            "4",
+            "--out",
+            input.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+        let doc = eval(&urdf, &input, &out);
+        assert_eq!(doc["schema_version"], 1);
+        let n = doc["joint_names"].as_array().unwrap().len();
+        let links = doc["link_names"].as_array().unwrap().len();
+        let samples = doc["samples"].as_array().unwrap();
+        assert_eq!(samples.len(), 4);
+        let inp = read(&input);
+        for (s, si) in samples.iter().zip(inp["samples"].as_array().unwrap()) {
+            for k in ["q", "qd", "qdd", "tau"] {
+                assert_eq!(s[k], si[k], "{name}: {k} not echoed");
+            }
+            assert_eq!(s["link_poses"].as_object().unwrap().len(), links);
+            assert_eq!(s["joint_poses"].as_object().unwrap().len(), n);
+            for (_, j) in s["jacobians"].as_object().unwrap() {
+                for key in ["world", "local_world_aligned"] {
+                    let m = matf(&j[key]);
+                    assert_eq!((m.len(), m[0].len()), (6, n));
+                }
+            }
+            // τ_rnea = M q̈ + C q̇ + G, and M q̈_aba + C q̇ + G = τ
+            let (m, c, g) = (matf(&s["M"]), matf(&s["C"]), vecf(&s["G"]));
+            let (qd, qdd, tau) = (vecf(&s["qd"]), vecf(&s["qdd"]), vecf(&s["tau"]));
+            let (tau_rnea, qdd_aba) = (vecf(&s["tau_rnea"]), vecf(&s["qdd_aba"]));
+            for i in 0..n {
+                assert_eq!(m[i][i], m[i][i]);
+                let lhs: f64 = (0..n)
+                    .map(|j| m[i][j] * qdd[j] + c[i][j] * qd[j])
+                    .sum::<f64>()
+                    + g[i];
+                assert!(
+                    (lhs - tau_rnea[i]).abs() < 1e-9 * (1.0 + lhs.abs()),
+                    "{name}: RNEA"
+                );
+                let lhs: f64 = (0..n)
+                    .map(|j| m[i][j] * qdd_aba[j] + c[i][j] * qd[j])
+                    .sum::<f64>()
+                    + g[i];
+                assert!(
+                    (lhs - tau[i]).abs() < 1e-9 * (1.0 + tau[i].abs()),
+                    "{name}: ABA"
+                );
+                for j in 0..n {
+                    assert_eq!(m[i][j], m[j][i], "{name}: M symmetric");
+                }
+            }
+            let ke: f64 = 0.5
+                * (0..n)
+                    .map(|i| (0..n).map(|j| qd[i] * m[i][j] * qd[j]).sum::<f64>())
+                    .sum::<f64>();
+            assert!((ke - s["kinetic_energy"].as_f64().unwrap()).abs() < 1e-12 * (1.0 + ke));
+        }
+    }
+}
+
+#[test]
+fn eval_follows_the_input_joint_order() {
+    let urdf = robot("tree");
+    let input = tmp("tree.order.in.json");
+    shri(&[
+        "dynamics",
+        "sample",
+        "--urdf",
+        &urdf,
+        "--samples",
+        "2",
+        "--out",
+        input.to_str().unwrap(),
+    ]);
+    let straight = eval(&urdf, &input, &tmp("tree.order.out.json"));
+    // reverse the document's joint order (and every joint-indexed input)
+    let mut doc = read(&input);
+    let rev = |v: &Value| Value::Array(v.as_array().unwrap().iter().rev().cloned().collect());
+    doc["joint_names"] = rev(&doc["joint_names"]);
+    for s in doc["samples"].as_array_mut().unwrap() {
+        for k in ["q", "qd", "qdd", "tau"] {
+            s[k] = rev(&s[k]);
+        }
+    }
+    let reversed_in = tmp("tree.rev.in.json");
+    std::fs::write(&reversed_in, doc.to_string()).unwrap();
+    let reversed = eval(&urdf, &reversed_in, &tmp("tree.rev.out.json"));
+    let n = straight["joint_names"].as_array().unwrap().len();
+    for (a, b) in straight["samples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(reversed["samples"].as_array().unwrap())
+    {
+        let (ga, gb) = (vecf(&a["G"]), vecf(&b["G"]));
+        let (ma, mb) = (matf(&a["M"]), matf(&b["M"]));
+        for i in 0..n {
+            assert_eq!(ga[i], gb[n - 1 - i]);
+            for j in 0..n {
+                assert_eq!(ma[i][j], mb[n - 1 - i][n - 1 - j]);
+            }
+        }
+        assert_eq!(a["link_poses"], b["link_poses"]);
+    }
+}
+
+#[test]
+fn bad_input_is_a_clear_error_with_exit_status_1() {
+    let urdf = robot("two_link_ch4");
+    let ok_input = tmp("bad.base.in.json");
+    shri(&[
+        "dynamics",
+        "sample",
+        "--urdf",
+        &urdf,
+        "--samples",
+        "1",
+        "--out",
+        ok_input.to_str().unwrap(),
+    ]);
+    let out = tmp("bad.out.json");
+    let run = |urdf: &str, doc: &Value| -> String {
+        let p = tmp("bad.in.json");
+        std::fs::write(&p, doc.to_string()).unwrap();
+        let o = shri(&[
+            "dynamics",
+            "eval",
+            "--urdf",
+            urdf,
+            "--inputs",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let base = read(&ok_input);
+    let mut d = base.clone();
+    d["samples"][0]["q"] = json!([0.1]);
+    assert!(run(&urdf, &d).contains("samples[0].q: has 1 entries, expected 2"));
+    let mut d = base.clone();
+    d["joint_names"] = json!(["joint1", "nope"]);
+    assert!(run(&urdf, &d).contains("'nope' is not a moving joint"));
+    let mut d = base.clone();
+    d["samples"][0].as_object_mut().unwrap().remove("tau");
+    assert!(run(&urdf, &d).contains("missing field 'tau'"));
+    let mut d = base.clone();
+    d["ee_links"] = json!(["no_such_link"]);
+    assert!(run(&urdf, &d).contains("no link named 'no_such_link'"));
+    // a URDF with a NaN: the file and the element are named
+    let bad_urdf = tmp("nan.urdf");
+    std::fs::write(
+        &bad_urdf,
+        std::fs::read_to_string(robot("two_link_ch4"))
+            .unwrap()
+            .replacen("xyz=\"1", "xyz=\"nan", 1),
+    )
+    .unwrap();
+    let msg = run(bad_urdf.to_str().unwrap(), &base);
+    assert!(
+        msg.contains("nan.urdf") && msg.contains("<origin>") && msg.contains("not a finite number"),
+        "{msg}"
+    );
+    // missing files
+    let o = shri(&["dynamics", "info", "--urdf", "/nonexistent/robot.urdf"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/robot.urdf"));
+}
+
+#[test]
+fn bench_prints_every_algorithm() {
+    let o = shri(&[
+        "dynamics",
+        "bench",
+        "--urdf",
+        &robot("arm7"),
+        "--calls",
+        "200",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "fk", "jacobian", "rnea", "crba", "coriolis", "gravity", "aba",
+    ] {
+        assert!(v[k].as_f64().unwrap() > 0.0, "{k}");
+    }
+    assert_eq!(v["nv"], 7);
+}
