@@ -40,25 +40,7 @@ fn states(model: &Model, seed: u64) -> States {
         tau: vec![],
     };
     for _ in 0..N_STATES {
-        s.q.push(
-            model
-                .joints()
-                .iter()
-                .map(|j| {
-                    let lo = if j.limits.lower.is_finite() {
-                        j.limits.lower
-                    } else {
-                        -std::f64::consts::PI
-                    };
-                    let hi = if j.limits.upper.is_finite() {
-                        j.limits.upper
-                    } else {
-                        std::f64::consts::PI
-                    };
-                    rng.range(lo, hi)
-                })
-                .collect(),
-        );
+        s.q.push(model.sample_configuration(|lo, hi| rng.range(lo, hi)));
         s.qd.push((0..n).map(|_| rng.range(-1.0, 1.0)).collect());
         s.qdd.push((0..n).map(|_| rng.range(-1.0, 1.0)).collect());
         s.tau.push((0..n).map(|_| rng.range(-1.0, 1.0)).collect());

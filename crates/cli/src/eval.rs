@@ -69,23 +69,7 @@ pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CliErr
     let nv = model.nv();
     let samples: Vec<Value> = (0..n)
         .map(|_| {
-            let q: Vec<f64> = model
-                .joints()
-                .iter()
-                .map(|j| {
-                    let lo = if j.limits.lower.is_finite() {
-                        j.limits.lower
-                    } else {
-                        -std::f64::consts::PI
-                    };
-                    let hi = if j.limits.upper.is_finite() {
-                        j.limits.upper
-                    } else {
-                        std::f64::consts::PI
-                    };
-                    rng.range(lo, hi)
-                })
-                .collect();
+            let q = model.sample_configuration(|lo, hi| rng.range(lo, hi));
             let mut v = || (0..nv).map(|_| rng.range(-2.0, 2.0)).collect::<Vec<f64>>();
             json!({"q": q, "qd": v(), "qdd": v(), "tau": v()})
         })

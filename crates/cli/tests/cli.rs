@@ -99,7 +99,6 @@ fn eval_writes_every_schema_field_consistently() {
             let (qd, qdd, tau) = (vecf(&s["qd"]), vecf(&s["qdd"]), vecf(&s["tau"]));
             let (tau_rnea, qdd_aba) = (vecf(&s["tau_rnea"]), vecf(&s["qdd_aba"]));
             for i in 0..n {
-                assert_eq!(m[i][i], m[i][i]);
                 let lhs: f64 = (0..n)
                     .map(|j| m[i][j] * qdd[j] + c[i][j] * qd[j])
                     .sum::<f64>()
@@ -116,8 +115,8 @@ fn eval_writes_every_schema_field_consistently() {
                     (lhs - tau[i]).abs() < 1e-9 * (1.0 + tau[i].abs()),
                     "{name}: ABA"
                 );
-                for j in 0..n {
-                    assert_eq!(m[i][j], m[j][i], "{name}: M symmetric");
+                for (j, row) in m.iter().enumerate() {
+                    assert_eq!(m[i][j], row[i], "{name}: M symmetric");
                 }
             }
             let ke: f64 = 0.5

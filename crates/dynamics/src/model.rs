@@ -237,6 +237,33 @@ impl Model {
         self.inertias[1..].iter().map(|i| i.mass).sum()
     }
 
+    /// A configuration drawn with `uniform(lo, hi)` per joint: within the
+    /// position limits, or `[−π, π]` (rad) / `[−1, 1]` (m) where a limit is
+    /// infinite. For seeded test inputs, benchmarks and sampling-based checks.
+    pub fn sample_configuration(&self, mut uniform: impl FnMut(f64, f64) -> f64) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| {
+                let wide = if j.joint_type == JointType::Prismatic {
+                    1.0
+                } else {
+                    std::f64::consts::PI
+                };
+                let lo = if j.limits.lower.is_finite() {
+                    j.limits.lower
+                } else {
+                    -wide
+                };
+                let hi = if j.limits.upper.is_finite() {
+                    j.limits.upper
+                } else {
+                    wide
+                };
+                uniform(lo, hi)
+            })
+            .collect()
+    }
+
     /// Position limits as `(lower, upper)` vectors.
     pub fn position_limits(&self) -> (Vec<f64>, Vec<f64>) {
         (

@@ -22,6 +22,43 @@ pub type Vec3 = Vector3<f64>;
 /// 3×3 matrix.
 pub type Mat3 = Matrix3<f64>;
 
+/// `a · b` for 3 × 3 matrices, written out on scalars (the compiler keeps
+/// them in registers; nalgebra's generic product shuffles SSE2 pairs).
+#[inline(always)]
+pub fn mat3_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    Mat3::new(
+        a.m11 * b.m11 + a.m12 * b.m21 + a.m13 * b.m31,
+        a.m11 * b.m12 + a.m12 * b.m22 + a.m13 * b.m32,
+        a.m11 * b.m13 + a.m12 * b.m23 + a.m13 * b.m33,
+        a.m21 * b.m11 + a.m22 * b.m21 + a.m23 * b.m31,
+        a.m21 * b.m12 + a.m22 * b.m22 + a.m23 * b.m32,
+        a.m21 * b.m13 + a.m22 * b.m23 + a.m23 * b.m33,
+        a.m31 * b.m11 + a.m32 * b.m21 + a.m33 * b.m31,
+        a.m31 * b.m12 + a.m32 * b.m22 + a.m33 * b.m32,
+        a.m31 * b.m13 + a.m32 * b.m23 + a.m33 * b.m33,
+    )
+}
+
+/// `a · v` for a 3 × 3 matrix, on scalars.
+#[inline(always)]
+pub fn mat3_vec(a: &Mat3, v: &Vec3) -> Vec3 {
+    Vec3::new(
+        a.m11 * v.x + a.m12 * v.y + a.m13 * v.z,
+        a.m21 * v.x + a.m22 * v.y + a.m23 * v.z,
+        a.m31 * v.x + a.m32 * v.y + a.m33 * v.z,
+    )
+}
+
+/// `aᵀ · v` for a 3 × 3 matrix, on scalars.
+#[inline(always)]
+pub fn mat3_tr_vec(a: &Mat3, v: &Vec3) -> Vec3 {
+    Vec3::new(
+        a.m11 * v.x + a.m21 * v.y + a.m31 * v.z,
+        a.m12 * v.x + a.m22 * v.y + a.m32 * v.z,
+        a.m13 * v.x + a.m23 * v.y + a.m33 * v.z,
+    )
+}
+
 /// The cross-product matrix `[a]×`, with `[a]× b = a × b`.
 #[inline]
 pub fn skew(a: &Vec3) -> Mat3 {
@@ -64,7 +101,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         return x.sin_cos();
     }
     let mut y = (a * FOUR_OVER_PI).floor();
-    let mut j = y as u64;
+    // 0 ≤ y ≤ 1.3e6: adding 1.5·2⁵² puts y's integer value in the low
+    // mantissa bits (exactly), cheaper than a saturating float-to-int cast
+    let mut j = (y + 6_755_399_441_055_744.0).to_bits() & 7;
     if j & 1 == 1 {
         j += 1;
         y += 1.0;
@@ -199,8 +238,8 @@ impl Transform {
     #[inline]
     pub fn compose(&self, other: &Self) -> Self {
         Self {
-            rot: self.rot * other.rot,
-            trans: self.rot * other.trans + self.trans,
+            rot: mat3_mul(&self.rot, &other.rot),
+            trans: mat3_vec(&self.rot, &other.trans) + self.trans,
         }
     }
 
@@ -223,9 +262,9 @@ impl Transform {
     /// Motion from frame to parent coordinates.
     #[inline]
     pub fn act_motion(&self, m: &Motion) -> Motion {
-        let w = self.rot * m.ang;
+        let w = mat3_vec(&self.rot, &m.ang);
         Motion {
-            lin: self.rot * m.lin + self.trans.cross(&w),
+            lin: mat3_vec(&self.rot, &m.lin) + self.trans.cross(&w),
             ang: w,
         }
     }
@@ -234,18 +273,18 @@ impl Transform {
     #[inline]
     pub fn inv_act_motion(&self, m: &Motion) -> Motion {
         Motion {
-            lin: self.rot.tr_mul(&(m.lin - self.trans.cross(&m.ang))),
-            ang: self.rot.tr_mul(&m.ang),
+            lin: mat3_tr_vec(&self.rot, &(m.lin - self.trans.cross(&m.ang))),
+            ang: mat3_tr_vec(&self.rot, &m.ang),
         }
     }
 
     /// Force from frame to parent coordinates.
     #[inline]
     pub fn act_force(&self, f: &Force) -> Force {
-        let lin = self.rot * f.lin;
+        let lin = mat3_vec(&self.rot, &f.lin);
         Force {
             lin,
-            ang: self.rot * f.ang + self.trans.cross(&lin),
+            ang: mat3_vec(&self.rot, &f.ang) + self.trans.cross(&lin),
         }
     }
 
@@ -253,8 +292,8 @@ impl Transform {
     #[inline]
     pub fn inv_act_force(&self, f: &Force) -> Force {
         Force {
-            lin: self.rot.tr_mul(&f.lin),
-            ang: self.rot.tr_mul(&(f.ang - self.trans.cross(&f.lin))),
+            lin: mat3_tr_vec(&self.rot, &f.lin),
+            ang: mat3_tr_vec(&self.rot, &(f.ang - self.trans.cross(&f.lin))),
         }
     }
 }
@@ -473,7 +512,7 @@ impl Inertia {
         let h = &self.first_moment;
         Force {
             lin: v.lin * self.mass - h.cross(&v.ang),
-            ang: self.rot_origin * v.ang + h.cross(&v.lin),
+            ang: mat3_vec(&self.rot_origin, &v.ang) + h.cross(&v.lin),
         }
     }
 
@@ -487,21 +526,21 @@ impl Inertia {
         let r = &x.rot;
         let p = &x.trans;
         let m = self.mass;
-        let io = &self.rot_origin;
-        let h = r * self.first_moment;
+        let h = mat3_vec(r, &self.first_moment);
         // A = R I_o, then S = A Rᵀ (symmetric: six entries)
-        let a = r * io;
-        let dot_rows = |i: usize, j: usize| {
-            a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)]
-        };
-        let d = 2.0 * h.dot(p) + m * p.dot(p);
-        let term = |i: usize, j: usize| -(p[i] * h[j] + h[i] * p[j]) - m * p[i] * p[j];
-        let s00 = dot_rows(0, 0) + term(0, 0) + d;
-        let s11 = dot_rows(1, 1) + term(1, 1) + d;
-        let s22 = dot_rows(2, 2) + term(2, 2) + d;
-        let s01 = dot_rows(0, 1) + term(0, 1);
-        let s02 = dot_rows(0, 2) + term(0, 2);
-        let s12 = dot_rows(1, 2) + term(1, 2);
+        let a = mat3_mul(r, &self.rot_origin);
+        let (r00, r01, r02) = (r.m11, r.m12, r.m13);
+        let (r10, r11, r12) = (r.m21, r.m22, r.m23);
+        let (r20, r21, r22) = (r.m31, r.m32, r.m33);
+        let (px, py, pz) = (p.x, p.y, p.z);
+        let (hx, hy, hz) = (h.x, h.y, h.z);
+        let d = 2.0 * (hx * px + hy * py + hz * pz) + m * (px * px + py * py + pz * pz);
+        let s00 = a.m11 * r00 + a.m12 * r01 + a.m13 * r02 - 2.0 * px * hx - m * px * px + d;
+        let s11 = a.m21 * r10 + a.m22 * r11 + a.m23 * r12 - 2.0 * py * hy - m * py * py + d;
+        let s22 = a.m31 * r20 + a.m32 * r21 + a.m33 * r22 - 2.0 * pz * hz - m * pz * pz + d;
+        let s01 = a.m11 * r10 + a.m12 * r11 + a.m13 * r12 - (px * hy + hx * py) - m * px * py;
+        let s02 = a.m11 * r20 + a.m12 * r21 + a.m13 * r22 - (px * hz + hx * pz) - m * px * pz;
+        let s12 = a.m21 * r20 + a.m22 * r21 + a.m23 * r22 - (py * hz + hy * pz) - m * py * pz;
         Inertia {
             mass: m,
             first_moment: h + p * m,

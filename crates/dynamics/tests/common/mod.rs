@@ -28,23 +28,7 @@ pub struct State {
 }
 
 pub fn random_state(model: &Model, rng: &mut SplitMix64) -> State {
-    let q = model
-        .joints()
-        .iter()
-        .map(|j| {
-            let lo = if j.limits.lower.is_finite() {
-                j.limits.lower
-            } else {
-                -std::f64::consts::PI
-            };
-            let hi = if j.limits.upper.is_finite() {
-                j.limits.upper
-            } else {
-                std::f64::consts::PI
-            };
-            rng.range(lo, hi)
-        })
-        .collect();
+    let q = model.sample_configuration(|lo, hi| rng.range(lo, hi));
     let n = model.nv();
     let mut v = |k: f64| (0..n).map(|_| rng.range(-k, k)).collect::<Vec<f64>>();
     State {
