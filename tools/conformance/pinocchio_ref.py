@@ -35,6 +35,7 @@ import sys
 import numpy as np
 import pinocchio as pin
 
+sys.dont_write_bytecode = True  # keep the repo free of __pycache__
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from urdfinfo import Urdf  # noqa: E402
 
