@@ -73,9 +73,8 @@ pub fn run(
     }
     let frame = match ee {
         Some(name) => model.require_frame(name)?,
-        None => *model
-            .leaf_links()
-            .last()
+        None => model
+            .deepest_leaf()
             .ok_or_else(|| CliError("the robot has no leaf link".into()))?,
     };
     let s = states(&model, seed);

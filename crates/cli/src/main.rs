@@ -60,7 +60,7 @@ enum DynamicsCommand {
         /// Calls per algorithm (after a warm-up of a tenth as many).
         #[arg(long, default_value_t = 100_000)]
         calls: usize,
-        /// End-effector link for the Jacobian (default: the last leaf link).
+        /// End-effector link for the Jacobian (default: the leaf link moved by the most joints).
         #[arg(long)]
         ee: Option<String>,
         /// Seed of the random inputs.

@@ -81,7 +81,7 @@ fn bench(c: &mut Criterion) {
     for (name, model) in robots() {
         let s = states(&model);
         let mut d = Data::new(&model);
-        let ee = *model.leaf_links().last().expect("a leaf link");
+        let ee = model.deepest_leaf().expect("a leaf link");
         let mut g = c.benchmark_group(format!("{name} ({} dof)", model.nv()));
         let mut k = 0usize;
         let mut next = || {

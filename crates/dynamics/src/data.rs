@@ -57,6 +57,7 @@ pub struct Data {
     pub(crate) s_w: Vec<Motion>,
     pub(crate) sdot_w: Vec<Motion>,
     pub(crate) v_w: Vec<Motion>,
+    /// Composite inertias: world frame in the Coriolis matrix, body frames in CRBA.
     pub(crate) ic_w: Vec<Inertia>,
     pub(crate) icdot_w: Vec<InertiaRate>,
     pub(crate) mu_w: Vec<Force>,
@@ -116,10 +117,13 @@ impl Data {
 
     /// World placement of each body (index 0 = world, `i` = body of joint
     /// `i − 1`, i.e. the joint frame): filled by
-    /// [`forward_kinematics`](crate::forward_kinematics) and every algorithm
-    /// that takes `q`, except [`rnea`](crate::rnea),
-    /// [`aba`](crate::aba) and [`gravity`](crate::gravity), which work in
-    /// local frames and fill only [`Data::joint_placements_local`].
+    /// [`forward_kinematics`](crate::forward_kinematics),
+    /// [`coriolis_matrix`](crate::coriolis_matrix),
+    /// [`potential_energy`](crate::potential_energy), and, for the bodies
+    /// supporting the frame, the Jacobian functions. The local-frame
+    /// algorithms ([`rnea`](crate::rnea), [`crba`](crate::crba),
+    /// [`aba`](crate::aba), [`gravity`](crate::gravity)) fill only
+    /// [`Data::joint_placements_local`].
     pub fn body_placements(&self) -> &[Transform] {
         &self.o_mi
     }

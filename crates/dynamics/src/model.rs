@@ -212,6 +212,26 @@ impl Model {
             .collect()
     }
 
+    /// Number of joints that move `frame` (the depth of its body in the tree).
+    pub fn support_depth(&self, frame: FrameId) -> usize {
+        let mut b = self.frames[frame.0].body;
+        let mut d = 0;
+        while b != 0 {
+            d += 1;
+            b = self.parents[b];
+        }
+        d
+    }
+
+    /// The leaf link moved by the most joints (the first such in frame
+    /// order): the natural end effector to benchmark or test a Jacobian on.
+    pub fn deepest_leaf(&self) -> Option<FrameId> {
+        self.leaf_links()
+            .into_iter()
+            .rev()
+            .max_by_key(|&f| self.support_depth(f))
+    }
+
     /// Gravity acceleration in world coordinates (m/s²), `[0, 0, −9.81]` by default.
     pub fn gravity(&self) -> Vec3 {
         self.gravity
@@ -277,8 +297,8 @@ impl Model {
 ///
 /// ```
 /// use shri_dynamics::{ModelBuilder, JointType, Transform, Inertia, Vec3, Mat3};
-/// // a planar 2R arm in the x–z plane, joint axes along −y (counter-clockwise
-/// // seen from +y... here: positive angles lift the arm)
+/// // a planar 2R arm in the world x–z plane; joint axes −y, so positive
+/// // angles are counter-clockwise seen with x right and z up (they lift the arm)
 /// let rod = |m: f64, l: f64| Inertia::from_com(m, Vec3::new(l / 2.0, 0.0, 0.0),
 ///     Mat3::from_diagonal(&Vec3::new(0.0, m * l * l / 12.0, m * l * l / 12.0)));
 /// let mut b = ModelBuilder::new("two_link", "base");
@@ -591,7 +611,7 @@ fn check_transform(x: &Transform, element: &str) -> Result<(), Error> {
 
 /// Mass must be finite and `≥ 0`; the rotational inertia about the centre of
 /// mass symmetric positive semi-definite (relative tolerance 1e-12).
-fn check_inertia(i: &Inertia, link: &str) -> Result<(), Error> {
+pub(crate) fn check_inertia(i: &Inertia, link: &str) -> Result<(), Error> {
     let element = format!("link '{link}' <inertial>");
     if !i.mass.is_finite() {
         return Err(Error::NonFinite {

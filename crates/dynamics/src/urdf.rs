@@ -22,7 +22,7 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::Error;
-use crate::model::{JointLimits, JointType, Mimic, Model, ModelBuilder};
+use crate::model::{JointLimits, JointType, Mimic, Model, ModelBuilder, check_inertia};
 use crate::spatial::{Inertia, Mat3, Transform, Vec3, rpy};
 
 /// Which limit attributes each joint's `<limit>` gives in the text.
@@ -286,6 +286,11 @@ impl Model {
         };
 
         let root_link = &robot.links[root];
+        // the root is welded to the world: its inertia never moves, but a bad
+        // one is still a bad document
+        if text_has_inertial(root_link) {
+            check_inertia(&inertia(&root_link.inertial), &root_link.name)?;
+        }
         let mut b = ModelBuilder::new(&robot.name, &root_link.name);
         // depth-first, children in document order: parents precede children
         let mut stack: Vec<usize> = children[root].iter().rev().copied().collect();

@@ -154,6 +154,21 @@ fn bad_inertias_are_named() {
     assert!(
         matches!(parse(&urdf("revolute", "", &indefinite)), Error::InvalidInertia { link, .. } if link == "l1")
     );
+    // the root link is welded to the world, but a bad inertia there is still an error
+    let text = urdf("revolute", "", GOOD_LINK).replace(
+        r#"<link name="base"/>"#,
+        &format!(
+            r#"<link name="base">{}</link>"#,
+            GOOD_LINK.replace(r#"value="1""#, r#"value="-1""#)
+        ),
+    );
+    assert_eq!(
+        parse(&text),
+        Error::NegativeMass {
+            link: "base".into(),
+            mass: -1.0
+        }
+    );
     let off = GOOD_LINK.replace(r#"ixy="0""#, r#"ixy="0.5""#);
     assert!(matches!(
         parse(&urdf("revolute", "", &off)),
