@@ -137,9 +137,14 @@ fn repro() -> Result<()> {
     ];
     let mut report = String::from(
         "# shri reproduction report\n\nStage 1 (dynamics foundation): every robot of the thesis's case studies, \
-         evaluated by `shri dynamics eval` on seeded samples and timed by `shri dynamics bench`. \
-         The case studies of chapters 2–6 are added to this report as their issues land.\n\n\
+         evaluated by `shri dynamics eval` on seeded samples (`<robot>.out.json`, schema version 1), checked by \
+         `shri dynamics check` and timed by `shri dynamics bench`. The case studies of chapters 2–6 are added to \
+         this report as their issues land.\n\n## Timing (mean ns per call)\n\n\
          | robot | DoF | fk | jacobian | rnea | crba | coriolis | gravity | aba |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let mut checks = String::from(
+        "\n## Self-consistency (20 seeded states each)\n\n\
+         | robot | min λ(M) ratio | RNEA∘ABA residual | Ṁ − 2C skew residual | power balance residual |\n|---|---|---|---|---|\n",
     );
     for r in robots {
         let urdf = root().join(format!("crates/dynamics/robots/{r}.urdf"));
@@ -170,14 +175,33 @@ fn repro() -> Result<()> {
                 .args(["dynamics", "bench", "--json", "--calls", "20000", "--urdf"])
                 .arg(&urdf),
         )?;
-        let get = |k: &str| -> String {
-            // tiny extraction from the flat JSON object the CLI prints
-            b.split(&format!("\"{k}\":"))
+        let c = output(
+            Command::new(&shri)
+                .args(["dynamics", "check", "--json", "--urdf"])
+                .arg(&urdf),
+        )?;
+        // tiny extraction from the flat JSON objects the CLI prints
+        let field = |doc: &str, k: &str| -> String {
+            doc.split(&format!("\"{k}\":"))
                 .nth(1)
                 .and_then(|t| t.split([',', '}']).next())
                 .unwrap_or("?")
                 .to_string()
         };
+        let get = |k: &str| field(&b, k);
+        let sci = |k: &str| {
+            field(&c, k)
+                .parse::<f64>()
+                .map(|v| format!("{v:.2e}"))
+                .unwrap_or_else(|_| "?".into())
+        };
+        checks.push_str(&format!(
+            "| {r} | {} | {} | {} | {} |\n",
+            sci("min_mass_eigen_ratio"),
+            sci("max_rnea_aba_rel"),
+            sci("max_skew_rel"),
+            sci("max_power_rel")
+        ));
         report.push_str(&format!(
             "| {r} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             get("nv"),
@@ -191,6 +215,11 @@ fn repro() -> Result<()> {
         ));
     }
     report.push_str("\nTimes are mean ns per call on this machine (`shri dynamics bench`, 20 000 calls, seed 42).\n");
+    report.push_str(&checks);
+    report.push_str(
+        "\nResiduals are relative (see `shri dynamics check --help`); the skew and power residuals use central \
+         differences with h = 1e-6, so about 1e-9 is their floor.\n",
+    );
     let path = out_dir.join("REPORT.md");
     std::fs::write(&path, report).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());

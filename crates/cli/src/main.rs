@@ -3,6 +3,7 @@
 //! ```text
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
+//! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
 //! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] --out IN.json
 //! shri dynamics info  --urdf R.urdf
 //! ```
@@ -11,6 +12,7 @@
 //! `error: …`, naming the file and the element at fault).
 
 mod bench;
+mod check;
 mod eval;
 
 use std::path::PathBuf;
@@ -67,6 +69,21 @@ enum DynamicsCommand {
         #[arg(long, default_value_t = 42)]
         seed: u64,
         /// Print one JSON object (otherwise a table).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Self-consistency checks on seeded random states (M SPD, RNEA∘ABA, Ṁ − 2C skew, power balance).
+    Check {
+        /// The robot's URDF file.
+        #[arg(long)]
+        urdf: PathBuf,
+        /// Number of random states.
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Print one JSON line.
         #[arg(long)]
         json: bool,
     },
@@ -128,6 +145,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 seed,
                 json,
             } => bench::run(&urdf, calls, ee.as_deref(), seed, json),
+            DynamicsCommand::Check {
+                urdf,
+                samples,
+                seed,
+                json,
+            } => check::run(&urdf, samples, seed, json),
             DynamicsCommand::Sample {
                 urdf,
                 samples,

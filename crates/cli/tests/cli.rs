@@ -258,3 +258,25 @@ fn bench_prints_every_algorithm() {
     }
     assert_eq!(v["nv"], 7);
 }
+
+#[test]
+fn check_reports_small_residuals_for_the_bundled_robots() {
+    for name in ["rrp", "tree"] {
+        let o = shri(&[
+            "dynamics",
+            "check",
+            "--urdf",
+            &robot(name),
+            "--samples",
+            "5",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(v["min_mass_eigen_ratio"].as_f64().unwrap() > 0.0);
+        assert!(v["max_rnea_aba_rel"].as_f64().unwrap() < 1e-10);
+        // central differences with h = 1e-6: truncation and round-off ≈ 1e-9
+        assert!(v["max_skew_rel"].as_f64().unwrap() < 1e-6);
+        assert!(v["max_power_rel"].as_f64().unwrap() < 1e-6);
+    }
+}
