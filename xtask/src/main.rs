@@ -98,7 +98,15 @@ fn ci() -> Result<()> {
 
 fn shri_release() -> Result<PathBuf> {
     run(cargo().args(["build", "--release", "-p", "shri"]))?;
-    Ok(root().join("target/release/shri"))
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target"));
+    let target = if target.is_absolute() {
+        target
+    } else {
+        root().join(target)
+    };
+    Ok(target.join("release/shri"))
 }
 
 fn bench() -> Result<()> {

@@ -26,6 +26,15 @@ use crate::{CliError, load_model};
 pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), CliError> {
     let model = load_model(urdf)?;
     let n = model.nv();
+    if n == 0 {
+        return Err(CliError(format!(
+            "{}: the robot has no moving joints: nothing to check",
+            urdf.display()
+        )));
+    }
+    if samples == 0 {
+        return Err(CliError("--samples must be at least 1".into()));
+    }
     let mut d = Data::new(&model);
     let mut rng = SplitMix64::new(seed);
     let (mut min_ratio, mut rnea_aba, mut skew, mut power) =

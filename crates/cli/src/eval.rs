@@ -45,6 +45,21 @@ fn pose_json(x: &Transform) -> Value {
     })
 }
 
+/// The path of the first `null` (a non-finite number) in `v`, if any.
+fn first_non_finite(v: &Value, path: &str) -> Option<String> {
+    match v {
+        Value::Null => Some(path.to_owned()),
+        Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_non_finite(x, &format!("{path}[{i}]"))),
+        Value::Object(o) => o
+            .iter()
+            .find_map(|(k, x)| first_non_finite(x, &format!("{path}.{k}"))),
+        _ => None,
+    }
+}
+
 /// Runs the command.
 pub fn run(urdf: &Path, inputs: &Path, out: &Path) -> Result<(), CliError> {
     let mut model = load_model(urdf)?;
@@ -98,6 +113,10 @@ pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CliErr
 /// The output document for an input document.
 pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
     let n = model.nv();
+    match input.get("schema_version").map(Value::as_u64) {
+        None | Some(Some(1)) => {}
+        Some(_) => return Err(err("schema_version: only version 1 is understood")),
+    }
     if let Some(g) = input.get("gravity") {
         let g = number_array(g, "gravity", 3)?;
         model.set_gravity(Vec3::new(g[0], g[1], g[2]));
@@ -153,6 +172,9 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
                     let id = model
                         .frame_id(name)
                         .ok_or_else(|| err(format!("ee_links[{i}]: no link named '{name}'")))?;
+                    if arr[..i].iter().any(|prev| prev.as_str() == Some(name)) {
+                        return Err(err(format!("ee_links[{i}]: '{name}' is listed twice")));
+                    }
                     Ok((name.to_owned(), id))
                 })
                 .collect::<Result<_, CliError>>()?
@@ -201,7 +223,7 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
         let ctx = |e: shri_dynamics::Error| err(format!("samples[{si}]: {e}"));
 
         forward_kinematics(model, &mut data, &q).map_err(ctx)?;
-        let placements = update_frame_placements(model, &mut data);
+        let placements = update_frame_placements(model, &mut data).map_err(ctx)?;
         let mut link_poses = Map::new();
         for (f, x) in model.frames().iter().zip(placements) {
             link_poses.insert(f.name.clone(), pose_json(x));
@@ -231,7 +253,7 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
         let tau_rnea = to_doc(rnea(model, &mut data, &q, &qd, &qdd).map_err(ctx)?);
         let qdd_aba = to_doc(aba(model, &mut data, &q, &qd, &tau).map_err(ctx)?);
         let ke = kinetic_energy(model, &mut data, &q, &qd).map_err(ctx)?;
-        out_samples.push(json!({
+        let sample_out = json!({
             "q": q_doc, "qd": qd_doc, "qdd": qdd_doc, "tau": tau_doc,
             "link_poses": link_poses,
             "joint_poses": joint_poses,
@@ -239,7 +261,15 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CliError> {
             "M": m, "C": c, "G": gv,
             "tau_rnea": tau_rnea, "qdd_aba": qdd_aba,
             "kinetic_energy": ke,
-        }));
+        });
+        // serde_json writes a non-finite number as null, which the schema
+        // forbids: a result that overflowed is an error naming where
+        if let Some(field) = first_non_finite(&sample_out, "") {
+            return Err(err(format!(
+                "samples[{si}]: result {field} is not finite (the inputs are too large for double precision)"
+            )));
+        }
+        out_samples.push(sample_out);
     }
     let joint_types: Vec<&str> = perm
         .iter()

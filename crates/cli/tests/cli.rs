@@ -88,6 +88,18 @@ fn eval_writes_every_schema_field_consistently() {
             }
             assert_eq!(s["link_poses"].as_object().unwrap().len(), links);
             assert_eq!(s["joint_poses"].as_object().unwrap().len(), n);
+            let mut keys: Vec<&String> = s["jacobians"].as_object().unwrap().keys().collect();
+            let mut ee: Vec<String> = doc["ee_links"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_str().unwrap().to_owned())
+                .collect();
+            keys.sort();
+            ee.sort();
+            assert_eq!(keys.len(), ee.len());
+            assert!(!ee.is_empty());
+            assert!(keys.iter().zip(&ee).all(|(k, e)| *k == e));
             for (_, j) in s["jacobians"].as_object().unwrap() {
                 for key in ["world", "local_world_aligned"] {
                     let m = matf(&j[key]);
@@ -162,14 +174,32 @@ fn eval_follows_the_input_joint_order() {
         .iter()
         .zip(reversed["samples"].as_array().unwrap())
     {
-        let (ga, gb) = (vecf(&a["G"]), vecf(&b["G"]));
-        let (ma, mb) = (matf(&a["M"]), matf(&b["M"]));
-        for i in 0..n {
-            assert_eq!(ga[i], gb[n - 1 - i]);
-            for j in 0..n {
-                assert_eq!(ma[i][j], mb[n - 1 - i][n - 1 - j]);
+        let r = |i: usize| n - 1 - i;
+        for key in ["G", "tau_rnea", "qdd_aba"] {
+            let (va, vb) = (vecf(&a[key]), vecf(&b[key]));
+            for i in 0..n {
+                assert_eq!(va[i], vb[r(i)], "{key}");
             }
         }
+        for key in ["M", "C"] {
+            let (ma, mb) = (matf(&a[key]), matf(&b[key]));
+            for i in 0..n {
+                for j in 0..n {
+                    assert_eq!(ma[i][j], mb[r(i)][r(j)], "{key}");
+                }
+            }
+        }
+        for (link, ja) in a["jacobians"].as_object().unwrap() {
+            for key in ["world", "local_world_aligned"] {
+                let (x, y) = (matf(&ja[key]), matf(&b["jacobians"][link][key]));
+                for row in 0..6 {
+                    for j in 0..n {
+                        assert_eq!(x[row][j], y[row][r(j)], "J {link} {key}");
+                    }
+                }
+            }
+        }
+        assert_eq!(a["joint_poses"], b["joint_poses"]);
         assert_eq!(a["link_poses"], b["link_poses"]);
     }
 }
@@ -279,4 +309,123 @@ fn check_reports_small_residuals_for_the_bundled_robots() {
         assert!(v["max_skew_rel"].as_f64().unwrap() < 1e-6);
         assert!(v["max_power_rel"].as_f64().unwrap() < 1e-6);
     }
+}
+
+/// Every number of `reference` (recursively, objects by key) matches
+/// `candidate` within `max(atol, rtol·|ref|)`; returns the count compared.
+fn compare(candidate: &Value, reference: &Value, path: &str, rtol: f64, atol: f64) -> usize {
+    match (candidate, reference) {
+        (Value::Number(c), Value::Number(r)) => {
+            let (c, r) = (c.as_f64().unwrap(), r.as_f64().unwrap());
+            assert!(
+                (c - r).abs() <= atol.max(rtol * r.abs()),
+                "{path}: {c} vs reference {r}"
+            );
+            1
+        }
+        (Value::Array(c), Value::Array(r)) => {
+            assert_eq!(c.len(), r.len(), "{path}: length");
+            c.iter()
+                .zip(r)
+                .enumerate()
+                .map(|(i, (c, r))| compare(c, r, &format!("{path}[{i}]"), rtol, atol))
+                .sum()
+        }
+        (Value::Object(c), Value::Object(r)) => r
+            .iter()
+            .map(|(k, rv)| {
+                let cv = c.get(k).unwrap_or_else(|| panic!("{path}.{k}: missing"));
+                compare(cv, rv, &format!("{path}.{k}"), rtol, atol)
+            })
+            .sum(),
+        (Value::String(c), Value::String(r)) => {
+            assert_eq!(c, r, "{path}");
+            0
+        }
+        (c, r) => panic!("{path}: {c} vs reference {r}"),
+    }
+}
+
+#[test]
+fn eval_matches_a_committed_pinocchio_reference() {
+    // tests/data/*.ref.json were written once by tools/conformance/pinocchio_ref.py
+    // (Pinocchio 4.1.0) from the *.in.json next to them; the tree's input has
+    // a non-default gravity. This pins FK conventions (rpy, oblique and
+    // negative axes, prismatic direction, rotated inertial frames, fixed-joint
+    // merging, continuous and mimic joints) without Python at test time.
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    for name in ["arm7", "tree"] {
+        let input = data.join(format!("{name}.in.json"));
+        let out = tmp(&format!("{name}.pin.out.json"));
+        let cand = eval(&robot(name), &input, &out);
+        let reference = read(&data.join(format!("{name}.ref.json")));
+        let fields = [
+            "q",
+            "qd",
+            "qdd",
+            "tau",
+            "link_poses",
+            "joint_poses",
+            "jacobians",
+            "M",
+            "C",
+            "G",
+            "tau_rnea",
+            "qdd_aba",
+            "kinetic_energy",
+        ];
+        let mut count = 0;
+        for (cs, rs) in cand["samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(reference["samples"].as_array().unwrap())
+        {
+            for f in fields {
+                count += compare(&cs[f], &rs[f], f, 1e-8, 1e-10);
+            }
+        }
+        assert_eq!(cand["joint_names"], reference["joint_names"]);
+        assert!(count > 1000, "{name}: only {count} numbers compared");
+    }
+}
+
+#[test]
+fn eval_defaults_ee_links_to_the_leaf_links() {
+    let urdf = robot("tree");
+    let input = tmp("tree.noee.in.json");
+    shri(&[
+        "dynamics",
+        "sample",
+        "--urdf",
+        &urdf,
+        "--samples",
+        "1",
+        "--out",
+        input.to_str().unwrap(),
+    ]);
+    let mut doc = read(&input);
+    let listed = doc["ee_links"].clone();
+    doc.as_object_mut().unwrap().remove("ee_links");
+    std::fs::write(&input, doc.to_string()).unwrap();
+    let out = eval(&urdf, &input, &tmp("tree.noee.out.json"));
+    let mut leaves: Vec<&str> = listed
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let mut got: Vec<&str> = out["samples"][0]["jacobians"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    leaves.sort_unstable();
+    got.sort_unstable();
+    assert_eq!(got, leaves);
+    assert_eq!(
+        leaves,
+        ["head", "imu_frame", "l_hand", "mast_head", "r_hand"]
+    );
 }

@@ -61,7 +61,11 @@ pub struct Data {
     pub(crate) ic_w: Vec<Inertia>,
     pub(crate) icdot_w: Vec<InertiaRate>,
     pub(crate) mu_w: Vec<Force>,
+    /// Bodies supporting the frame of the last Jacobian, root first: the
+    /// first `chain_len` entries (fixed length, so a cloned `Data` needs no
+    /// allocation either).
     pub(crate) chain: Vec<usize>,
+    pub(crate) chain_len: usize,
 }
 
 impl Data {
@@ -99,7 +103,8 @@ impl Data {
             ic_w: vec![Inertia::ZERO; nb],
             icdot_w: vec![InertiaRate::ZERO; nb],
             mu_w: vec![Force::ZERO; nb],
-            chain: Vec::with_capacity(nb),
+            chain: vec![0; nb],
+            chain_len: 0,
         }
     }
 

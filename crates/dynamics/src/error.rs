@@ -186,6 +186,17 @@ pub enum Error {
         /// Frames of this model.
         model_frames: usize,
     },
+    /// A solver (`TaskSpace`, `DlsIk`) used with a model other than the one it
+    /// was built for.
+    #[error("{solver} was built for a model with {built_for} joints, this one has {model_joints}")]
+    SolverMismatch {
+        /// Which solver.
+        solver: &'static str,
+        /// Joints of the model it was built for.
+        built_for: usize,
+        /// Joints of the model passed.
+        model_joints: usize,
+    },
     /// Forward dynamics met a joint whose articulated inertia about its axis
     /// is zero or not finite (a massless subtree): `M(q)` is singular.
     #[error(

@@ -3,9 +3,9 @@
 
 use nalgebra::{Matrix6, Vector6};
 
-use crate::kinematics::forward_kinematics;
+use crate::kinematics::{forward_kinematics, frame_placement_unchecked};
 use crate::spatial::{Mat3, Vec3, log3};
-use crate::{Data, Error, FrameId, Model, ReferenceFrame, frame_jacobian, frame_placement};
+use crate::{Data, Error, FrameId, Model, ReferenceFrame, frame_jacobian};
 
 /// Elbow branch of a planar 2R arm, by the sign of the elbow angle `q₂`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -142,6 +142,26 @@ impl DlsIk {
         let (frame, target_position, target_rotation) =
             (target.frame, &target.position, target.rotation.as_ref());
         let n = model.nv();
+        if self.q.len() != n {
+            return Err(Error::SolverMismatch {
+                solver: "DlsIk",
+                built_for: self.q.len(),
+                model_joints: n,
+            });
+        }
+        let finite = target
+            .position
+            .iter()
+            .chain(target.rotation.iter().flat_map(|r| r.iter()))
+            .position(|v| !v.is_finite());
+        if let Some(index) = finite {
+            return Err(Error::NonFiniteInput {
+                argument: "target",
+                index,
+                joint: "IkTarget position (0..3) then rotation (3..12)".into(),
+                value: f64::NAN,
+            });
+        }
         forward_kinematics(model, data, q0)?;
         if q_out.len() != n {
             return Err(Error::InputSize {
@@ -165,7 +185,7 @@ impl DlsIk {
                 frame,
                 ReferenceFrame::LocalWorldAligned,
             )?;
-            let pose = frame_placement(model, data, frame);
+            let pose = frame_placement_unchecked(model, data, frame);
             let j = data.jacobian();
             let mut e = Vector6::zeros();
             let dp = target_position - pose.trans;

@@ -37,13 +37,19 @@ fn fill_chain(model: &Model, data: &mut Data, frame: FrameId) -> Result<(), Erro
         .ok_or_else(|| Error::UnknownFrame {
             name: format!("#{}", frame.0),
         })?;
-    data.chain.clear();
+    let mut len = 0;
     let mut b = f.body;
     while b != 0 {
-        data.chain.push(b);
+        len += 1;
         b = model.parents[b];
     }
-    data.chain.reverse();
+    data.chain_len = len;
+    let mut b = f.body;
+    while b != 0 {
+        len -= 1;
+        data.chain[len] = b;
+        b = model.parents[b];
+    }
     Ok(())
 }
 
@@ -72,7 +78,7 @@ pub fn frame_jacobian<'a>(
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     fill_chain(model, data, frame)?;
-    for idx in 0..data.chain.len() {
+    for idx in 0..data.chain_len {
         let i = data.chain[idx];
         let li = joint_transform(model, i, q[i - 1]);
         data.li_mi[i] = li;
@@ -83,7 +89,7 @@ pub fn frame_jacobian<'a>(
     let o_mf = data.o_mi[f.body].compose(&f.placement);
     data.jac.fill(0.0);
     let p = o_mf.trans;
-    for idx in 0..data.chain.len() {
+    for idx in 0..data.chain_len {
         let i = data.chain[idx];
         let s = &data.s_w[i];
         match reference {
@@ -125,7 +131,7 @@ pub fn frame_jacobian_time_variation<'a>(
     check_input(&model.joint_names, "qd", qd)?;
     fill_chain(model, data, frame)?;
     data.v_w[0] = Motion::ZERO;
-    for idx in 0..data.chain.len() {
+    for idx in 0..data.chain_len {
         let i = data.chain[idx];
         let parent = model.parents[i];
         let li = joint_transform(model, i, q[i - 1]);
@@ -143,7 +149,7 @@ pub fn frame_jacobian_time_variation<'a>(
     let pdot = vf.lin + vf.ang.cross(&p);
     data.jac.fill(0.0);
     data.jdot.fill(0.0);
-    for idx in 0..data.chain.len() {
+    for idx in 0..data.chain_len {
         let i = data.chain[idx];
         let s = data.s_w[i];
         let sd = data.sdot_w[i];

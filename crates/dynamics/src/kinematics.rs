@@ -63,16 +63,38 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
 
 /// World placement of `frame`, from the body placements of the last
 /// [`forward_kinematics`].
-pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Transform {
+///
+/// # Errors
+/// An unknown frame; a `data` of another model.
+pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Result<Transform, Error> {
+    data.check(model)?;
+    if frame.0 >= model.frames.len() {
+        return Err(Error::UnknownFrame {
+            name: format!("#{}", frame.0),
+        });
+    }
+    Ok(frame_placement_unchecked(model, data, frame))
+}
+
+/// [`frame_placement`] for a frame and data already checked.
+#[inline]
+pub(crate) fn frame_placement_unchecked(model: &Model, data: &Data, frame: FrameId) -> Transform {
     let f = &model.frames[frame.0];
     data.o_mi[f.body].compose(&f.placement)
 }
 
 /// Computes the world placement of every frame (every URDF link) from the
 /// body placements of the last [`forward_kinematics`].
-pub fn update_frame_placements<'a>(model: &Model, data: &'a mut Data) -> &'a [Transform] {
+///
+/// # Errors
+/// A `data` of another model.
+pub fn update_frame_placements<'a>(
+    model: &Model,
+    data: &'a mut Data,
+) -> Result<&'a [Transform], Error> {
+    data.check(model)?;
     for (k, f) in model.frames.iter().enumerate() {
         data.o_mf[k] = data.o_mi[f.body].compose(&f.placement);
     }
-    &data.o_mf
+    Ok(&data.o_mf)
 }

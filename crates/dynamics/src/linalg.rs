@@ -9,12 +9,15 @@ use nalgebra::DMatrix;
 /// left as it was). Returns the index of the first non-positive pivot
 /// otherwise.
 ///
+/// # Panics
+/// If `a` is not square.
+///
 /// # Errors
 /// `Err(k)` when the `k`-th pivot is not positive (or not finite): `a` is
 /// not positive definite.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
-    debug_assert_eq!(n, a.ncols());
+    assert_eq!(n, a.ncols(), "cholesky_in_place: matrix is not square");
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -38,6 +41,9 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
 
 /// Solves `L Lᵀ x = b` in place for every column of `b`, with `L` the lower
 /// triangle left by [`cholesky_in_place`].
+///
+/// # Panics
+/// If `b` has fewer rows than `l`.
 pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
     for c in 0..b.ncols() {
@@ -59,6 +65,9 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
 }
 
 /// Writes `a⁻¹` into `out` from the factor `l` of `a` (both n × n).
+///
+/// # Panics
+/// If `out` is smaller than `l`.
 pub fn cholesky_inverse(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     out.fill(0.0);
     out.fill_diagonal(1.0);

@@ -149,6 +149,12 @@ impl Model {
     }
 
     /// Number of joint coordinates `n` (= number of moving bodies).
+    pub fn n_joints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// [`n_joints`](Self::n_joints) under Pinocchio's name (the dimension of
+    /// the velocity, here equal to that of the configuration).
     pub fn nv(&self) -> usize {
         self.joints.len()
     }
@@ -213,6 +219,9 @@ impl Model {
     }
 
     /// Number of joints that move `frame` (the depth of its body in the tree).
+    ///
+    /// # Panics
+    /// If `frame` is not a frame of this model.
     pub fn support_depth(&self, frame: FrameId) -> usize {
         let mut b = self.frames[frame.0].body;
         let mut d = 0;
@@ -243,23 +252,31 @@ impl Model {
     }
 
     /// Parent body of body `i` (body `i ≥ 1` is moved by joint `i − 1`).
+    ///
+    /// # Panics
+    /// If `body > n_joints()`.
     pub fn parent_body(&self, body: usize) -> usize {
         self.parents[body]
     }
 
     /// Spatial inertia of body `i` in its own frame (fixed children merged).
+    ///
+    /// # Panics
+    /// If `body > n_joints()`.
     pub fn body_inertia(&self, body: usize) -> &Inertia {
         &self.inertias[body]
     }
 
     /// Total mass of the moving bodies (kg).
     pub fn moving_mass(&self) -> f64 {
-        self.inertias[1..].iter().map(|i| i.mass).sum()
+        self.inertias[1..].iter().fold(0.0, |sum, i| sum + i.mass)
     }
 
     /// A configuration drawn with `uniform(lo, hi)` per joint: within the
-    /// position limits, or `[−π, π]` (rad) / `[−1, 1]` (m) where a limit is
-    /// infinite. For seeded test inputs, benchmarks and sampling-based checks.
+    /// position limits; where a side is unlimited the range extends 2π rad
+    /// (revolute) or 2 m (prismatic) from the other side, and is `[−π, π]` /
+    /// `[−1, 1]` when both are. For seeded test inputs, benchmarks and
+    /// sampling-based checks.
     pub fn sample_configuration(&self, mut uniform: impl FnMut(f64, f64) -> f64) -> Vec<f64> {
         self.joints
             .iter()
@@ -269,15 +286,11 @@ impl Model {
                 } else {
                     std::f64::consts::PI
                 };
-                let lo = if j.limits.lower.is_finite() {
-                    j.limits.lower
-                } else {
-                    -wide
-                };
-                let hi = if j.limits.upper.is_finite() {
-                    j.limits.upper
-                } else {
-                    wide
+                let (lo, hi) = match (j.limits.lower.is_finite(), j.limits.upper.is_finite()) {
+                    (true, true) => (j.limits.lower, j.limits.upper),
+                    (true, false) => (j.limits.lower, j.limits.lower + 2.0 * wide),
+                    (false, true) => (j.limits.upper - 2.0 * wide, j.limits.upper),
+                    (false, false) => (-wide, wide),
                 };
                 uniform(lo, hi)
             })
@@ -397,13 +410,16 @@ impl ModelBuilder {
         }
         check_transform(&origin, &format!("joint '{joint}' <origin>"))?;
         check_vec(&axis, &format!("joint '{joint}' <axis>"), "xyz")?;
-        let norm = axis.norm();
-        if norm == 0.0 {
+        // scale by the largest entry first: no overflow for 1e308, no
+        // underflow for 1e-320
+        let largest = axis.amax();
+        if largest == 0.0 {
             return Err(Error::ZeroAxis {
                 joint: joint.to_owned(),
             });
         }
-        let axis = axis / norm;
+        let scaled = axis / largest;
+        let axis = scaled / scaled.norm();
         check_inertia(&inertia, child_link)?;
         let pf = &self.model.frames[parent_frame];
         let parent = pf.body;

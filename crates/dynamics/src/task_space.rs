@@ -21,10 +21,11 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6};
 
+use crate::kinematics::frame_placement_unchecked;
 use crate::linalg::{cholesky_in_place, cholesky_inverse, cholesky_solve_in_place};
 use crate::{
     Data, Error, FrameId, Model, ReferenceFrame, coriolis_matrix, crba,
-    frame_jacobian_time_variation, frame_placement, gravity,
+    frame_jacobian_time_variation, gravity,
 };
 
 /// Task-space dynamics at one state (views into the [`TaskSpace`] buffers).
@@ -155,6 +156,13 @@ impl TaskSpace {
     ) -> Result<TaskDynamics<'a>, Error> {
         let n = model.nv();
         let m = self.rows.len();
+        if self.j.ncols() != n || self.frame.0 >= model.frames().len() {
+            return Err(Error::SolverMismatch {
+                solver: "TaskSpace",
+                built_for: self.j.ncols(),
+                model_joints: n,
+            });
+        }
         {
             let (j6, jd6) = frame_jacobian_time_variation(
                 model,
@@ -171,7 +179,7 @@ impl TaskSpace {
                 }
             }
         }
-        let p = frame_placement(model, data, self.frame).trans;
+        let p = frame_placement_unchecked(model, data, self.frame).trans;
         for (k, &r) in self.rows.iter().enumerate() {
             self.x[k] = if r < 3 { p[r] } else { 0.0 };
             self.xd[k] = (0..n).map(|c| self.j[(k, c)] * qd[c]).sum();

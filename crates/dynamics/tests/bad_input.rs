@@ -284,6 +284,18 @@ fn axes_and_limits() {
         matches!(e, Error::InvalidLimits { .. } | Error::Urdf { .. }),
         "{e}"
     );
+    // huge and tiny axes normalise without overflow or underflow
+    let m = Model::from_urdf_str(&urdf(
+        "revolute",
+        r#"<axis xyz="1e308 -1e308 0"/>"#,
+        GOOD_LINK,
+    ))
+    .unwrap();
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((m.joints()[0].axis - Vec3::new(h, -h, 0.0)).norm() < 1e-15);
+    let m =
+        Model::from_urdf_str(&urdf("revolute", r#"<axis xyz="0 1e-320 0"/>"#, GOOD_LINK)).unwrap();
+    assert_eq!(m.joints()[0].axis, Vec3::new(0.0, 1.0, 0.0));
     // no <limit>: unlimited; continuous: never position-limited
     let m = Model::from_urdf_str(&urdf("revolute", "", GOOD_LINK)).unwrap();
     assert_eq!(m.joints()[0].limits, JointLimits::NONE);
@@ -329,7 +341,9 @@ fn fixed_joints_merge_inertia_and_keep_frames() {
     let ga = gravity(&a, &mut da, &q).unwrap().to_vec();
     let gb = gravity(&b, &mut db, &q).unwrap().to_vec();
     forward_kinematics(&b, &mut db, &q).unwrap();
-    let c = frame_placement(&b, &db, tool).apply(&Vec3::new(0.05, 0.02, 0.0));
+    let c = frame_placement(&b, &db, tool)
+        .unwrap()
+        .apply(&Vec3::new(0.05, 0.02, 0.0));
     for k in 0..2 {
         let x = db.body_placements()[k + 1];
         let axis = x.rot * b.joints()[k].axis;
@@ -407,6 +421,48 @@ fn api_arguments_are_checked() {
     assert!(matches!(
         rnea(&model, &mut wrong, &[0.0; 2], &[0.0; 2], &[0.0; 2]),
         Err(Error::DataMismatch { .. })
+    ));
+    // frames and solvers of another model
+    assert!(matches!(
+        frame_placement(&model, &data, FrameId(99)),
+        Err(Error::UnknownFrame { .. })
+    ));
+    assert!(matches!(
+        frame_placement(&model, &wrong, FrameId(0)),
+        Err(Error::DataMismatch { .. })
+    ));
+    assert!(matches!(
+        update_frame_placements(&model, &mut wrong),
+        Err(Error::DataMismatch { .. })
+    ));
+    let ee = other.deepest_leaf().unwrap();
+    let mut ts = shri_dynamics::task_space::TaskSpace::new(&other, ee, &[0, 1, 2], 1e-6).unwrap();
+    assert!(matches!(
+        ts.compute(&model, &mut data, &[0.0; 2], &[0.0; 2]),
+        Err(Error::SolverMismatch { .. })
+    ));
+    let mut ik = shri_dynamics::ik::DlsIk::new(&other, shri_dynamics::ik::DlsConfig::default());
+    let target = shri_dynamics::ik::IkTarget {
+        frame: FrameId(1),
+        position: Vec3::new(0.5, 0.0, 0.0),
+        rotation: None,
+    };
+    let mut q = [0.0; 2];
+    assert!(matches!(
+        ik.solve(&model, &mut data, &target, &[0.0; 2], &mut q),
+        Err(Error::SolverMismatch { .. })
+    ));
+    let mut ik = shri_dynamics::ik::DlsIk::new(&model, shri_dynamics::ik::DlsConfig::default());
+    let nan_target = shri_dynamics::ik::IkTarget {
+        position: Vec3::new(f64::NAN, 0.0, 0.0),
+        ..target
+    };
+    assert!(matches!(
+        ik.solve(&model, &mut data, &nan_target, &[0.0; 2], &mut q),
+        Err(Error::NonFiniteInput {
+            argument: "target",
+            ..
+        })
     ));
     // a massless subtree makes M singular: ABA says so instead of dividing by zero
     let mut b = ModelBuilder::new("massless", "base");

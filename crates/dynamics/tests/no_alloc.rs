@@ -71,7 +71,7 @@ fn no_algorithm_allocates() {
             forward_kinematics(&model, d, q).is_ok()
         });
         check("update_frame_placements", &mut |d| {
-            !update_frame_placements(&model, d).is_empty()
+            update_frame_placements(&model, d).is_ok_and(|p| !p.is_empty())
         });
         for rf in [
             ReferenceFrame::World,
@@ -105,6 +105,24 @@ fn no_algorithm_allocates() {
 }
 
 #[test]
+fn a_cloned_data_does_not_allocate_either() {
+    let model = Model::from_urdf_str(robots::TREE).unwrap();
+    let data = Data::new(&model);
+    let mut copy = data.clone();
+    let q = vec![0.1; model.nv()];
+    let qd = vec![0.2; model.nv()];
+    let ee = model.deepest_leaf().unwrap();
+    let (n, ok) = allocations(|| {
+        frame_jacobian(&model, &mut copy, &q, ee, ReferenceFrame::World).is_ok()
+            && frame_jacobian_time_variation(&model, &mut copy, &q, &qd, ee, ReferenceFrame::Local)
+                .is_ok()
+            && aba(&model, &mut copy, &q, &qd, &qd).is_ok()
+    });
+    assert!(ok);
+    assert_eq!(n, 0, "a cloned Data allocated {n} times");
+}
+
+#[test]
 fn task_space_and_ik_do_not_allocate() {
     let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
     let ee = model.require_frame("ee").unwrap();
@@ -122,7 +140,7 @@ fn task_space_and_ik_do_not_allocate() {
     let mut data = Data::new(&model);
     let goal = vec![0.2, -0.3, 0.4, 0.5, -0.2, 0.3, 0.1];
     forward_kinematics(&model, &mut data, &goal).unwrap();
-    let target = frame_placement(&model, &data, ee);
+    let target = frame_placement(&model, &data, ee).unwrap();
     let mut ik = DlsIk::new(
         &model,
         DlsConfig {

@@ -294,15 +294,15 @@ fn jacobians_equal_central_differences_of_fk() {
                     .unwrap()
                     .clone();
                 forward_kinematics(&model, &mut data, &s.q).unwrap();
-                let pose = frame_placement(&model, &data, frame);
+                let pose = frame_placement(&model, &data, frame).unwrap();
                 let mut j_fd = DMatrix::zeros(6, n);
                 for k in 0..n {
                     let mut e = vec![0.0; n];
                     e[k] = 1.0;
                     forward_kinematics(&model, &mut data, &axpy(&s.q, h, &e)).unwrap();
-                    let xp = frame_placement(&model, &data, frame);
+                    let xp = frame_placement(&model, &data, frame).unwrap();
                     forward_kinematics(&model, &mut data, &axpy(&s.q, -h, &e)).unwrap();
-                    let xm = frame_placement(&model, &data, frame);
+                    let xm = frame_placement(&model, &data, frame).unwrap();
                     let dp = (xp.trans - xm.trans) / (2.0 * h);
                     let w = vee(&((xp.rot - xm.rot) / (2.0 * h) * pose.rot.transpose()));
                     for r in 0..3 {
@@ -385,12 +385,12 @@ fn jacobian_time_variation_equals_central_differences() {
     }
 }
 
-#[test]
-fn planar_two_link_matches_the_textbook_closed_form() {
-    // two_link_ch3: m = (4, 2) kg, l1 = 1 m, l2 = 0.5 m, COM at mid-length,
-    // I = 0.2 kg m² about the COM; world x–z plane, axes −y (counter-clockwise).
-    let model = Model::from_urdf_str(robots::TWO_LINK_CH3).unwrap();
-    let (m1, m2, l1, lc1, lc2, i1, i2, g) = (4.0, 2.0, 1.0, 0.5, 0.25, 0.2, 0.2, 9.81);
+/// Planar 2R in the world x–z plane (axes −y, counter-clockwise-positive):
+/// `(m1, m2, l1, lc1, lc2, I1, I2)` with `I` about the COM.
+fn check_two_link(name: &str, urdf: &str, p: [f64; 7]) {
+    let [m1, m2, l1, lc1, lc2, i1, i2] = p;
+    let g = 9.81;
+    let model = Model::from_urdf_str(urdf).unwrap();
     let mut data = Data::new(&model);
     let mut rng = SplitMix64::new(9);
     for _ in 0..SAMPLES {
@@ -417,12 +417,140 @@ fn planar_two_link_matches_the_textbook_closed_form() {
             m2 * lc2 * g * (q1 + q2).cos(),
         ];
         let m = crba_owned(&model, &mut data, &s.q);
-        assert!(mat_rel_err(&m, &m_ref) < 1e-13, "M {m} vs {m_ref}");
+        assert!(mat_rel_err(&m, &m_ref) < 1e-13, "{name}: M {m} vs {m_ref}");
         let c = coriolis_matrix(&model, &mut data, &s.q, &s.qd)
             .unwrap()
             .clone();
-        assert!(mat_rel_err(&c, &c_ref) < 1e-13, "C {c} vs {c_ref}");
+        assert!(mat_rel_err(&c, &c_ref) < 1e-13, "{name}: C {c} vs {c_ref}");
         let gv = gravity(&model, &mut data, &s.q).unwrap().to_vec();
+        assert!(
+            rel_err(&gv, &g_ref) < 1e-13,
+            "{name}: G {gv:?} vs {g_ref:?}"
+        );
+    }
+}
+
+#[test]
+fn planar_two_link_arms_match_the_textbook_closed_form() {
+    // parameters of crates/dynamics/robots/README.md (thesis §3.6, §4.4, §5.5, §6.6)
+    check_two_link(
+        "ch3",
+        robots::TWO_LINK_CH3,
+        [4.0, 2.0, 1.0, 0.5, 0.25, 0.2, 0.2],
+    );
+    check_two_link(
+        "ch4",
+        robots::TWO_LINK_CH4,
+        [3.0, 3.0, 1.0, 0.5, 0.5, 0.25, 0.25],
+    );
+    check_two_link(
+        "ch5",
+        robots::TWO_LINK_CH5,
+        [5.0, 5.0, 1.5, 0.75, 0.75, 0.9375, 0.9375],
+    );
+    check_two_link(
+        "ch6",
+        robots::TWO_LINK_CH6,
+        [12.5, 8.75, 1.0, 0.5, 1.0, 1.455, 0.23],
+    );
+}
+
+#[test]
+fn chapter_6_arm_has_the_nominal_inertia_of_the_errata() {
+    // ERRATA ch. 6: M₀ = [[v + q01 + 2 q02 cos q2, q01 + q02 cos q2], [·, q01]],
+    // v = 13.33, q01 = 8.98, q02 = 8.75
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH6).unwrap();
+    let mut data = Data::new(&model);
+    let (v, q01, q02) = (13.33, 8.98, 8.75);
+    let mut rng = SplitMix64::new(10);
+    let mut m_min = f64::INFINITY;
+    for _ in 0..SAMPLES {
+        let q = random_state(&model, &mut rng).q;
+        let c2 = q[1].cos();
+        let m0 = DMatrix::from_row_slice(
+            2,
+            2,
+            &[
+                v + q01 + 2.0 * q02 * c2,
+                q01 + q02 * c2,
+                q01 + q02 * c2,
+                q01,
+            ],
+        );
+        let m = crba_owned(&model, &mut data, &q);
+        assert!(mat_rel_err(&m, &m0) < 1e-13, "M {m} vs M₀ {m0}");
+        m_min = m_min.min(m.symmetric_eigenvalues().min());
+    }
+    // ERRATA: m₀ ≈ 0.90 (the smallest eigenvalue over q2 is at q2 = ±π)
+    assert!(m_min > 0.9, "smallest eigenvalue {m_min}");
+}
+
+#[test]
+fn rrp_arm_matches_its_closed_form() {
+    // §2.4: m = (2, 1, 0.2) kg, L1 = 0.35, L2 = 0.32 m; rods with COM at
+    // mid-length, I = m L²/12; the prismatic rod (0.2 m) has its COM at
+    // d = L2 + q3 from joint 2 (ERRATA ch. 2). Counter-clockwise angles in the
+    // world x–z plane.
+    let model = Model::from_urdf_str(robots::RRP).unwrap();
+    let (m1, m2, m3, l1, l2, g) = (2.0, 1.0, 0.2, 0.35, 0.32, 9.81);
+    let (lc1, lc2) = (l1 / 2.0, l2 / 2.0);
+    let (i1, i2, i3) = (m1 * l1 * l1 / 12.0, m2 * l2 * l2 / 12.0, m3 * 0.04 / 12.0);
+    let mut data = Data::new(&model);
+    let mut rng = SplitMix64::new(11);
+    for _ in 0..SAMPLES {
+        let q = random_state(&model, &mut rng).q;
+        let (c2, s2, c1, c12, s12) = (
+            q[1].cos(),
+            q[1].sin(),
+            q[0].cos(),
+            (q[0] + q[1]).cos(),
+            (q[0] + q[1]).sin(),
+        );
+        let d = l2 + q[2];
+        let m11 = m1 * lc1 * lc1
+            + i1
+            + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2)
+            + i2
+            + m3 * (l1 * l1 + d * d + 2.0 * l1 * d * c2)
+            + i3;
+        let m12 = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2 + m3 * (d * d + l1 * d * c2) + i3;
+        let m22 = m2 * lc2 * lc2 + i2 + m3 * d * d + i3;
+        let m13 = m3 * l1 * s2;
+        let m_ref = DMatrix::from_row_slice(3, 3, &[m11, m12, m13, m12, m22, 0.0, m13, 0.0, m3]);
+        let g_ref = [
+            g * ((m1 * lc1 + (m2 + m3) * l1) * c1 + (m2 * lc2 + m3 * d) * c12),
+            g * (m2 * lc2 + m3 * d) * c12,
+            g * m3 * s12,
+        ];
+        let m = crba_owned(&model, &mut data, &q);
+        assert!(mat_rel_err(&m, &m_ref) < 1e-13, "M {m} vs {m_ref}");
+        let gv = gravity(&model, &mut data, &q).unwrap().to_vec();
         assert!(rel_err(&gv, &g_ref) < 1e-13, "G {gv:?} vs {g_ref:?}");
     }
+}
+
+#[test]
+fn the_tree_has_every_joint_kind() {
+    let model = Model::from_urdf_str(robots::TREE).unwrap();
+    assert_eq!(model.n_joints(), 10);
+    let count = |t: JointType| model.joints().iter().filter(|j| j.joint_type == t).count();
+    assert_eq!(count(JointType::Continuous), 1);
+    assert!(count(JointType::Prismatic) >= 1);
+    assert_eq!(
+        model.joints().iter().filter(|j| j.mimic.is_some()).count(),
+        1
+    );
+    assert!(model.fixed_joints().len() >= 3);
+    // several children per link: some body is the parent of two or more bodies
+    let mut children = vec![0usize; model.n_joints() + 1];
+    for j in model.joints() {
+        children[j.parent] += 1;
+    }
+    assert!(children.iter().any(|&c| c >= 2));
+    assert!(
+        model
+            .joints()
+            .iter()
+            .any(|j| j.axis.iter().any(|&a| a < 0.0))
+    );
 }

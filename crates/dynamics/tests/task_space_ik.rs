@@ -154,7 +154,7 @@ fn two_link_ik_both_branches_reproduce_the_target() {
         assert!(qp[1] >= 0.0 && qn[1] <= 0.0);
         for q in [qp, qn] {
             forward_kinematics(&model, &mut data, &q).unwrap();
-            let p = frame_placement(&model, &data, ee).trans;
+            let p = frame_placement(&model, &data, ee).unwrap().trans;
             assert!(
                 (p.x - x).abs() < 1e-12 && (p.z - z).abs() < 1e-12,
                 "FK(IK) = {p} vs ({x}, {z})"
@@ -194,7 +194,7 @@ fn dls_ik_reaches_reachable_poses_of_the_7_dof_arm() {
             // a target made by FK of a random configuration is reachable
             let goal = random_state(&model, &mut rng).q;
             forward_kinematics(&model, &mut data, &goal).unwrap();
-            let target = frame_placement(&model, &data, ee);
+            let target = frame_placement(&model, &data, ee).unwrap();
             let q0: Vec<f64> = goal.iter().map(|g| g + rng.range(-0.3, 0.3)).collect();
             let q0: Vec<f64> = q0
                 .iter()
@@ -211,7 +211,7 @@ fn dls_ik_reaches_reachable_poses_of_the_7_dof_arm() {
                 .solve(&model, &mut data, &goal_pose, &q0, &mut q)
                 .unwrap();
             forward_kinematics(&model, &mut data, &q).unwrap();
-            let got = frame_placement(&model, &data, ee);
+            let got = frame_placement(&model, &data, ee).unwrap();
             assert!(
                 (got.trans - target.trans).norm() < 1e-9,
                 "position residual {}",
