@@ -53,10 +53,20 @@ fn mix_columns<const A: usize, const B: usize>(p: &Mat3, c: f64, s: f64) -> Mat3
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), Error> {
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
+    // the previous body's placement stays in registers: along a chain the
+    // parent is usually body i − 1, and reloading what was just stored can
+    // miss store-to-load forwarding
+    let mut prev = Transform::IDENTITY;
     for i in 1..=model.nv() {
         let li = joint_transform(model, i, q[i - 1]);
-        data.li_mi[i] = li;
-        data.o_mi[i] = data.o_mi[model.parents[i]].compose(&li);
+        let parent = model.parents[i];
+        let o = if parent == i - 1 {
+            prev.compose(&li)
+        } else {
+            data.o_mi[parent].compose(&li)
+        };
+        data.o_mi[i] = o;
+        prev = o;
     }
     Ok(())
 }
