@@ -18,7 +18,7 @@ use std::process::{Command, ExitCode};
 type Result<T> = std::result::Result<T, String>;
 
 /// Workspace members, each built and tested on its own by `ci`.
-const CRATES: &[&str] = &["shri-core", "shri-dynamics", "shri"];
+const CRATES: &[&str] = &["shri-core", "shri-dynamics", "shri-plant", "shri"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -92,7 +92,14 @@ fn ci() -> Result<()> {
         // each crate alone: its own feature set, its own dependencies
         run(cargo().args(["test", "-p", krate]))?;
     }
-    run(cargo().args(["bench", "-p", "shri-dynamics", "--no-run"]))?;
+    run(cargo().args([
+        "bench",
+        "-p",
+        "shri-dynamics",
+        "-p",
+        "shri-plant",
+        "--no-run",
+    ]))?;
     Ok(())
 }
 
@@ -110,7 +117,7 @@ fn shri_release() -> Result<PathBuf> {
 }
 
 fn bench() -> Result<()> {
-    run(cargo().args(["bench", "-p", "shri-dynamics"]))?;
+    run(cargo().args(["bench", "-p", "shri-dynamics", "-p", "shri-plant"]))?;
     let shri = shri_release()?;
     let mut urdfs = vec![root().join("crates/dynamics/robots/arm7.urdf")];
     let shared = root().join("../shared/robots");

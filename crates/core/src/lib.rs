@@ -17,11 +17,11 @@
 //!     fn n_states(&self) -> usize { 2 }
 //!     fn n_inputs(&self) -> usize { 1 }
 //!     fn n_outputs(&self) -> usize { 2 }
-//!     fn derivative(&self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+//!     fn derivative(&mut self, _t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
 //!         dx[0] = x[1];
 //!         dx[1] = u[0];
 //!     }
-//!     fn output(&self, _t: f64, x: &[f64], y: &mut [f64]) { y.copy_from_slice(x); }
+//!     fn output(&mut self, _t: f64, x: &[f64], y: &mut [f64]) { y.copy_from_slice(x); }
 //! }
 //!
 //! /// PD control with no state of its own.
@@ -37,7 +37,7 @@
 //!     fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
 //! }
 //!
-//! let (plant, mut ctrl) = (Mass, Pd { kp: 4.0, kd: 4.0 });
+//! let (mut plant, mut ctrl) = (Mass, Pd { kp: 4.0, kd: 4.0 });
 //! let mut r = Reference::new(1);
 //! r.pos[0] = 1.0;
 //! let (mut x, mut y, mut u, mut dx) = ([0.0; 2], [0.0; 2], [0.0; 1], [0.0; 2]);

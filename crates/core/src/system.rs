@@ -8,6 +8,12 @@ use crate::{ControlError, Reference};
 /// [`Plant::n_outputs`]. Implementations write into the caller's buffers and
 /// must not allocate: the simulator calls them many times per step.
 /// Slices of the wrong length are a caller bug and may panic.
+///
+/// `&mut self` is for scratch buffers only (a rigid-body plant needs a
+/// dynamics workspace to evaluate `M(q)⁻¹(τ − C q̇ − G)`): calling either
+/// method twice with the same arguments must give the same result. (The
+/// first design had `&self`; the first real plant showed the workspace needs
+/// to live in the plant, as it does in a controller.)
 pub trait Plant {
     /// Number of states `x`.
     fn n_states(&self) -> usize;
@@ -16,9 +22,9 @@ pub trait Plant {
     /// Number of measured outputs `y`.
     fn n_outputs(&self) -> usize;
     /// The state derivative `ẋ = f(t, x, u)`, written into `dx`.
-    fn derivative(&self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+    fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
     /// The output `y = h(t, x)`, written into `y`.
-    fn output(&self, t: f64, x: &[f64], y: &mut [f64]);
+    fn output(&mut self, t: f64, x: &[f64], y: &mut [f64]);
 }
 
 /// A continuous-time controller with its own state `ξ`:

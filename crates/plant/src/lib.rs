@@ -1,0 +1,41 @@
+//! # shri-plant
+//!
+//! Simulated plants and the simulation loop of shri:
+//!
+//! * plants implementing [`shri_core::Plant`]: [`RigidArm`] (a shri-dynamics
+//!   model with disturbance and interaction force, joint-space or as a
+//!   wrench through the Jacobian) and [`MotorArm`] (the arm driven by DC
+//!   motors, thesis (2.2)–(2.4));
+//! * per-channel [`Saturation`] (smooth `tanh`, (3.7), or hard clamp);
+//! * integrators: fixed-step [`Rk4`] and adaptive [`DormandPrince54`];
+//! * the closed loop [`Simulation`] in continuous or sampled mode, with
+//!   seeded measurement noise, recording a [`Trace`] (CSV) and [`Metrics`];
+//! * a baseline [`ComputedTorquePd`] controller.
+//!
+//! A run never steps silently through a NaN: a non-finite state, output or
+//! command ends it with a [`SimError`] naming the signal and the time.
+
+// numerical kernels index several arrays in step; iterators would obscure them
+#![allow(clippy::needless_range_loop)]
+
+mod arm;
+mod control;
+mod error;
+mod integrate;
+mod motor;
+mod saturation;
+mod sim;
+mod trace;
+
+pub use arm::{JointSignal, RigidArm, WrenchSignal};
+pub use control::ComputedTorquePd;
+pub use error::SimError;
+pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};
+pub use motor::{MotorArm, MotorParams, TimeSignal};
+pub use saturation::Saturation;
+pub use sim::{Integrator, Mode, Noise, RunStats, SimConfig, Simulation};
+pub use trace::{Metrics, Trace};
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,0 +1,434 @@
+//! The closed loop: plant + controller + reference over a duration, in
+//! continuous time (plant and controller states integrated together, as the
+//! thesis's simulations) or sampled (controller at its own period with
+//! zero-order hold, as on hardware and across the network).
+//!
+//! Sampled mode, period `T`, at `t_k = kT`: `y_k = h(t_k, x) (+ noise)`,
+//! `u_k = g(t_k, ξ_k, y_k, r(t_k))` held over `[t_k, t_k + T)`, the plant
+//! integrated by RK4 with `substeps` steps, and the controller state advanced
+//! by forward Euler `ξ_{k+1} = ξ_k + T φ(t_k, ξ_k, y_k, r(t_k))` (what a
+//! digital implementation does).
+//!
+//! Every buffer, the trace included, is allocated by [`Simulation::new`];
+//! [`Simulation::run`] allocates nothing.
+
+use shri_core::rng::SplitMix64;
+use shri_core::{Controller, Plant, Reference, ReferenceSource};
+
+use crate::error::{SimError, check_finite};
+use crate::integrate::{DormandPrince54, DormandPrinceConfig, Rk4};
+use crate::trace::Trace;
+
+/// How continuous-time runs are integrated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Fixed-step RK4 with step `h` (s).
+    Rk4 {
+        /// Step (s).
+        h: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4).
+    DormandPrince(DormandPrinceConfig),
+}
+
+/// Continuous or sampled execution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    /// Plant and controller states integrated together; a trace row every
+    /// `output_period` seconds.
+    Continuous {
+        /// The integrator.
+        integrator: Integrator,
+        /// Time between trace rows (s).
+        output_period: f64,
+    },
+    /// The controller every `period` seconds with zero-order hold; the plant
+    /// by RK4 with `substeps` steps per period; a trace row every period.
+    Sampled {
+        /// Controller period (s).
+        period: f64,
+        /// RK4 steps per period, `≥ 1`.
+        substeps: usize,
+    },
+}
+
+/// Seeded Gaussian measurement noise on the outputs (sampled mode only).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Noise {
+    /// Standard deviation per output channel (output units).
+    pub sigma: Vec<f64>,
+    /// Seed of the generator.
+    pub seed: u64,
+}
+
+/// What to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimConfig {
+    /// Duration (s), `> 0`.
+    pub duration: f64,
+    /// Execution mode.
+    pub mode: Mode,
+    /// Initial plant state.
+    pub x0: Vec<f64>,
+    /// Initial controller state.
+    pub xi0: Vec<f64>,
+    /// Measurement noise (sampled mode).
+    pub noise: Option<Noise>,
+    /// Trace names and units of the plant states (default `x[i]`, unit `-`).
+    pub state_names: Option<Vec<(String, String)>>,
+    /// Trace names and units of the commands (default `u[i]`, unit `-`).
+    pub input_names: Option<Vec<(String, String)>>,
+}
+
+/// A run's counters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RunStats {
+    /// Controller output evaluations.
+    pub controller_calls: usize,
+    /// Trace rows written.
+    pub rows: usize,
+}
+
+/// The closed loop.
+pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
+    /// The plant.
+    pub plant: P,
+    /// The controller.
+    pub controller: C,
+    /// The reference.
+    pub reference: R,
+    cfg: SimConfig,
+    nx: usize,
+    z: Vec<f64>,
+    y: Vec<f64>,
+    u: Vec<f64>,
+    dxi: Vec<f64>,
+    row: Vec<f64>,
+    r: Reference,
+    rk_plant: Rk4,
+    rk_all: Rk4,
+    dp: Option<DormandPrince54>,
+    rng: SplitMix64,
+    trace: Trace,
+}
+
+impl<P: Plant, C: Controller, R: ReferenceSource> std::fmt::Debug for Simulation<P, C, R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("config", &self.cfg)
+            .finish()
+    }
+}
+
+fn cfg_err(field: &str, reason: String) -> SimError {
+    SimError::Config {
+        field: field.into(),
+        reason,
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), SimError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(cfg_err(field, format!("{v} must be positive and finite")))
+    }
+}
+
+impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
+    /// Checks the configuration and allocates every buffer.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the field: sizes that do not match the
+    /// plant, controller or reference; non-positive durations, periods or
+    /// steps; zero substeps; non-finite initial states or noise levels.
+    pub fn new(plant: P, controller: C, reference: R, cfg: SimConfig) -> Result<Self, SimError> {
+        let (nx, nu, ny, nxi) = (
+            plant.n_states(),
+            plant.n_inputs(),
+            plant.n_outputs(),
+            controller.n_states(),
+        );
+        positive("duration", cfg.duration)?;
+        if cfg.x0.len() != nx {
+            return Err(cfg_err(
+                "x0",
+                format!("has {} entries, the plant has {nx} states", cfg.x0.len()),
+            ));
+        }
+        if cfg.xi0.len() != nxi {
+            return Err(cfg_err(
+                "xi0",
+                format!(
+                    "has {} entries, the controller has {nxi} states",
+                    cfg.xi0.len()
+                ),
+            ));
+        }
+        if controller.n_outputs() != nu {
+            return Err(cfg_err(
+                "controller",
+                format!(
+                    "outputs {} commands, the plant takes {nu}",
+                    controller.n_outputs()
+                ),
+            ));
+        }
+        if let Some(i) = cfg.x0.iter().position(|v| !v.is_finite()) {
+            return Err(cfg_err(&format!("x0[{i}]"), "not finite".into()));
+        }
+        if let Some(i) = cfg.xi0.iter().position(|v| !v.is_finite()) {
+            return Err(cfg_err(&format!("xi0[{i}]"), "not finite".into()));
+        }
+        let (rows, dp) = match cfg.mode {
+            Mode::Continuous {
+                integrator,
+                output_period,
+            } => {
+                positive("output_period", output_period)?;
+                let dp = match integrator {
+                    Integrator::Rk4 { h } => {
+                        positive("h", h)?;
+                        None
+                    }
+                    Integrator::DormandPrince(c) => Some(DormandPrince54::new(nx + nxi, c)?),
+                };
+                ((cfg.duration / output_period).ceil() as usize + 2, dp)
+            }
+            Mode::Sampled { period, substeps } => {
+                positive("period", period)?;
+                if substeps == 0 {
+                    return Err(cfg_err("substeps", "must be at least 1".into()));
+                }
+                ((cfg.duration / period).ceil() as usize + 2, None)
+            }
+        };
+        if let Some(noise) = &cfg.noise {
+            if noise.sigma.len() != ny {
+                return Err(cfg_err(
+                    "noise.sigma",
+                    format!(
+                        "has {} entries, the plant has {ny} outputs",
+                        noise.sigma.len()
+                    ),
+                ));
+            }
+            if let Some(i) = noise
+                .sigma
+                .iter()
+                .position(|s| !(s.is_finite() && *s >= 0.0))
+            {
+                return Err(cfg_err(
+                    &format!("noise.sigma[{i}]"),
+                    "must be finite and non-negative".into(),
+                ));
+            }
+        }
+        let nr = reference.n_channels();
+        let names = |given: &Option<Vec<(String, String)>>,
+                     n: usize,
+                     prefix: &str,
+                     field: &str|
+         -> Result<Vec<(String, String)>, SimError> {
+            match given {
+                Some(v) if v.len() == n => Ok(v.clone()),
+                Some(v) => Err(cfg_err(field, format!("{} names for {n} signals", v.len()))),
+                None => Ok((0..n)
+                    .map(|i| (format!("{prefix}[{i}]"), "-".into()))
+                    .collect()),
+            }
+        };
+        let mut columns = vec![("t".to_string(), "s".to_string())];
+        columns.extend(names(&cfg.state_names, nx, "x", "state_names")?);
+        columns.extend(names(&cfg.input_names, nu, "u", "input_names")?);
+        columns.extend((0..nr).map(|i| (format!("r[{i}]"), "-".to_string())));
+        let n_cols = columns.len();
+        let seed = cfg.noise.as_ref().map(|n| n.seed).unwrap_or(0);
+        Ok(Self {
+            plant,
+            controller,
+            reference,
+            nx,
+            z: vec![0.0; nx + nxi],
+            y: vec![0.0; ny],
+            u: vec![0.0; nu],
+            dxi: vec![0.0; nxi],
+            row: vec![0.0; n_cols],
+            r: Reference::new(nr),
+            rk_plant: Rk4::new(nx),
+            rk_all: Rk4::new(nx + nxi),
+            dp,
+            rng: SplitMix64::new(seed),
+            trace: Trace::new(columns, rows),
+            cfg,
+        })
+    }
+
+    /// The trace of the last run.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// Plant state at the end of the last run.
+    pub fn final_state(&self) -> &[f64] {
+        &self.z[..self.nx]
+    }
+
+    /// Controller state at the end of the last run.
+    pub fn final_controller_state(&self) -> &[f64] {
+        &self.z[self.nx..]
+    }
+
+    fn record(&mut self, t: f64) {
+        let (nx, nu) = (self.nx, self.u.len());
+        self.row[0] = t;
+        self.row[1..1 + nx].copy_from_slice(&self.z[..nx]);
+        self.row[1 + nx..1 + nx + nu].copy_from_slice(&self.u);
+        self.row[1 + nx + nu..].copy_from_slice(&self.r.pos);
+        self.trace.push_row(&self.row);
+    }
+
+    /// Runs from the initial state for the configured duration, recording the
+    /// trace; allocates nothing.
+    ///
+    /// # Errors
+    /// [`SimError::Control`] when the controller refuses (with the time),
+    /// [`SimError::NonFinite`] naming the signal, [`SimError::StepTooSmall`].
+    pub fn run(&mut self) -> Result<RunStats, SimError> {
+        self.trace.clear();
+        self.rng = SplitMix64::new(self.cfg.noise.as_ref().map(|n| n.seed).unwrap_or(0));
+        let nx = self.nx;
+        self.z[..nx].copy_from_slice(&self.cfg.x0);
+        self.z[nx..].copy_from_slice(&self.cfg.xi0);
+        let mut stats = RunStats::default();
+        match self.cfg.mode {
+            Mode::Sampled { period, substeps } => self.run_sampled(period, substeps, &mut stats)?,
+            Mode::Continuous {
+                integrator,
+                output_period,
+            } => self.run_continuous(integrator, output_period, &mut stats)?,
+        }
+        stats.rows = self.trace.n_rows();
+        Ok(stats)
+    }
+
+    /// The command at `t` for the current state (y, r and u buffers filled).
+    fn command(&mut self, t: f64, noisy: bool) -> Result<(), SimError> {
+        let nx = self.nx;
+        self.plant.output(t, &self.z[..nx], &mut self.y);
+        if let (true, Some(noise)) = (noisy, &self.cfg.noise) {
+            for (y, s) in self.y.iter_mut().zip(&noise.sigma) {
+                *y += s * self.rng.normal();
+            }
+        }
+        check_finite("y", t, &self.y)?;
+        self.reference.eval(t, &mut self.r);
+        self.controller
+            .output(t, &self.z[nx..], &self.y, &self.r, &mut self.u)
+            .map_err(|source| SimError::Control { t, source })?;
+        check_finite("u", t, &self.u)
+    }
+
+    fn run_sampled(
+        &mut self,
+        period: f64,
+        substeps: usize,
+        stats: &mut RunStats,
+    ) -> Result<(), SimError> {
+        let nx = self.nx;
+        let n_periods = (self.cfg.duration / period - 1e-9).ceil().max(1.0) as usize;
+        let h = period / substeps as f64;
+        for k in 0..n_periods {
+            let t = k as f64 * period;
+            self.command(t, true)?;
+            stats.controller_calls += 1;
+            self.record(t);
+            // controller state: forward Euler over the period
+            self.controller
+                .derivative(t, &self.z[nx..], &self.y, &self.r, &mut self.dxi);
+            check_finite("dxi", t, &self.dxi)?;
+            for (xi, d) in self.z[nx..].iter_mut().zip(&self.dxi) {
+                *xi += period * d;
+            }
+            check_finite("xi", t + period, &self.z[nx..])?;
+            // plant: RK4 substeps with u held
+            let (plant, u) = (&mut self.plant, &self.u);
+            let mut f = |tt: f64, x: &[f64], dx: &mut [f64]| -> Result<(), SimError> {
+                plant.derivative(tt, x, u, dx);
+                Ok(())
+            };
+            for s in 0..substeps {
+                self.rk_plant
+                    .step(&mut f, t + s as f64 * h, h, &mut self.z[..nx])?;
+            }
+        }
+        let t_end = n_periods as f64 * period;
+        self.command(t_end, false)?;
+        self.record(t_end);
+        Ok(())
+    }
+
+    fn run_continuous(
+        &mut self,
+        integrator: Integrator,
+        output_period: f64,
+        stats: &mut RunStats,
+    ) -> Result<(), SimError> {
+        let nx = self.nx;
+        let duration = self.cfg.duration;
+        let n_out = (duration / output_period - 1e-9).ceil().max(1.0) as usize;
+        self.command(0.0, false)?;
+        self.record(0.0);
+        for k in 0..n_out {
+            let t0 = k as f64 * output_period;
+            let t1 = ((k + 1) as f64 * output_period).min(duration);
+            {
+                let Self {
+                    plant,
+                    controller,
+                    reference,
+                    y,
+                    u,
+                    r,
+                    dxi,
+                    ..
+                } = self;
+                let calls = &mut stats.controller_calls;
+                let mut f = |t: f64, z: &[f64], dz: &mut [f64]| -> Result<(), SimError> {
+                    let (x, xi) = z.split_at(nx);
+                    let (dx, dxi_out) = dz.split_at_mut(nx);
+                    plant.output(t, x, y);
+                    check_finite("y", t, y)?;
+                    reference.eval(t, r);
+                    controller
+                        .output(t, xi, y, r, u)
+                        .map_err(|source| SimError::Control { t, source })?;
+                    *calls += 1;
+                    check_finite("u", t, u)?;
+                    plant.derivative(t, x, u, dx);
+                    controller.derivative(t, xi, y, r, dxi);
+                    dxi_out.copy_from_slice(dxi);
+                    Ok(())
+                };
+                match integrator {
+                    Integrator::Rk4 { h } => {
+                        let steps = ((t1 - t0) / h - 1e-9).ceil().max(1.0) as usize;
+                        let hh = (t1 - t0) / steps as f64;
+                        for s in 0..steps {
+                            self.rk_all
+                                .step(&mut f, t0 + s as f64 * hh, hh, &mut self.z)?;
+                        }
+                    }
+                    Integrator::DormandPrince(_) => {
+                        if let Some(dp) = self.dp.as_mut() {
+                            dp.integrate(&mut f, t0, t1, &mut self.z)?;
+                        }
+                    }
+                }
+            }
+            self.command(t1, false)?;
+            self.record(t1);
+        }
+        Ok(())
+    }
+}

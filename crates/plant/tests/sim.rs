@@ -1,0 +1,455 @@
+//! Acceptance tests of the simulation core.
+#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use shri_core::{ControlError, Controller, Reference, ReferenceSource};
+use shri_dynamics::{Data, Model, kinetic_energy, potential_energy, robots};
+use shri_plant::*;
+
+struct Counting;
+thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: the caller's contract.
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.with(|c| c.set(c.get() + 1));
+        // SAFETY: the caller's contract.
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// No command at all.
+struct Zero(usize);
+impl Controller for Zero {
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn n_outputs(&self) -> usize {
+        self.0
+    }
+    fn output(
+        &mut self,
+        _t: f64,
+        _xi: &[f64],
+        _y: &[f64],
+        _r: &Reference,
+        u: &mut [f64],
+    ) -> Result<(), ControlError> {
+        u.fill(0.0);
+        Ok(())
+    }
+    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
+}
+
+/// `q_d,i(t) = a_i + b_i sin(w t)`, with exact derivatives.
+struct Sines {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    w: f64,
+}
+impl ReferenceSource for Sines {
+    fn n_channels(&self) -> usize {
+        self.a.len()
+    }
+    fn eval(&self, t: f64, r: &mut Reference) {
+        r.t = t;
+        let (s, c) = (self.w * t).sin_cos();
+        for i in 0..self.a.len() {
+            r.pos[i] = self.a[i] + self.b[i] * s;
+            r.vel[i] = self.b[i] * self.w * c;
+            r.acc[i] = -self.b[i] * self.w * self.w * s;
+            r.jerk[i] = -self.b[i] * self.w.powi(3) * c;
+        }
+    }
+}
+
+fn still(n: usize) -> Sines {
+    Sines {
+        a: vec![0.0; n],
+        b: vec![0.0; n],
+        w: 0.0,
+    }
+}
+
+fn continuous(duration: f64, x0: Vec<f64>, tol: f64) -> SimConfig {
+    SimConfig {
+        duration,
+        mode: Mode::Continuous {
+            integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(tol, tol)),
+            output_period: 0.01,
+        },
+        x0,
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    }
+}
+
+#[test]
+fn free_arm_conserves_energy_under_dormand_prince() {
+    // the RRP arm of §2.4 (3 DoF, a prismatic joint): 10 s free motion
+    let model = Model::from_urdf_str(robots::RRP).unwrap();
+    let n = model.n_joints();
+    let arm = RigidArm::new(model.clone());
+    let mut x0 = vec![0.3; n];
+    x0.extend(vec![0.5; n]);
+    let mut sim = Simulation::new(arm, Zero(n), still(n), continuous(10.0, x0, 1e-12)).unwrap();
+    sim.run().unwrap();
+    let mut data = Data::new(&model);
+    let tr = sim.trace();
+    let mut e0 = None;
+    let (mut drift, mut t_max) = (0.0f64, 0.0f64);
+    for k in 0..tr.n_rows() {
+        let row = tr.row(k);
+        let (q, qd) = (&row[1..1 + n], &row[1 + n..1 + 2 * n]);
+        let t = kinetic_energy(&model, &mut data, q, qd).unwrap();
+        let e = t + potential_energy(&model, &mut data, q).unwrap();
+        let e0 = *e0.get_or_insert(e);
+        drift = drift.max((e - e0).abs());
+        t_max = t_max.max(t);
+    }
+    assert!(tr.row(tr.n_rows() - 1)[0] == 10.0);
+    // relative to the energy exchanged (the largest kinetic energy)
+    eprintln!(
+        "free RRP arm, 10 s, DP5(4) at 1e-12: energy drift {:.2e} of max T",
+        drift / t_max
+    );
+    assert!(
+        drift / t_max < 1e-8,
+        "energy drift {:e} relative ({drift:e} J of {t_max} J)",
+        drift / t_max
+    );
+}
+
+#[test]
+fn dc_motor_current_matches_the_locked_rotor_response() {
+    // K_e = 0 decouples the armature from the motion: L İ + R I = V, the
+    // locked-rotor equation, I(t) = V/R (1 − e^{−R t / L}).
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let m = MotorParams {
+        inductance: 0.0048,
+        resistance: 1.6,
+        back_emf: 0.0,
+        torque_constant: 30.0,
+    };
+    let arm = MotorArm::new(RigidArm::new(model), vec![m, m], vec![Saturation::None; 2]).unwrap();
+    struct Volts;
+    impl Controller for Volts {
+        fn n_states(&self) -> usize {
+            0
+        }
+        fn n_outputs(&self) -> usize {
+            2
+        }
+        fn output(
+            &mut self,
+            _t: f64,
+            _xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            u: &mut [f64],
+        ) -> Result<(), ControlError> {
+            u.copy_from_slice(&[2.0, -1.0]);
+            Ok(())
+        }
+        fn derivative(
+            &mut self,
+            _t: f64,
+            _xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            _dxi: &mut [f64],
+        ) {
+        }
+    }
+    let mut cfg = continuous(0.02, vec![0.0; 6], 1e-11);
+    cfg.mode = Mode::Continuous {
+        integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-11, 1e-11)),
+        output_period: 1e-4,
+    };
+    let mut sim = Simulation::new(arm, Volts, still(2), cfg).unwrap();
+    sim.run().unwrap();
+    let tr = sim.trace();
+    let tau = m.inductance / m.resistance;
+    let mut worst = 0.0f64;
+    for k in 0..tr.n_rows() {
+        let row = tr.row(k);
+        let t = row[0];
+        for (j, v) in [2.0, -1.0].iter().enumerate() {
+            let analytic = v / m.resistance * (1.0 - (-t / tau).exp());
+            worst = worst.max((row[1 + 4 + j] - analytic).abs());
+        }
+    }
+    eprintln!("locked-rotor current: max error {worst:.2e} A");
+    assert!(worst < 1e-9, "current error {worst:e} A");
+}
+
+#[test]
+fn computed_torque_pd_reproduces_the_analytic_error_decay() {
+    // exact model: ë + 2ω ė + ω² e = 0 per joint, e(t) = (e0 + (ė0 + ω e0) t) e^{−ωt}
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let w = 4.0;
+    let ctrl = ComputedTorquePd::new(model.clone(), vec![w * w; 2], vec![2.0 * w; 2]).unwrap();
+    let reference = Sines {
+        a: vec![0.6, -0.4],
+        b: vec![0.0; 2],
+        w: 0.0,
+    };
+    let x0 = vec![0.1, 0.2, 0.5, -0.3];
+    let mut sim = Simulation::new(
+        RigidArm::new(model),
+        ctrl,
+        reference,
+        continuous(3.0, x0.clone(), 1e-11),
+    )
+    .unwrap();
+    sim.run().unwrap();
+    let tr = sim.trace();
+    let mut worst = 0.0f64;
+    for k in 0..tr.n_rows() {
+        let row = tr.row(k);
+        let t = row[0];
+        for j in 0..2 {
+            let (e0, ed0) = ([0.6, -0.4][j] - x0[j], -x0[2 + j]);
+            let analytic = (e0 + (ed0 + w * e0) * t) * (-w * t).exp();
+            let e = [0.6, -0.4][j] - row[1 + j];
+            worst = worst.max((e - analytic).abs());
+        }
+    }
+    eprintln!("computed-torque PD: max deviation from the analytic decay {worst:.2e} rad");
+    assert!(worst < 1e-8, "error-decay mismatch {worst:e} rad");
+}
+
+fn tracking_run(mode: Mode) -> Trace {
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let ctrl = ComputedTorquePd::new(model.clone(), vec![25.0; 2], vec![10.0; 2]).unwrap();
+    let reference = Sines {
+        a: vec![0.5, 0.8],
+        b: vec![0.4, -0.3],
+        w: 1.5,
+    };
+    let cfg = SimConfig {
+        duration: 2.0,
+        mode,
+        x0: vec![0.3, 1.0, 0.0, 0.0],
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    };
+    let mut sim = Simulation::new(RigidArm::new(model), ctrl, reference, cfg).unwrap();
+    sim.run().unwrap();
+    sim.trace().clone()
+}
+
+#[test]
+fn sampled_runs_converge_to_the_continuous_one_at_first_order() {
+    let cont = tracking_run(Mode::Continuous {
+        integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-11, 1e-11)),
+        output_period: 0.01,
+    });
+    // compare q at the continuous run's 10 ms grid
+    let diff = |period: f64| -> f64 {
+        let s = tracking_run(Mode::Sampled {
+            period,
+            substeps: 4,
+        });
+        let stride = (0.01 / period).round() as usize;
+        let mut worst = 0.0f64;
+        for k in 0..cont.n_rows() {
+            let (a, b) = (cont.row(k), s.row(k * stride));
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9,
+                "time grids differ: {} vs {}",
+                a[0],
+                b[0]
+            );
+            worst = worst.max((a[1] - b[1]).abs()).max((a[2] - b[2]).abs());
+        }
+        worst
+    };
+    let (d1, d2) = (diff(1e-3), diff(1e-4));
+    let ratio = d1 / d2;
+    eprintln!("sampled vs continuous: 1 kHz {d1:.3e} rad, 10 kHz {d2:.3e} rad, ratio {ratio:.2}");
+    assert!(
+        d1 > 1e-6,
+        "1 kHz should differ visibly from continuous time: {d1:e}"
+    );
+    assert!(
+        (7.0..14.0).contains(&ratio),
+        "O(h): 1 kHz differs by {d1:e}, 10 kHz by {d2:e}, ratio {ratio}"
+    );
+}
+
+#[test]
+fn non_finite_commands_and_bad_configurations_are_errors() {
+    struct Nan;
+    impl Controller for Nan {
+        fn n_states(&self) -> usize {
+            0
+        }
+        fn n_outputs(&self) -> usize {
+            2
+        }
+        fn output(
+            &mut self,
+            t: f64,
+            _xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            u: &mut [f64],
+        ) -> Result<(), ControlError> {
+            u.fill(if t > 0.5 { f64::NAN } else { 0.0 });
+            shri_core::check_finite_output(t, u)
+        }
+        fn derivative(
+            &mut self,
+            _t: f64,
+            _xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            _dxi: &mut [f64],
+        ) {
+        }
+    }
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let cfg = SimConfig {
+        duration: 1.0,
+        mode: Mode::Sampled {
+            period: 1e-3,
+            substeps: 1,
+        },
+        x0: vec![0.0; 4],
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    };
+    let mut sim =
+        Simulation::new(RigidArm::new(model.clone()), Nan, still(2), cfg.clone()).unwrap();
+    match sim.run() {
+        Err(SimError::Control {
+            t,
+            source: ControlError::NonFiniteOutput { channel: 0, .. },
+        }) => assert!(t > 0.5 && t < 0.502),
+        other => panic!("expected a control error, got {other:?}"),
+    }
+    let bad = |c: SimConfig| {
+        Simulation::new(RigidArm::new(model.clone()), Zero(2), still(2), c)
+            .err()
+            .unwrap()
+    };
+    assert!(
+        matches!(bad(SimConfig { x0: vec![0.0; 3], ..cfg.clone() }), SimError::Config { ref field, .. } if field == "x0")
+    );
+    assert!(
+        matches!(bad(SimConfig { duration: -1.0, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "duration")
+    );
+    assert!(
+        matches!(bad(SimConfig { mode: Mode::Sampled { period: 0.0, substeps: 1 }, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "period")
+    );
+    assert!(
+        matches!(bad(SimConfig { mode: Mode::Sampled { period: 1e-3, substeps: 0 }, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "substeps")
+    );
+    assert!(
+        matches!(bad(SimConfig { x0: vec![0.0, f64::NAN, 0.0, 0.0], ..cfg.clone() }), SimError::Config { ref field, .. } if field == "x0[1]")
+    );
+    assert!(
+        matches!(bad(SimConfig { noise: Some(Noise { sigma: vec![0.1], seed: 1 }), ..cfg.clone() }), SimError::Config { ref field, .. } if field == "noise.sigma")
+    );
+    let m = MotorParams {
+        inductance: 0.0,
+        resistance: 1.6,
+        back_emf: 0.19,
+        torque_constant: 30.0,
+    };
+    let e = MotorArm::new(RigidArm::new(model), vec![m, m], vec![Saturation::None; 2])
+        .err()
+        .unwrap();
+    assert!(
+        matches!(e, SimError::Config { ref field, .. } if field == "motors[0].inductance"),
+        "{e}"
+    );
+}
+
+/// The §2.4 RRP arm with its DC motors under computed-torque control.
+fn rrp_with_motors() -> (MotorArm, ComputedTorquePd) {
+    let model = Model::from_urdf_str(robots::RRP).unwrap();
+    let m = MotorParams {
+        inductance: 0.0048,
+        resistance: 1.6,
+        back_emf: 0.19,
+        torque_constant: 30.0,
+    };
+    let plant = MotorArm::new(
+        RigidArm::new(model.clone()),
+        vec![m; 3],
+        vec![Saturation::Tanh { max: 300.0 }; 3],
+    )
+    .unwrap();
+    let ctrl = ComputedTorquePd::new(model, vec![100.0; 3], vec![20.0; 3])
+        .unwrap()
+        .with_motors(vec![m; 3], 5.0)
+        .unwrap();
+    (plant, ctrl)
+}
+
+#[test]
+fn a_run_allocates_nothing_after_setup() {
+    for mode in [
+        Mode::Sampled {
+            period: 1e-3,
+            substeps: 4,
+        },
+        Mode::Continuous {
+            integrator: Integrator::Rk4 { h: 1e-4 },
+            output_period: 1e-2,
+        },
+        Mode::Continuous {
+            integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-8, 1e-8)),
+            output_period: 1e-2,
+        },
+    ] {
+        let cfg = SimConfig {
+            duration: 0.5,
+            mode,
+            x0: vec![0.1, -0.1, 0.05, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            xi0: vec![],
+            noise: if matches!(mode, Mode::Sampled { .. }) {
+                Some(Noise {
+                    sigma: vec![1e-4; 9],
+                    seed: 3,
+                })
+            } else {
+                None
+            },
+            state_names: None,
+            input_names: None,
+        };
+        let (plant, ctrl) = rrp_with_motors();
+        let reference = Sines {
+            a: vec![0.0; 3],
+            b: vec![0.5, 0.5, 0.2],
+            w: 1.0,
+        };
+        let mut sim = Simulation::new(plant, ctrl, reference, cfg).unwrap();
+        let before = ALLOCS.with(Cell::get);
+        let stats = sim.run().unwrap();
+        let n = ALLOCS.with(Cell::get) - before;
+        assert_eq!(n, 0, "{mode:?}: {n} allocations in run()");
+        assert!(stats.rows > 10);
+    }
+}
