@@ -92,6 +92,8 @@ fn ci() -> Result<()> {
         // each crate alone: its own feature set, its own dependencies
         run(cargo().args(["test", "-p", krate]))?;
     }
+    // optional features of single crates
+    run(cargo().args(["test", "-p", "shri-plant", "--all-features"]))?;
     run(cargo().args([
         "bench",
         "-p",

@@ -1,6 +1,8 @@
 //! `shri`: the command line of the shri framework.
 //!
 //! ```text
+//! shri sim SCENARIO.toml --out DIR
+//! shri repro --case NAME --out DIR [--scenarios DIR]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
 //! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
@@ -14,6 +16,7 @@
 mod bench;
 mod check;
 mod eval;
+mod sim;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,6 +36,26 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario file; writes DIR/trace.csv and DIR/metrics.json.
+    Sim {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run the scenario of a named case study (scenarios/NAME.toml).
+    Repro {
+        /// Case name.
+        #[arg(long)]
+        case: String,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Folder of scenario files (default: ./scenarios, then the repository's).
+        #[arg(long)]
+        scenarios: Option<PathBuf>,
+    },
     /// Rigid-body dynamics of a URDF robot.
     Dynamics {
         #[command(subcommand)]
@@ -136,6 +159,12 @@ pub fn load_model(path: &std::path::Path) -> Result<shri_dynamics::Model, CliErr
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
+        Command::Sim { scenario, out } => sim::run(&scenario, &out),
+        Command::Repro {
+            case,
+            out,
+            scenarios,
+        } => sim::run(&sim::case_path(&case, scenarios.as_deref())?, &out),
         Command::Dynamics { command } => match command {
             DynamicsCommand::Eval { urdf, inputs, out } => eval::run(&urdf, &inputs, &out),
             DynamicsCommand::Bench {

@@ -429,3 +429,83 @@ fn eval_defaults_ee_links_to_the_leaf_links() {
         ["head", "imu_frame", "l_hand", "mast_head", "r_hand"]
     );
 }
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+#[test]
+fn sim_runs_the_baseline_scenarios_and_writes_trace_and_metrics() {
+    for case in ["ct-pd-two-link", "ct-pd-rrp-motors"] {
+        let out = tmp(&format!("sim-{case}"));
+        let o = shri(&[
+            "repro",
+            "--case",
+            case,
+            "--out",
+            out.to_str().unwrap(),
+            "--scenarios",
+            scenarios_dir().to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+        let header = csv.lines().next().unwrap();
+        assert!(header.starts_with("t [s],q[joint1] [rad]"), "{header}");
+        assert!(csv.lines().count() > 1000);
+        let m = read(&out.join("metrics.json"));
+        // computed torque on the exact model: the error has decayed in the last 20 %
+        for j in 0..2 {
+            let tail = m[format!("max_abs_e_last_20pct_{j}")].as_f64().unwrap();
+            assert!(tail < 1e-3, "{case}: joint {j} tail error {tail}");
+        }
+    }
+}
+
+#[test]
+fn bad_scenarios_name_the_field() {
+    let base = std::fs::read_to_string(scenarios_dir().join("ct-pd-rrp-motors.toml")).unwrap();
+    let run = |text: &str| -> String {
+        let p = tmp("bad-scenario.toml");
+        std::fs::write(&p, text).unwrap();
+        let o = shri(&[
+            "sim",
+            p.to_str().unwrap(),
+            "--out",
+            tmp("bad-scenario-out").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1), "accepted:\n{text}");
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let msg = run(&base.replace("duration = 10.0", "duration = 10.0\nspeed = 3"));
+    assert!(
+        msg.contains("unknown field") && msg.contains("speed"),
+        "{msg}"
+    );
+    let msg = run(&base.replace("q = [-1.8, 0.8, -0.6]", "q = [-1.8, 0.8, -1.6]"));
+    assert!(
+        msg.contains("initial.q[2]") && msg.contains("outside the limits"),
+        "{msg}"
+    );
+    let msg = run(&base.replace("q = [-1.8, 0.8, -0.6]", "q = [-1.8, 0.8]"));
+    assert!(
+        msg.contains("initial.q") && msg.contains("3 joints"),
+        "{msg}"
+    );
+    let msg = run(&base.replacen("resistance = 1.6", "resistance = -1.6", 1));
+    assert!(msg.contains("motors[0].resistance"), "{msg}");
+    let msg = run(&base.replace("kind = \"computed-torque-pd\"", "kind = \"magic\""));
+    assert!(msg.contains("magic"), "{msg}");
+    let msg = run(&base.replace(
+        "fn = \"sin\", amplitude = 1.0",
+        "fn = \"tan\", amplitude = 1.0",
+    ));
+    assert!(msg.contains("reference[0].terms[0].fn"), "{msg}");
+    let msg = run(&base.replace("period = 0.001", "period = 0.0"));
+    assert!(msg.contains("period"), "{msg}");
+    let msg = run(&base.replace("current_gain = 2.0\n", ""));
+    assert!(msg.contains("controller.current_gain"), "{msg}");
+    let msg = run(&base.replace("robot = \"rrp\"", "robot = \"missing.urdf\""));
+    assert!(msg.contains("missing.urdf"), "{msg}");
+    let msg = run("not = [toml");
+    assert!(msg.contains("scenario"), "{msg}");
+}

@@ -59,7 +59,7 @@ pub mod rng;
 mod system;
 
 pub use error::{ControlError, check_finite_output};
-pub use reference::{Reference, ReferenceSource};
+pub use reference::{Analytic, Reference, ReferenceSource, Term};
 pub use system::{Controller, Plant};
 
 #[cfg(doctest)]

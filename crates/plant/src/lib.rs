@@ -24,6 +24,8 @@ mod error;
 mod integrate;
 mod motor;
 mod saturation;
+#[cfg(feature = "scenario")]
+pub mod scenario;
 mod sim;
 mod trace;
 

@@ -204,6 +204,12 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             }
         };
         if let Some(noise) = &cfg.noise {
+            if matches!(cfg.mode, Mode::Continuous { .. }) {
+                return Err(cfg_err(
+                    "noise",
+                    "measurement noise needs the sampled mode".into(),
+                ));
+            }
             if noise.sigma.len() != ny {
                 return Err(cfg_err(
                     "noise.sigma",
