@@ -237,6 +237,19 @@ fn repro() -> Result<()> {
         "\nResiduals are relative (see `shri dynamics check --help`); the skew and power residuals use central \
          differences with h = 1e-6, so about 1e-9 is their floor.\n",
     );
+    report.push_str("\n## Baseline simulations\n\n");
+    for case in ["ct-pd-two-link", "ct-pd-rrp-motors"] {
+        let dir = out_dir.join(case);
+        run(Command::new(&shri)
+            .args(["repro", "--case", case, "--out"])
+            .arg(&dir)
+            .arg("--scenarios")
+            .arg(root().join("scenarios")))?;
+        report.push_str(&format!(
+            "* `{case}` (scenarios/{case}.toml): `{case}/trace.csv`, `{case}/metrics.json`, \
+             ![positions]({case}/positions.png) ![inputs]({case}/inputs.png)\n"
+        ));
+    }
     let path = out_dir.join("REPORT.md");
     std::fs::write(&path, report).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use shri_dynamics::{Model, robots};
+use shri_plant::plot::{PlotSpec, plot_png};
 use shri_plant::scenario::{Scenario, tracking_metrics};
 
 use crate::{CliError, load_model};
@@ -41,8 +42,52 @@ pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
     let metrics_path = out.join("metrics.json");
     std::fs::write(&metrics_path, json)
         .map_err(|e| CliError(format!("{}: {e}", metrics_path.display())))?;
+    let names = model.joint_names();
+    let unit = |j: usize| {
+        if model.joints()[j].joint_type == shri_dynamics::JointType::Prismatic {
+            "m"
+        } else {
+            "rad"
+        }
+    };
+    let any_prismatic = (0..names.len()).any(|j| unit(j) == "m");
+    let figures = [
+        PlotSpec {
+            title: format!("{}: joint positions and references", scenario.name),
+            y_label: if any_prismatic {
+                "q (rad, m)".into()
+            } else {
+                "q (rad)".into()
+            },
+            series: names
+                .iter()
+                .map(|n| (format!("q[{n}]"), format!("q {n}")))
+                .collect(),
+            dashed: (0..names.len())
+                .map(|j| (format!("r[{j}]"), format!("q_d {}", names[j])))
+                .collect(),
+            size: (900, 500),
+        },
+        PlotSpec {
+            title: format!("{}: control inputs", scenario.name),
+            y_label: if scenario.motors.is_some() {
+                "u (V)".into()
+            } else {
+                "τ (N m, N)".into()
+            },
+            series: names
+                .iter()
+                .map(|n| (format!("u[{n}]"), format!("u {n}")))
+                .collect(),
+            dashed: vec![],
+            size: (900, 500),
+        },
+    ];
+    for (file, spec) in ["positions.png", "inputs.png"].iter().zip(&figures) {
+        plot_png(sim.trace(), spec, &out.join(file)).map_err(|e| CliError(e.to_string()))?;
+    }
     println!(
-        "{}: {} rows -> {}",
+        "{}: {} rows -> {} (trace.csv, metrics.json, positions.png, inputs.png)",
         scenario.name,
         stats.rows,
         out.display()

@@ -452,6 +452,15 @@ fn sim_runs_the_baseline_scenarios_and_writes_trace_and_metrics() {
         let header = csv.lines().next().unwrap();
         assert!(header.starts_with("t [s],q[joint1] [rad]"), "{header}");
         assert!(csv.lines().count() > 1000);
+        for png in ["positions.png", "inputs.png"] {
+            let bytes = std::fs::read(out.join(png)).unwrap();
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png} is not a PNG");
+            assert!(
+                bytes.len() > 20_000,
+                "{png} is suspiciously small ({} bytes)",
+                bytes.len()
+            );
+        }
         let m = read(&out.join("metrics.json"));
         // computed torque on the exact model: the error has decayed in the last 20 %
         for j in 0..2 {

@@ -23,6 +23,8 @@ mod control;
 mod error;
 mod integrate;
 mod motor;
+#[cfg(feature = "plot")]
+pub mod plot;
 mod saturation;
 #[cfg(feature = "scenario")]
 pub mod scenario;
