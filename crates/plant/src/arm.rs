@@ -11,13 +11,22 @@
 //! on a frame, mapped through the frame's Jacobian: `f = Jᵀ w`.
 
 use shri_core::Plant;
-use shri_dynamics::{Data, FrameId, Model, ReferenceFrame, aba, frame_jacobian};
+use shri_dynamics::{Data, FrameId, Model, ReferenceFrame, aba, frame_jacobian, frame_placement};
 
 /// A joint-space signal `(t, q, q̇, out)` such as `d_r` or `f`.
 pub type JointSignal = Box<dyn Fn(f64, &[f64], &[f64], &mut [f64]) + Send + Sync>;
-/// A wrench `(t, q, q̇) -> [f; n]` on a frame, in world-aligned axes at the
-/// frame origin (linear first).
-pub type WrenchSignal = Box<dyn Fn(f64, &[f64], &[f64]) -> [f64; 6] + Send + Sync>;
+/// Where a frame is and how it moves (world-aligned axes at the frame origin).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FrameMotion {
+    /// Origin in the world (m).
+    pub position: [f64; 3],
+    /// `[ṗ; ω]`: linear (m/s) then angular (rad/s) velocity.
+    pub velocity: [f64; 6],
+}
+
+/// A wrench `(t, frame motion) -> [f; n]` on a frame, in world-aligned axes
+/// at the frame origin (linear first), e.g. a human limb's force law.
+pub type WrenchSignal = Box<dyn Fn(f64, &FrameMotion) -> [f64; 6] + Send + Sync>;
 
 /// A rigid arm with optional disturbance and external force.
 pub struct RigidArm {
@@ -106,28 +115,32 @@ impl RigidArm {
             }
         }
         if let Some((frame, w)) = &self.wrench {
-            let wr = w(t, q, qd);
-            match frame_jacobian(
+            if let Err(e) = frame_jacobian(
                 &self.model,
                 &mut self.data,
                 q,
                 *frame,
                 ReferenceFrame::LocalWorldAligned,
             ) {
-                Ok(j) => {
-                    for i in 0..n {
-                        let mut s = 0.0;
-                        for (r, wr_r) in wr.iter().enumerate() {
-                            s += j[(r, i)] * wr_r;
-                        }
-                        self.rhs[i] -= s;
-                    }
+                self.last_error = Some(e);
+                qdd.fill(f64::NAN);
+                return;
+            }
+            let mut motion = FrameMotion::default();
+            if let Ok(pose) = frame_placement(&self.model, &self.data, *frame) {
+                motion.position = [pose.trans.x, pose.trans.y, pose.trans.z];
+            }
+            let j = self.data.jacobian();
+            for r in 0..6 {
+                motion.velocity[r] = (0..n).map(|c| j[(r, c)] * qd[c]).sum();
+            }
+            let wr = w(t, &motion);
+            for i in 0..n {
+                let mut s = 0.0;
+                for (r, wr_r) in wr.iter().enumerate() {
+                    s += j[(r, i)] * wr_r;
                 }
-                Err(e) => {
-                    self.last_error = Some(e);
-                    qdd.fill(f64::NAN);
-                    return;
-                }
+                self.rhs[i] -= s;
             }
         }
         match aba(&self.model, &mut self.data, q, qd, &self.rhs) {

@@ -5,7 +5,8 @@
 //! * plants implementing [`shri_core::Plant`]: [`RigidArm`] (a shri-dynamics
 //!   model with disturbance and interaction force, joint-space or as a
 //!   wrench through the Jacobian) and [`MotorArm`] (the arm driven by DC
-//!   motors, thesis (2.2)–(2.4));
+//!   motors, thesis (2.2)–(2.4)); the human limb of (4.4) ([`HumanLimb`]) as a
+//!   force law coupled to an arm's end effector;
 //! * per-channel [`Saturation`] (smooth `tanh`, (3.7), or hard clamp);
 //! * integrators: fixed-step [`Rk4`] and adaptive [`DormandPrince54`];
 //! * the closed loop [`Simulation`] in continuous or sampled mode, with
@@ -21,6 +22,7 @@
 mod arm;
 mod control;
 mod error;
+mod human;
 mod integrate;
 mod motor;
 #[cfg(feature = "plot")]
@@ -31,9 +33,10 @@ pub mod scenario;
 mod sim;
 mod trace;
 
-pub use arm::{JointSignal, RigidArm, WrenchSignal};
+pub use arm::{FrameMotion, JointSignal, RigidArm, WrenchSignal};
 pub use control::ComputedTorquePd;
 pub use error::SimError;
+pub use human::HumanLimb;
 pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};
 pub use motor::{MotorArm, MotorParams, TimeSignal};
 pub use saturation::Saturation;

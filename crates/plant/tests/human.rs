@@ -1,0 +1,125 @@
+//! The human limb of (4.4) and its coupling to an arm.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use shri_core::{Analytic, ControlError, Controller, Reference, Term};
+use shri_dynamics::{Data, Model, Vec3, forward_kinematics, frame_placement, robots};
+use shri_plant::*;
+
+fn constant(x: f64, z: f64) -> Analytic {
+    Analytic {
+        channels: vec![(x, vec![]), (z, vec![])],
+    }
+}
+
+#[test]
+fn ramp_and_force_follow_4_4() {
+    let limb = HumanLimb::thesis_4_4(vec![0, 2], constant(1.5, 1.0));
+    assert_eq!(limb.ramp_gain(0.0), 0.0);
+    assert!((limb.ramp_gain(2.0) - (1.0 - (-0.09f64 * 4.0).exp())).abs() < 1e-15);
+    assert!((limb.ramp_gain(100.0) - 1.0).abs() < 1e-15);
+    // at rest away from the intention: f_H = −K_in G_h (x − x_d), G_h = 201 − 200 sin 0
+    let mut f = [0.0; 2];
+    limb.force(3.0, &[1.1, 0.6], &[0.0, 0.0], &mut f);
+    let k = limb.ramp_gain(3.0);
+    assert!(
+        (f[0] - k * 201.0 * 0.4).abs() < 1e-12 && (f[1] - k * 201.0 * 0.4).abs() < 1e-12,
+        "{f:?}"
+    );
+    // moving along x at 0.5 m/s with a moving intention: relative damping
+    let moving = Analytic {
+        channels: vec![
+            (
+                1.0,
+                vec![Term {
+                    sine: true,
+                    amplitude: 0.5,
+                    omega: 1.0,
+                    phase: 0.0,
+                    rate: 0.0,
+                }],
+            ),
+            (1.0, vec![]),
+        ],
+    };
+    let limb = HumanLimb::thesis_4_4(vec![0, 2], moving.clone());
+    limb.force(0.0, &[1.0, 1.0], &[0.5, 0.0], &mut f);
+    assert_eq!(f, [0.0, 0.0]); // K_in(0) = 0
+    limb.force(10.0, &[1.0 + 0.5 * 10f64.sin(), 1.0], &[0.5, 0.0], &mut f);
+    let k = limb.ramp_gain(10.0);
+    let c = k * (21.0 - 20.0 * 0.5f64.sin());
+    assert!(
+        (f[0] + c * (0.5 - 0.5 * 10f64.cos())).abs() < 1e-12,
+        "{f:?}"
+    );
+    let printed = HumanLimb {
+        relative_damping: false,
+        ..HumanLimb::thesis_4_4(vec![0, 2], moving)
+    };
+    printed.force(10.0, &[1.0 + 0.5 * 10f64.sin(), 1.0], &[0.5, 0.0], &mut f);
+    assert!((f[0] + c * 0.5).abs() < 1e-12);
+}
+
+struct Zero;
+impl Controller for Zero {
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn n_outputs(&self) -> usize {
+        2
+    }
+    fn output(
+        &mut self,
+        _t: f64,
+        _xi: &[f64],
+        _y: &[f64],
+        _r: &Reference,
+        u: &mut [f64],
+    ) -> Result<(), ControlError> {
+        u.fill(0.0);
+        Ok(())
+    }
+    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
+}
+
+#[test]
+fn the_limb_pulls_a_passive_arm_to_its_intention() {
+    // no gravity, no robot torque: the limb's spring and damper alone move
+    // the end effector of the §4.4 arm (x–z plane) to the intended point
+    let mut model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    model.set_gravity(Vec3::zeros());
+    let ee = model.require_frame("ee").unwrap();
+    let limb = HumanLimb::thesis_4_4(vec![0, 2], constant(1.2, 0.8));
+    let arm = RigidArm::new(model.clone()).with_wrench(ee, limb.into_wrench());
+    let cfg = SimConfig {
+        duration: 15.0,
+        mode: Mode::Continuous {
+            integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-9, 1e-9)),
+            output_period: 0.05,
+        },
+        x0: vec![0.3, 1.2, 0.0, 0.0],
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    };
+    let reference = Analytic {
+        channels: vec![(0.0, vec![]), (0.0, vec![])],
+    };
+    let mut sim = Simulation::new(arm, Zero, reference, cfg).unwrap();
+    sim.run().unwrap();
+    let q = sim.final_state()[..2].to_vec();
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let p = frame_placement(&model, &data, ee).unwrap().trans;
+    let miss = ((p.x - 1.2).powi(2) + (p.z - 0.8).powi(2)).sqrt();
+    eprintln!(
+        "passive arm under the limb: end effector {:.2e} m from the intention after 15 s",
+        miss
+    );
+    assert!(
+        miss < 1e-3,
+        "end effector at ({}, {}), {miss} m from the intention",
+        p.x,
+        p.z
+    );
+}
