@@ -6,7 +6,8 @@
 //!   model with disturbance and interaction force, joint-space or as a
 //!   wrench through the Jacobian) and [`MotorArm`] (the arm driven by DC
 //!   motors, thesis (2.2)–(2.4)); the human limb of (4.4) ([`HumanLimb`]) as a
-//!   force law coupled to an arm's end effector;
+//!   force law coupled to an arm's end effector; a [`TaskSpaceArm`] view
+//!   (task coordinates out, task forces in: `τ = Jᵀ F`) for chapter 4;
 //! * per-channel [`Saturation`] (smooth `tanh`, (3.7), or hard clamp);
 //! * integrators: fixed-step [`Rk4`] and adaptive [`DormandPrince54`];
 //! * the closed loop [`Simulation`] in continuous or sampled mode, with
@@ -31,6 +32,7 @@ mod saturation;
 #[cfg(feature = "scenario")]
 pub mod scenario;
 mod sim;
+mod task_view;
 mod trace;
 
 pub use arm::{FrameMotion, JointSignal, RigidArm, WrenchSignal};
@@ -41,6 +43,7 @@ pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};
 pub use motor::{MotorArm, MotorParams, TimeSignal};
 pub use saturation::Saturation;
 pub use sim::{Integrator, Mode, Noise, RunStats, SimConfig, Simulation};
+pub use task_view::TaskSpaceArm;
 pub use trace::{Metrics, Trace};
 
 #[cfg(doctest)]

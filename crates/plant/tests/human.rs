@@ -123,3 +123,73 @@ fn the_limb_pulls_a_passive_arm_to_its_intention() {
         p.z
     );
 }
+
+#[test]
+fn task_space_view_outputs_the_end_effector_and_maps_forces_through_j_transpose() {
+    // a task-space PD force F = K (x* − x) − D ẋ on the gravity-free §4.4 arm
+    // brings the end effector to x* (a task-space controller sees only y)
+    let mut model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    model.set_gravity(Vec3::zeros());
+    let ee = model.require_frame("ee").unwrap();
+    let plant = TaskSpaceArm::new(RigidArm::new(model.clone()), ee, vec![0, 2]).unwrap();
+    struct TaskPd;
+    impl Controller for TaskPd {
+        fn n_states(&self) -> usize {
+            0
+        }
+        fn n_outputs(&self) -> usize {
+            2
+        }
+        fn output(
+            &mut self,
+            _t: f64,
+            _xi: &[f64],
+            y: &[f64],
+            r: &Reference,
+            u: &mut [f64],
+        ) -> Result<(), ControlError> {
+            for i in 0..2 {
+                u[i] = 100.0 * (r.pos[i] - y[i]) - 20.0 * y[2 + i];
+            }
+            Ok(())
+        }
+        fn derivative(
+            &mut self,
+            _t: f64,
+            _xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            _dxi: &mut [f64],
+        ) {
+        }
+    }
+    let cfg = SimConfig {
+        duration: 10.0,
+        mode: Mode::Sampled {
+            period: 1e-3,
+            substeps: 2,
+        },
+        x0: vec![0.3, 1.2, 0.0, 0.0],
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    };
+    let mut sim = Simulation::new(plant, TaskPd, constant(1.1, 0.6), cfg).unwrap();
+    sim.run().unwrap();
+    let q = sim.final_state()[..2].to_vec();
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &q).unwrap();
+    let p = frame_placement(&model, &data, ee).unwrap().trans;
+    assert!(
+        (p.x - 1.1).abs() < 1e-6 && (p.z - 0.6).abs() < 1e-6,
+        "end effector at ({}, {})",
+        p.x,
+        p.z
+    );
+    // the first trace row holds y-consistent task coordinates: x(0) = FK(q(0))
+    forward_kinematics(&model, &mut data, &[0.3, 1.2]).unwrap();
+    let p0 = frame_placement(&model, &data, ee).unwrap().trans;
+    assert!((p0.x - (0.3f64.cos() + 1.5f64.cos())).abs() < 1e-12);
+    assert!(TaskSpaceArm::new(RigidArm::new(model), ee, vec![4]).is_err());
+}
