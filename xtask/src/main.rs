@@ -95,6 +95,16 @@ fn ci() -> Result<()> {
     // optional features of single crates
     run(cargo().args(["test", "-p", "shri-plant", "--all-features"]))?;
     run(cargo().args([
+        "clippy",
+        "-p",
+        "shri-plant",
+        "--all-targets",
+        "--all-features",
+        "--",
+        "-D",
+        "warnings",
+    ]))?;
+    run(cargo().args([
         "bench",
         "-p",
         "shri-dynamics",

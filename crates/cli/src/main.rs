@@ -1,7 +1,7 @@
 //! `shri`: the command line of the shri framework.
 //!
 //! ```text
-//! shri sim SCENARIO.toml --out DIR
+//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S]
 //! shri repro --case NAME --out DIR [--scenarios DIR]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
@@ -43,6 +43,12 @@ enum Command {
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
+        /// Run N seeded variations in parallel instead (writes runs.csv).
+        #[arg(long)]
+        monte_carlo: Option<usize>,
+        /// Seed of the sweep.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Run the scenario of a named case study (scenarios/NAME.toml).
     Repro {
@@ -159,7 +165,18 @@ pub fn load_model(path: &std::path::Path) -> Result<shri_dynamics::Model, CliErr
 
 fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
-        Command::Sim { scenario, out } => sim::run(&scenario, &out),
+        Command::Sim {
+            scenario,
+            out,
+            monte_carlo: None,
+            ..
+        } => sim::run(&scenario, &out),
+        Command::Sim {
+            scenario,
+            out,
+            monte_carlo: Some(n),
+            seed,
+        } => sim::run_monte_carlo(&scenario, &out, n, seed),
         Command::Repro {
             case,
             out,

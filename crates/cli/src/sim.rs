@@ -126,3 +126,87 @@ pub fn case_path(name: &str, dir: Option<&Path>) -> Result<PathBuf, CliError> {
         known.join(", ")
     )))
 }
+
+/// `shri sim SCENARIO --monte-carlo N`: `n` seeded variations in parallel
+/// (`[monte_carlo]` of the scenario says what varies; the noise seed always
+/// does), one metrics row per run in `DIR/runs.csv`, and the mean and worst
+/// of each metric over the successful runs in `DIR/metrics.json`.
+pub fn run_monte_carlo(path: &Path, out: &Path, n: usize, seed: u64) -> Result<(), CliError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    let ctx = |e: shri_plant::SimError| CliError(format!("{}: {e}", path.display()));
+    let scenario = Scenario::from_toml_str(&text).map_err(ctx)?;
+    let model = robot_model(&scenario, path)?;
+    // a bad file fails once, up front, not n times
+    scenario.build(&model).map_err(ctx)?;
+    let bar = indicatif::ProgressBar::new(n as u64);
+    let results = shri_plant::monte_carlo::monte_carlo(
+        n,
+        seed,
+        |_, run_seed| -> Result<shri_plant::Metrics, shri_plant::SimError> {
+            let mut sim = scenario.varied(&model, run_seed).build(&model)?;
+            sim.run()?;
+            Ok(tracking_metrics(sim.trace(), model.n_joints()))
+        },
+        |done| bar.set_position(done as u64),
+    );
+    bar.finish_and_clear();
+    let names: Vec<String> = results
+        .iter()
+        .find_map(|r| r.as_ref().ok())
+        .map(|m| m.0.keys().cloned().collect())
+        .unwrap_or_default();
+    let mut csv = format!("run,seed,status,{}\n", names.join(","));
+    let mut summary = shri_plant::Metrics::default();
+    let mut ok = 0usize;
+    for (i, r) in results.iter().enumerate() {
+        let s = shri_plant::monte_carlo::run_seed(seed, i);
+        match r {
+            Ok(m) => {
+                ok += 1;
+                let vals: Vec<String> = names
+                    .iter()
+                    .map(|k| format!("{}", m.get(k).unwrap_or(f64::NAN)))
+                    .collect();
+                csv.push_str(&format!("{i},{s},ok,{}\n", vals.join(",")));
+                for k in &names {
+                    let v = m.get(k).unwrap_or(0.0);
+                    let mean = summary.get(&format!("mean_{k}")).unwrap_or(0.0);
+                    summary.insert(format!("mean_{k}"), mean + v / n as f64);
+                    let worst = summary
+                        .get(&format!("max_{k}"))
+                        .unwrap_or(f64::NEG_INFINITY);
+                    summary.insert(format!("max_{k}"), worst.max(v));
+                }
+            }
+            Err(e) => csv.push_str(&format!(
+                "{i},{s},\"{}\",\n",
+                e.to_string().replace('"', "'")
+            )),
+        }
+    }
+    if ok > 0 && ok < n {
+        // means over the successful runs only
+        for k in &names {
+            if let Some(m) = summary.get(&format!("mean_{k}")) {
+                summary.insert(format!("mean_{k}"), m * n as f64 / ok as f64);
+            }
+        }
+    }
+    summary.insert("runs", n as f64);
+    summary.insert("runs_ok", ok as f64);
+    std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    std::fs::write(out.join("runs.csv"), csv)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    let json = summary
+        .to_json()
+        .map_err(|name| CliError(format!("metric '{name}' is not finite")))?;
+    std::fs::write(out.join("metrics.json"), json)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    println!(
+        "{}: {ok}/{n} runs ok -> {}/runs.csv",
+        scenario.name,
+        out.display()
+    );
+    Ok(())
+}

@@ -518,3 +518,40 @@ fn bad_scenarios_name_the_field() {
     let msg = run("not = [toml");
     assert!(msg.contains("scenario"), "{msg}");
 }
+
+#[test]
+fn monte_carlo_sweeps_are_reproducible_and_write_one_row_per_run() {
+    let scenario = scenarios_dir().join("ct-pd-two-link.toml");
+    let mut outputs = Vec::new();
+    for k in 0..2 {
+        let out = tmp(&format!("mc-{k}"));
+        let o = shri(&[
+            "sim",
+            scenario.to_str().unwrap(),
+            "--monte-carlo",
+            "6",
+            "--seed",
+            "9",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        outputs.push(std::fs::read_to_string(out.join("runs.csv")).unwrap());
+        let m = read(&out.join("metrics.json"));
+        assert_eq!(m["runs_ok"], 6.0);
+    }
+    assert_eq!(outputs[0], outputs[1], "same seed, same sweep");
+    let lines: Vec<&str> = outputs[0].lines().collect();
+    assert_eq!(lines.len(), 7);
+    assert!(lines[0].starts_with("run,seed,status,"));
+    // the initial positions differ between runs, so the largest errors do
+    let col = lines[0]
+        .split(',')
+        .position(|c| c == "max_abs_e_0")
+        .unwrap();
+    let first: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').nth(col).unwrap())
+        .collect();
+    assert!(first.windows(2).any(|w| w[0] != w[1]));
+}

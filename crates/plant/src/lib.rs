@@ -25,6 +25,8 @@ mod control;
 mod error;
 mod human;
 mod integrate;
+#[cfg(feature = "parallel")]
+pub mod monte_carlo;
 mod motor;
 #[cfg(feature = "plot")]
 pub mod plot;

@@ -58,6 +58,19 @@ pub struct Scenario {
     /// Measurement noise (sampled mode).
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// Variations for Monte-Carlo sweeps.
+    #[serde(default)]
+    pub monte_carlo: Option<MonteCarloSpec>,
+}
+
+/// `[monte_carlo]`: how the runs of a sweep differ.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloSpec {
+    /// Initial joint positions drawn uniformly in `q(0) ± q0_spread` (rad, m),
+    /// clamped to the joint limits.
+    #[serde(default)]
+    pub q0_spread: f64,
 }
 
 /// `[mode]`.
@@ -284,6 +297,22 @@ impl Scenario {
     /// line, the key and, for an unknown field, the accepted ones).
     pub fn from_toml_str(text: &str) -> Result<Scenario, SimError> {
         toml::from_str(text).map_err(|e| field("scenario", e.to_string().trim().to_owned()))
+    }
+
+    /// The scenario of run `seed` of a sweep: `q(0)` drawn in
+    /// `q(0) ± q0_spread` (within the joint limits) and the noise seed
+    /// replaced by `seed`.
+    pub fn varied(&self, model: &Model, seed: u64) -> Scenario {
+        let mut s = self.clone();
+        let spread = self.monte_carlo.as_ref().map_or(0.0, |m| m.q0_spread);
+        let mut rng = shri_core::rng::SplitMix64::new(seed);
+        for (q, j) in s.initial.q.iter_mut().zip(model.joints()) {
+            *q = (*q + rng.range(-spread, spread)).clamp(j.limits.lower, j.limits.upper);
+        }
+        if let Some(n) = &mut s.noise {
+            n.seed = seed;
+        }
+        s
     }
 
     /// Builds the closed loop for `model` (the robot the file names, already loaded).
