@@ -143,3 +143,32 @@ impl Controller for ComputedTorquePd {
     }
     fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
 }
+
+/// Commands zero on every channel: the plant runs passively (free motion,
+/// or driven only by disturbances and interaction forces).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Passive {
+    /// Number of commands.
+    pub n_outputs: usize,
+}
+
+impl Controller for Passive {
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+    fn output(
+        &mut self,
+        _t: f64,
+        _xi: &[f64],
+        _y: &[f64],
+        _r: &Reference,
+        u: &mut [f64],
+    ) -> Result<(), ControlError> {
+        u.fill(0.0);
+        Ok(())
+    }
+    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
+}

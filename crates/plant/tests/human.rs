@@ -59,28 +59,6 @@ fn ramp_and_force_follow_4_4() {
     assert!((f[0] + c * 0.5).abs() < 1e-12);
 }
 
-struct Zero;
-impl Controller for Zero {
-    fn n_states(&self) -> usize {
-        0
-    }
-    fn n_outputs(&self) -> usize {
-        2
-    }
-    fn output(
-        &mut self,
-        _t: f64,
-        _xi: &[f64],
-        _y: &[f64],
-        _r: &Reference,
-        u: &mut [f64],
-    ) -> Result<(), ControlError> {
-        u.fill(0.0);
-        Ok(())
-    }
-    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
-}
-
 #[test]
 fn the_limb_pulls_a_passive_arm_to_its_intention() {
     // no gravity, no robot torque: the limb's spring and damper alone move
@@ -105,7 +83,7 @@ fn the_limb_pulls_a_passive_arm_to_its_intention() {
     let reference = Analytic {
         channels: vec![(0.0, vec![]), (0.0, vec![])],
     };
-    let mut sim = Simulation::new(arm, Zero, reference, cfg).unwrap();
+    let mut sim = Simulation::new(arm, Passive { n_outputs: 2 }, reference, cfg).unwrap();
     sim.run().unwrap();
     let q = sim.final_state()[..2].to_vec();
     let mut data = Data::new(&model);

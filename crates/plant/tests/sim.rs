@@ -30,29 +30,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// No command at all.
-struct Zero(usize);
-impl Controller for Zero {
-    fn n_states(&self) -> usize {
-        0
-    }
-    fn n_outputs(&self) -> usize {
-        self.0
-    }
-    fn output(
-        &mut self,
-        _t: f64,
-        _xi: &[f64],
-        _y: &[f64],
-        _r: &Reference,
-        u: &mut [f64],
-    ) -> Result<(), ControlError> {
-        u.fill(0.0);
-        Ok(())
-    }
-    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
-}
-
 /// `q_d,i(t) = a_i + b_i sin(w t)`, with exact derivatives.
 struct Sines {
     a: Vec<f64>,
@@ -106,7 +83,13 @@ fn free_arm_conserves_energy_under_dormand_prince() {
     let arm = RigidArm::new(model.clone());
     let mut x0 = vec![0.3; n];
     x0.extend(vec![0.5; n]);
-    let mut sim = Simulation::new(arm, Zero(n), still(n), continuous(10.0, x0, 1e-12)).unwrap();
+    let mut sim = Simulation::new(
+        arm,
+        Passive { n_outputs: n },
+        still(n),
+        continuous(10.0, x0, 1e-12),
+    )
+    .unwrap();
     sim.run().unwrap();
     let mut data = Data::new(&model);
     let tr = sim.trace();
@@ -348,9 +331,14 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
         other => panic!("expected a control error, got {other:?}"),
     }
     let bad = |c: SimConfig| {
-        Simulation::new(RigidArm::new(model.clone()), Zero(2), still(2), c)
-            .err()
-            .unwrap()
+        Simulation::new(
+            RigidArm::new(model.clone()),
+            Passive { n_outputs: 2 },
+            still(2),
+            c,
+        )
+        .err()
+        .unwrap()
     };
     assert!(
         matches!(bad(SimConfig { x0: vec![0.0; 3], ..cfg.clone() }), SimError::Config { ref field, .. } if field == "x0")
