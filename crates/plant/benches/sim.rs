@@ -32,13 +32,7 @@ impl ReferenceSource for Rrp {
 
 fn simulation() -> Simulation<MotorArm, ComputedTorquePd, Rrp> {
     let model = Model::from_urdf_str(robots::RRP).unwrap();
-    // §2.4: R = 1.6 Ω, L = 0.0048 H, K_e = 0.19 V s/rad, K_N = 30 N m/A
-    let m = MotorParams {
-        inductance: 0.0048,
-        resistance: 1.6,
-        back_emf: 0.19,
-        torque_constant: 30.0,
-    };
+    let m = MotorParams::THESIS_2_4;
     let plant = MotorArm::new(
         RigidArm::new(model.clone()),
         vec![m; 3],

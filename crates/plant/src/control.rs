@@ -172,3 +172,51 @@ impl Controller for Passive {
     }
     fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
 }
+
+/// A controller without state from a closure `(t, y, r, u) -> Result`: for
+/// quick experiments and tests (open-loop voltages, a task-space PD, …).
+pub struct FnController<F> {
+    n_outputs: usize,
+    law: F,
+}
+
+impl<F> FnController<F>
+where
+    F: FnMut(f64, &[f64], &Reference, &mut [f64]) -> Result<(), ControlError>,
+{
+    /// `law` writes `n_outputs` commands.
+    pub fn new(n_outputs: usize, law: F) -> Self {
+        Self { n_outputs, law }
+    }
+}
+
+impl<F> std::fmt::Debug for FnController<F> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FnController")
+            .field("n_outputs", &self.n_outputs)
+            .finish()
+    }
+}
+
+impl<F> Controller for FnController<F>
+where
+    F: FnMut(f64, &[f64], &Reference, &mut [f64]) -> Result<(), ControlError>,
+{
+    fn n_states(&self) -> usize {
+        0
+    }
+    fn n_outputs(&self) -> usize {
+        self.n_outputs
+    }
+    fn output(
+        &mut self,
+        t: f64,
+        _xi: &[f64],
+        y: &[f64],
+        r: &Reference,
+        u: &mut [f64],
+    ) -> Result<(), ControlError> {
+        (self.law)(t, y, r, u)
+    }
+    fn derivative(&mut self, _t: f64, _xi: &[f64], _y: &[f64], _r: &Reference, _dxi: &mut [f64]) {}
+}

@@ -38,7 +38,7 @@ mod task_view;
 mod trace;
 
 pub use arm::{FrameMotion, JointSignal, RigidArm, WrenchSignal};
-pub use control::{ComputedTorquePd, Passive};
+pub use control::{ComputedTorquePd, FnController, Passive};
 pub use error::SimError;
 pub use human::HumanLimb;
 pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};

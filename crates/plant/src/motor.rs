@@ -30,6 +30,17 @@ pub struct MotorParams {
     pub torque_constant: f64,
 }
 
+impl MotorParams {
+    /// The DC motors of thesis §2.4: R = 1.6 Ω, L = 0.0048 H,
+    /// K_e = 0.19 V·s/rad, K_N = 30 N·m/A.
+    pub const THESIS_2_4: MotorParams = MotorParams {
+        inductance: 0.0048,
+        resistance: 1.6,
+        back_emf: 0.19,
+        torque_constant: 30.0,
+    };
+}
+
 /// A time signal `d(t, out)` (e.g. the voltage disturbance `d_a`).
 pub type TimeSignal = Box<dyn Fn(f64, &mut [f64]) + Send + Sync>;
 

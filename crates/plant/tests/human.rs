@@ -1,7 +1,7 @@
 //! The human limb of (4.4) and its coupling to an arm.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shri_core::{Analytic, ControlError, Controller, Reference, Term};
+use shri_core::{Analytic, Reference, Term};
 use shri_dynamics::{Data, Model, Vec3, forward_kinematics, frame_placement, robots};
 use shri_plant::*;
 
@@ -110,37 +110,12 @@ fn task_space_view_outputs_the_end_effector_and_maps_forces_through_j_transpose(
     model.set_gravity(Vec3::zeros());
     let ee = model.require_frame("ee").unwrap();
     let plant = TaskSpaceArm::new(RigidArm::new(model.clone()), ee, vec![0, 2]).unwrap();
-    struct TaskPd;
-    impl Controller for TaskPd {
-        fn n_states(&self) -> usize {
-            0
+    let task_pd = FnController::new(2, |_t: f64, y: &[f64], r: &Reference, u: &mut [f64]| {
+        for i in 0..2 {
+            u[i] = 100.0 * (r.pos[i] - y[i]) - 20.0 * y[2 + i];
         }
-        fn n_outputs(&self) -> usize {
-            2
-        }
-        fn output(
-            &mut self,
-            _t: f64,
-            _xi: &[f64],
-            y: &[f64],
-            r: &Reference,
-            u: &mut [f64],
-        ) -> Result<(), ControlError> {
-            for i in 0..2 {
-                u[i] = 100.0 * (r.pos[i] - y[i]) - 20.0 * y[2 + i];
-            }
-            Ok(())
-        }
-        fn derivative(
-            &mut self,
-            _t: f64,
-            _xi: &[f64],
-            _y: &[f64],
-            _r: &Reference,
-            _dxi: &mut [f64],
-        ) {
-        }
-    }
+        Ok(())
+    });
     let cfg = SimConfig {
         duration: 10.0,
         mode: Mode::Sampled {
@@ -153,7 +128,7 @@ fn task_space_view_outputs_the_end_effector_and_maps_forces_through_j_transpose(
         state_names: None,
         input_names: None,
     };
-    let mut sim = Simulation::new(plant, TaskPd, constant(1.1, 0.6), cfg).unwrap();
+    let mut sim = Simulation::new(plant, task_pd, constant(1.1, 0.6), cfg).unwrap();
     sim.run().unwrap();
     let q = sim.final_state()[..2].to_vec();
     let mut data = Data::new(&model);

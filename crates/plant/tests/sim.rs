@@ -123,47 +123,20 @@ fn dc_motor_current_matches_the_locked_rotor_response() {
     // locked-rotor equation, I(t) = V/R (1 − e^{−R t / L}).
     let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
     let m = MotorParams {
-        inductance: 0.0048,
-        resistance: 1.6,
         back_emf: 0.0,
-        torque_constant: 30.0,
+        ..MotorParams::THESIS_2_4
     };
     let arm = MotorArm::new(RigidArm::new(model), vec![m, m], vec![Saturation::None; 2]).unwrap();
-    struct Volts;
-    impl Controller for Volts {
-        fn n_states(&self) -> usize {
-            0
-        }
-        fn n_outputs(&self) -> usize {
-            2
-        }
-        fn output(
-            &mut self,
-            _t: f64,
-            _xi: &[f64],
-            _y: &[f64],
-            _r: &Reference,
-            u: &mut [f64],
-        ) -> Result<(), ControlError> {
-            u.copy_from_slice(&[2.0, -1.0]);
-            Ok(())
-        }
-        fn derivative(
-            &mut self,
-            _t: f64,
-            _xi: &[f64],
-            _y: &[f64],
-            _r: &Reference,
-            _dxi: &mut [f64],
-        ) {
-        }
-    }
+    let volts = FnController::new(2, |_t: f64, _y: &[f64], _r: &Reference, u: &mut [f64]| {
+        u.copy_from_slice(&[2.0, -1.0]);
+        Ok(())
+    });
     let mut cfg = continuous(0.02, vec![0.0; 6], 1e-11);
     cfg.mode = Mode::Continuous {
         integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-11, 1e-11)),
         output_period: 1e-4,
     };
-    let mut sim = Simulation::new(arm, Volts, still(2), cfg).unwrap();
+    let mut sim = Simulation::new(arm, volts, still(2), cfg).unwrap();
     sim.run().unwrap();
     let tr = sim.trace();
     let tau = m.inductance / m.resistance;
@@ -277,37 +250,16 @@ fn sampled_runs_converge_to_the_continuous_one_at_first_order() {
     );
 }
 
+/// Commands NaN from t = 0.5 s on (and says so, as a controller must).
+fn nan_after_half_a_second() -> impl Controller {
+    FnController::new(2, |t: f64, _y: &[f64], _r: &Reference, u: &mut [f64]| {
+        u.fill(if t > 0.5 { f64::NAN } else { 0.0 });
+        shri_core::check_finite_output(t, u)
+    })
+}
+
 #[test]
 fn non_finite_commands_and_bad_configurations_are_errors() {
-    struct Nan;
-    impl Controller for Nan {
-        fn n_states(&self) -> usize {
-            0
-        }
-        fn n_outputs(&self) -> usize {
-            2
-        }
-        fn output(
-            &mut self,
-            t: f64,
-            _xi: &[f64],
-            _y: &[f64],
-            _r: &Reference,
-            u: &mut [f64],
-        ) -> Result<(), ControlError> {
-            u.fill(if t > 0.5 { f64::NAN } else { 0.0 });
-            shri_core::check_finite_output(t, u)
-        }
-        fn derivative(
-            &mut self,
-            _t: f64,
-            _xi: &[f64],
-            _y: &[f64],
-            _r: &Reference,
-            _dxi: &mut [f64],
-        ) {
-        }
-    }
     let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
     let cfg = SimConfig {
         duration: 1.0,
@@ -321,8 +273,13 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
         state_names: None,
         input_names: None,
     };
-    let mut sim =
-        Simulation::new(RigidArm::new(model.clone()), Nan, still(2), cfg.clone()).unwrap();
+    let mut sim = Simulation::new(
+        RigidArm::new(model.clone()),
+        nan_after_half_a_second(),
+        still(2),
+        cfg.clone(),
+    )
+    .unwrap();
     match sim.run() {
         Err(SimError::Control {
             t,
@@ -376,12 +333,7 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
 /// The §2.4 RRP arm with its DC motors under computed-torque control.
 fn rrp_with_motors() -> (MotorArm, ComputedTorquePd) {
     let model = Model::from_urdf_str(robots::RRP).unwrap();
-    let m = MotorParams {
-        inductance: 0.0048,
-        resistance: 1.6,
-        back_emf: 0.19,
-        torque_constant: 30.0,
-    };
+    let m = MotorParams::THESIS_2_4;
     let plant = MotorArm::new(
         RigidArm::new(model.clone()),
         vec![m; 3],
