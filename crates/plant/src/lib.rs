@@ -7,7 +7,9 @@
 //!   wrench through the Jacobian) and [`MotorArm`] (the arm driven by DC
 //!   motors, thesis (2.2)–(2.4)); the human limb of (4.4) ([`HumanLimb`]) as a
 //!   force law coupled to an arm's end effector; a [`TaskSpaceArm`] view
-//!   (task coordinates out, task forces in: `τ = Jᵀ F`) for chapter 4;
+//!   (task coordinates out, task forces in: `τ = Jᵀ F`) for chapter 4; the
+//!   time-varying environment of (5.4) ([`Environment`]) as a plant in the
+//!   corrected state-space form (5.24), or as a massless contact wrench;
 //! * per-channel [`Saturation`] (smooth `tanh`, (3.7), or hard clamp);
 //! * integrators: fixed-step [`Rk4`] and adaptive [`DormandPrince54`];
 //! * the closed loop [`Simulation`] in continuous or sampled mode, with
@@ -22,6 +24,7 @@
 
 mod arm;
 mod control;
+mod environment;
 mod error;
 mod human;
 mod integrate;
@@ -39,6 +42,7 @@ mod trace;
 
 pub use arm::{FrameMotion, JointSignal, RigidArm, WrenchSignal};
 pub use control::{ComputedTorquePd, FnController, Passive};
+pub use environment::Environment;
 pub use error::SimError;
 pub use human::HumanLimb;
 pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};

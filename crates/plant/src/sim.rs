@@ -275,6 +275,16 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         &self.trace
     }
 
+    /// The plant (e.g. to ask a plant why its derivative became non-finite).
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The controller (e.g. its adaptive parameters after a run).
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
     /// Plant state at the end of the last run.
     pub fn final_state(&self) -> &[f64] {
         &self.z[..self.nx]

@@ -392,4 +392,28 @@ fn a_run_allocates_nothing_after_setup() {
         assert_eq!(n, 0, "{mode:?}: {n} allocations in run()");
         assert!(stats.rows > 10);
     }
+    // the time-varying environment of (5.33): matrices, LU and solve in buffers
+    let cfg = SimConfig {
+        duration: 0.5,
+        mode: Mode::Sampled {
+            period: 1e-3,
+            substeps: 4,
+        },
+        x0: vec![0.1, -0.1, 0.0, 0.0],
+        xi0: vec![],
+        noise: None,
+        state_names: None,
+        input_names: None,
+    };
+    let mut sim = Simulation::new(
+        Environment::thesis_5_5(),
+        Passive { n_outputs: 2 },
+        still(0),
+        cfg,
+    )
+    .unwrap();
+    let before = ALLOCS.with(Cell::get);
+    sim.run().unwrap();
+    let n = ALLOCS.with(Cell::get) - before;
+    assert_eq!(n, 0, "environment: {n} allocations in run()");
 }
