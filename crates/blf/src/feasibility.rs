@@ -1,0 +1,1 @@
+//! The feasibility check of §3.4 (in progress).
