@@ -1,6 +1,30 @@
 //! # shri-blf
 //!
-//! Barrier Lyapunov functions and the constrained controllers of chapters 2
-//! and 3 (work in progress).
+//! Barrier Lyapunov functions and the constrained neural-adaptive
+//! controllers of the thesis's chapters 2 and 3:
+//!
+//! * [`barrier`]: log, tangent (2.5), secant (3.1) and quadratic barriers
+//!   with their derivatives in the constrained variable and in the bound, and
+//!   the asymmetric form of ERRATA ch. 2;
+//! * [`bounds`]: time-varying asymmetric intervals and the generators (2.45)
+//!   and (3.34);
+//! * [`feasibility`]: the design-parameter feasibility problem of §3.4,
+//!   solved with a constrained optimiser.
+//!
+//! The equations are the thesis's as corrected in its errata; each item
+//! cites the equation it implements.
 
+// numerical kernels index several arrays in step; iterators would obscure them
+#![allow(clippy::needless_range_loop)]
+
+pub mod barrier;
+pub mod bounds;
+mod error;
 pub mod feasibility;
+
+pub use barrier::{
+    Asymmetric, AsymmetricValue, Barrier, BarrierValue, LogBarrier, QuadBarrier, SecBarrier,
+    TanBarrier, sinc,
+};
+pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
+pub use error::BlfError;
