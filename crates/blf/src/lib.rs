@@ -8,6 +8,8 @@
 //!   the asymmetric form of ERRATA ch. 2;
 //! * [`bounds`]: time-varying asymmetric intervals and the generators (2.45)
 //!   and (3.34);
+//! * [`ch2`]: the chapter-2 controller (tangent barrier, DC-motor
+//!   backstepping, two RBF networks), [`TanBlfController`];
 //! * [`feasibility`]: the design-parameter feasibility problem of §3.4,
 //!   solved with a constrained optimiser.
 //!
@@ -19,6 +21,7 @@
 
 pub mod barrier;
 pub mod bounds;
+pub mod ch2;
 mod error;
 pub mod feasibility;
 
@@ -27,4 +30,5 @@ pub use barrier::{
     TanBarrier, sinc,
 };
 pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
+pub use ch2::{CentreLayout, NetworkConfig, TanBlfConfig, TanBlfController, TanBlfSignals};
 pub use error::BlfError;

@@ -35,6 +35,8 @@ mod motor;
 pub mod plot;
 mod saturation;
 #[cfg(feature = "scenario")]
+pub mod expr;
+#[cfg(feature = "scenario")]
 pub mod scenario;
 mod sim;
 mod task_view;
@@ -48,7 +50,7 @@ pub use human::HumanLimb;
 pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};
 pub use motor::{MotorArm, MotorParams, TimeSignal};
 pub use saturation::Saturation;
-pub use sim::{Integrator, Mode, Noise, RunStats, SimConfig, Simulation};
+pub use sim::{Integrator, Mode, Noise, Probe, RunStats, SimConfig, Simulation};
 pub use task_view::TaskSpaceArm;
 pub use trace::{Metrics, Trace};
 

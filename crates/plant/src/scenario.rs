@@ -50,8 +50,18 @@ pub struct Scenario {
     pub initial: InitialSpec,
     /// Per joint: the desired trajectory.
     pub reference: Vec<ChannelSpec>,
-    /// The controller.
-    pub controller: ControllerSpec,
+    /// The controller: a table with a `kind`. shri-plant builds its own
+    /// ([`ControllerSpec`]) with [`Scenario::build`]; other crates' controllers
+    /// are built by their users and attached with [`Scenario::build_with`].
+    pub controller: toml::Table,
+    /// Constraint intervals for a constrained controller (read by that
+    /// controller's crate, e.g. shri-blf's bounds; shri-plant ignores it).
+    #[serde(default)]
+    pub constraints: Option<toml::Table>,
+    /// Disturbances and interaction forces as expressions of `t`, `q`, `qd`
+    /// ([`crate::expr`]).
+    #[serde(default)]
+    pub disturbance: Option<DisturbanceSpec>,
     /// DC motors per joint (thesis (2.2)); without them the input is the joint torque.
     #[serde(default)]
     pub motors: Option<Vec<MotorSpec>>,
@@ -61,6 +71,22 @@ pub struct Scenario {
     /// Variations for Monte-Carlo sweeps.
     #[serde(default)]
     pub monte_carlo: Option<MonteCarloSpec>,
+}
+
+/// `[disturbance]`: per joint, expressions of `t`, `q[i]`, `qd[i]`,
+/// `norm(q)`, `norm(qd)` ([`crate::expr`]).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSpec {
+    /// `d_r(t, q, q̇)` of (2.1) (N m or N), subtracted from the joint torques.
+    #[serde(default)]
+    pub joint: Option<Vec<String>>,
+    /// `f` of (2.1), the environmental force on the joints, subtracted like `d_r`.
+    #[serde(default)]
+    pub force: Option<Vec<String>>,
+    /// `d_a(t)` of (2.2) (V), subtracted from the armature voltages (motors only).
+    #[serde(default)]
+    pub voltage: Option<Vec<String>>,
 }
 
 /// `[monte_carlo]`: how the runs of a sweep differ.
@@ -276,6 +302,51 @@ fn field(field: impl Into<String>, reason: impl Into<String>) -> SimError {
     }
 }
 
+/// Parses `n` expressions; `state` says whether they may read `q`/`qd`
+/// (then every joint index must be below `n`).
+fn parse_exprs(
+    name: &str,
+    src: &[String],
+    n: usize,
+    state: bool,
+) -> Result<Vec<crate::expr::Expr>, SimError> {
+    if src.len() != n {
+        return Err(field(
+            name,
+            format!("has {} entries, the robot has {n} joints", src.len()),
+        ));
+    }
+    src.iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let e = crate::expr::Expr::parse(s).map_err(|e| match e {
+                SimError::Config { reason, .. } => field(format!("{name}[{i}]"), reason),
+                other => other,
+            })?;
+            match e.max_joint() {
+                Some(_) if !state => Err(field(
+                    format!("{name}[{i}]"),
+                    "may depend on t only (no q or qd)",
+                )),
+                Some(j) if j >= n => Err(field(
+                    format!("{name}[{i}]"),
+                    format!("joint index {j} for a robot with {n} joints"),
+                )),
+                _ => Ok(e),
+            }
+        })
+        .collect()
+}
+
+/// A joint-space signal from expressions of `t`, `q`, `qd`.
+fn joint_signal(exprs: Vec<crate::expr::Expr>) -> crate::JointSignal {
+    Box::new(move |t, q: &[f64], qd: &[f64], out: &mut [f64]| {
+        for (o, e) in out.iter_mut().zip(&exprs) {
+            *o = e.eval(t, q, qd);
+        }
+    })
+}
+
 fn sized(name: &str, v: &[f64], n: usize) -> Result<(), SimError> {
     if v.len() != n {
         return Err(field(
@@ -315,16 +386,143 @@ impl Scenario {
         s
     }
 
-    /// Builds the closed loop for `model` (the robot the file names, already loaded).
+    /// The rigid arm with the file's joint disturbance and force.
+    fn rigid_arm(&self, model: &Model) -> Result<RigidArm, SimError> {
+        let n = model.n_joints();
+        let mut arm = RigidArm::new(model.clone());
+        if let Some(d) = &self.disturbance {
+            if let Some(v) = &d.joint {
+                arm = arm.with_disturbance(joint_signal(parse_exprs("disturbance.joint", v, n, true)?));
+            }
+            if let Some(v) = &d.force {
+                arm = arm.with_joint_force(joint_signal(parse_exprs("disturbance.force", v, n, true)?));
+            }
+        }
+        Ok(arm)
+    }
+
+    /// The `kind` of the controller table.
+    pub fn controller_kind(&self) -> Option<&str> {
+        self.controller.get("kind").and_then(|k| k.as_str())
+    }
+
+    /// The `[constraints]` table deserialised as `T`.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] when the table is absent or rejected.
+    pub fn constraints_as<T: serde::de::DeserializeOwned>(&self) -> Result<T, SimError> {
+        let t = self
+            .constraints
+            .clone()
+            .ok_or_else(|| field("constraints", "required by this controller"))?;
+        toml::Value::Table(t)
+            .try_into()
+            .map_err(|e| field("constraints", e.to_string().trim().to_owned()))
+    }
+
+    /// The controller table deserialised as `T` (e.g. another crate's
+    /// configuration), with `kind` removed.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] naming the field the deserialiser rejected.
+    pub fn controller_as<T: serde::de::DeserializeOwned>(&self) -> Result<T, SimError> {
+        let mut t = self.controller.clone();
+        t.remove("kind");
+        toml::Value::Table(t)
+            .try_into()
+            .map_err(|e| field("controller", e.to_string().trim().to_owned()))
+    }
+
+    /// Builds the closed loop for `model` (the robot the file names, already
+    /// loaded) with one of shri-plant's own controllers ([`ControllerSpec`]).
     ///
     /// # Errors
     /// [`SimError::Config`] naming the field: sizes, an initial position
     /// outside the joint limits, non-positive motor constants or gains, an
-    /// unknown integrator or term function.
+    /// unknown integrator, term function, controller kind or field.
     pub fn build(
         &self,
         model: &Model,
     ) -> Result<Simulation<AnyPlant, AnyController, Analytic>, SimError> {
+        let spec: ControllerSpec = toml::Value::Table(self.controller.clone())
+            .try_into()
+            .map_err(|e| field("controller", e.to_string().trim().to_owned()))?;
+        let controller = self.plant_controller(&spec, model)?;
+        let xi0 = vec![0.0; controller.n_states()];
+        self.build_with(model, controller, xi0)
+    }
+
+    fn plant_controller(
+        &self,
+        spec: &ControllerSpec,
+        model: &Model,
+    ) -> Result<AnyController, SimError> {
+        let n = model.n_joints();
+        Ok(match spec {
+            ControllerSpec::ComputedTorquePd {
+                kp,
+                kd,
+                current_gain,
+            } => {
+                sized("controller.kp", kp, n)?;
+                sized("controller.kd", kd, n)?;
+                if let Some(i) = kp.iter().chain(kd).position(|g| *g < 0.0) {
+                    return Err(field(
+                        if i < n {
+                            format!("controller.kp[{i}]")
+                        } else {
+                            format!("controller.kd[{}]", i - n)
+                        },
+                        "gains must be non-negative",
+                    ));
+                }
+                let c = ComputedTorquePd::new(model.clone(), kp.clone(), kd.clone())
+                    .map_err(|e| field("controller", e.to_string()))?;
+                let c = match (&self.motors, current_gain) {
+                    (Some(m), Some(k)) => {
+                        let params = m
+                            .iter()
+                            .map(|m| MotorParams {
+                                inductance: m.inductance,
+                                resistance: m.resistance,
+                                back_emf: m.back_emf,
+                                torque_constant: m.torque_constant,
+                            })
+                            .collect();
+                        c.with_motors(params, *k)
+                            .map_err(|e| field("controller", e.to_string()))?
+                    }
+                    (Some(_), None) => {
+                        return Err(field(
+                            "controller.current_gain",
+                            "required when the plant has motors",
+                        ));
+                    }
+                    (None, Some(_)) => {
+                        return Err(field(
+                            "controller.current_gain",
+                            "given, but the plant has no motors",
+                        ));
+                    }
+                    (None, None) => c,
+                };
+                AnyController::ComputedTorquePd(c)
+            }
+        })
+    }
+
+    /// Builds the closed loop for `model` with any controller and its
+    /// initial state `xi0`: the plant, disturbances, reference, mode and
+    /// signal names from the file.
+    ///
+    /// # Errors
+    /// As [`Scenario::build`], for everything but the controller.
+    pub fn build_with<C: Controller>(
+        &self,
+        model: &Model,
+        controller: C,
+        xi0: Vec<f64>,
+    ) -> Result<Simulation<AnyPlant, C, Analytic>, SimError> {
         let n = model.n_joints();
         sized("initial.q", &self.initial.q, n)?;
         sized("initial.qd", &self.initial.qd, n)?;
@@ -387,7 +585,7 @@ impl Scenario {
             None => {
                 let mut x0 = self.initial.q.clone();
                 x0.extend(&self.initial.qd);
-                (AnyPlant::Rigid(RigidArm::new(model.clone())), x0)
+                (AnyPlant::Rigid(self.rigid_arm(model)?), x0)
             }
             Some(motors) => {
                 if motors.len() != n {
@@ -412,7 +610,15 @@ impl Scenario {
                             .map_or(Saturation::None, |max| Saturation::Tanh { max })
                     })
                     .collect();
-                let plant = MotorArm::new(RigidArm::new(model.clone()), params, limits)?;
+                let mut plant = MotorArm::new(self.rigid_arm(model)?, params, limits)?;
+                if let Some(v) = self.disturbance.as_ref().and_then(|d| d.voltage.as_ref()) {
+                    let exprs = parse_exprs("disturbance.voltage", v, n, false)?;
+                    plant = plant.with_voltage_disturbance(Box::new(move |t, out: &mut [f64]| {
+                        for (o, e) in out.iter_mut().zip(&exprs) {
+                            *o = e.eval(t, &[], &[]);
+                        }
+                    }));
+                }
                 let current = self.initial.current.clone().unwrap_or_else(|| vec![0.0; n]);
                 sized("initial.current", &current, n)?;
                 let mut x0 = self.initial.q.clone();
@@ -421,57 +627,17 @@ impl Scenario {
                 (AnyPlant::Motors(plant), x0)
             }
         };
-        let controller = match &self.controller {
-            ControllerSpec::ComputedTorquePd {
-                kp,
-                kd,
-                current_gain,
-            } => {
-                sized("controller.kp", kp, n)?;
-                sized("controller.kd", kd, n)?;
-                if let Some(i) = kp.iter().chain(kd).position(|g| *g < 0.0) {
-                    return Err(field(
-                        if i < n {
-                            format!("controller.kp[{i}]")
-                        } else {
-                            format!("controller.kd[{}]", i - n)
-                        },
-                        "gains must be non-negative",
-                    ));
-                }
-                let c = ComputedTorquePd::new(model.clone(), kp.clone(), kd.clone())
-                    .map_err(|e| field("controller", e.to_string()))?;
-                let c = match (&self.motors, current_gain) {
-                    (Some(m), Some(k)) => {
-                        let params = m
-                            .iter()
-                            .map(|m| MotorParams {
-                                inductance: m.inductance,
-                                resistance: m.resistance,
-                                back_emf: m.back_emf,
-                                torque_constant: m.torque_constant,
-                            })
-                            .collect();
-                        c.with_motors(params, *k)
-                            .map_err(|e| field("controller", e.to_string()))?
-                    }
-                    (Some(_), None) => {
-                        return Err(field(
-                            "controller.current_gain",
-                            "required when the plant has motors",
-                        ));
-                    }
-                    (None, Some(_)) => {
-                        return Err(field(
-                            "controller.current_gain",
-                            "given, but the plant has no motors",
-                        ));
-                    }
-                    (None, None) => c,
-                };
-                AnyController::ComputedTorquePd(c)
-            }
-        };
+        if self.motors.is_none()
+            && self
+                .disturbance
+                .as_ref()
+                .is_some_and(|d| d.voltage.is_some())
+        {
+            return Err(field(
+                "disturbance.voltage",
+                "a voltage disturbance needs [[motors]]",
+            ));
+        }
         let mode = match &self.mode {
             ModeSpec::Sampled { period, substeps } => Mode::Sampled {
                 period: *period,
@@ -530,7 +696,7 @@ impl Scenario {
             duration: self.duration,
             mode,
             x0,
-            xi0: vec![0.0; controller.n_states()],
+            xi0,
             noise: self.noise.as_ref().map(|nz| Noise {
                 sigma: nz.sigma.clone(),
                 seed: nz.seed,

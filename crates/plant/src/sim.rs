@@ -110,7 +110,13 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
     dp: Option<DormandPrince54>,
     rng: SplitMix64,
     trace: Trace,
+    probe: Option<(usize, Probe)>,
 }
+
+/// Extra trace columns computed at every recorded row from
+/// `(t, x, ξ, u, r)` into the columns' slice (e.g. an adaptive controller's
+/// weight norms, or the constraint bounds for a plot). Must not allocate.
+pub type Probe = Box<dyn FnMut(f64, &[f64], &[f64], &[f64], &Reference, &mut [f64]) + Send>;
 
 impl<P: Plant, C: Controller, R: ReferenceSource> std::fmt::Debug for Simulation<P, C, R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -266,6 +272,7 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             dp,
             rng: SplitMix64::new(seed),
             trace: Trace::new(columns, rows),
+            probe: None,
             cfg,
         })
     }
@@ -295,12 +302,35 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         &self.z[self.nx..]
     }
 
+    /// Appends `columns` to every trace row, filled by `probe`.
+    pub fn with_probe(mut self, columns: Vec<(String, String)>, probe: Probe) -> Self {
+        let extra = columns.len();
+        let mut all: Vec<(String, String)> = self
+            .trace
+            .names()
+            .iter()
+            .cloned()
+            .zip(self.trace.units().iter().cloned())
+            .collect();
+        all.extend(columns);
+        let rows = self.trace.capacity_rows();
+        self.row = vec![0.0; all.len()];
+        self.trace = Trace::new(all, rows);
+        self.probe = Some((extra, probe));
+        self
+    }
+
     fn record(&mut self, t: f64) {
-        let (nx, nu) = (self.nx, self.u.len());
+        let (nx, nu, nr) = (self.nx, self.u.len(), self.r.len());
         self.row[0] = t;
         self.row[1..1 + nx].copy_from_slice(&self.z[..nx]);
         self.row[1 + nx..1 + nx + nu].copy_from_slice(&self.u);
-        self.row[1 + nx + nu..].copy_from_slice(&self.r.pos);
+        let base = 1 + nx + nu + nr;
+        self.row[1 + nx + nu..base].copy_from_slice(&self.r.pos);
+        if let Some((_, probe)) = &mut self.probe {
+            let (x, xi) = self.z.split_at(nx);
+            probe(t, x, xi, &self.u, &self.r, &mut self.row[base..]);
+        }
         self.trace.push_row(&self.row);
     }
 

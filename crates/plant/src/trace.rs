@@ -20,6 +20,11 @@ impl Trace {
         Self { names, units, data }
     }
 
+    /// Rows it has room for without allocating.
+    pub fn capacity_rows(&self) -> usize {
+        self.data.capacity().checked_div(self.names.len()).unwrap_or(0)
+    }
+
     /// Number of columns.
     pub fn n_columns(&self) -> usize {
         self.names.len()

@@ -1,0 +1,128 @@
+//! Case-study runners: load a scenario file, build the closed loop for its
+//! controller kind, run it, and compute the metrics the thesis's claims are
+//! checked against.
+
+use std::path::{Path, PathBuf};
+
+use shri_dynamics::{Model, robots};
+use shri_plant::plot::{PlotSpec, plot_png};
+use shri_plant::scenario::Scenario;
+use shri_plant::{Metrics, RunStats, SimError, Trace};
+
+pub mod tan_blf;
+
+/// Why a case could not be run or written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CaseError(pub String);
+
+impl std::fmt::Display for CaseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for CaseError {}
+
+/// A finished (or stopped) run.
+#[derive(Debug)]
+pub struct CaseRun {
+    /// The scenario's name.
+    pub name: String,
+    /// Every recorded signal, up to where the run ended.
+    pub trace: Trace,
+    /// Scalar results.
+    pub metrics: Metrics,
+    /// Figures: file name and what to draw.
+    pub figures: Vec<(String, PlotSpec)>,
+    /// How the run ended: its statistics, or the error that stopped it
+    /// (e.g. a constraint crossed); the trace holds the rows until then.
+    pub outcome: Result<RunStats, SimError>,
+}
+
+/// A scenario file and the robot it names (bundled, or a URDF path relative
+/// to the file).
+///
+/// # Errors
+/// Unreadable or invalid files, naming the path and field.
+pub fn load(path: &Path) -> Result<(Scenario, Model), CaseError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
+    let scenario = Scenario::from_toml_str(&text)
+        .map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
+    let model = robot_model(&scenario, path)?;
+    Ok((scenario, model))
+}
+
+/// The robot a scenario names.
+///
+/// # Errors
+/// An unknown bundled name, an unreadable or invalid URDF.
+pub fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, CaseError> {
+    if let Some((_, urdf)) = robots::ALL.iter().find(|(name, _)| *name == scenario.robot) {
+        return Model::from_urdf_str(urdf)
+            .map_err(|e| CaseError(format!("bundled robot '{}': {e}", scenario.robot)));
+    }
+    let dir = scenario_path.parent().unwrap_or(Path::new("."));
+    let p = dir.join(&scenario.robot);
+    let text =
+        std::fs::read_to_string(&p).map_err(|e| CaseError(format!("{}: {e}", p.display())))?;
+    Model::from_urdf_str(&text).map_err(|e| CaseError(format!("{}: {e}", p.display())))
+}
+
+/// Runs a scenario whose controller kind is handled here (`tan-blf`);
+/// `Ok(None)` for the kinds shri-plant builds itself.
+///
+/// # Errors
+/// An invalid scenario (naming the field).
+pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseError> {
+    match scenario.controller_kind() {
+        Some("tan-blf") => tan_blf::run(scenario, model).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// Writes `trace.csv`, `metrics.json` and the figures into `out`.
+///
+/// # Errors
+/// I/O failures, non-finite metrics, plot failures, naming the file.
+pub fn write(run: &CaseRun, out: &Path) -> Result<Vec<PathBuf>, CaseError> {
+    std::fs::create_dir_all(out).map_err(|e| CaseError(format!("{}: {e}", out.display())))?;
+    let trace_path = out.join("trace.csv");
+    let file = std::fs::File::create(&trace_path)
+        .map_err(|e| CaseError(format!("{}: {e}", trace_path.display())))?;
+    run.trace
+        .write_csv(std::io::BufWriter::new(file))
+        .map_err(|e| CaseError(format!("{}: {e}", trace_path.display())))?;
+    let json = run
+        .metrics
+        .to_json()
+        .map_err(|name| CaseError(format!("metric '{name}' is not finite")))?;
+    let metrics_path = out.join("metrics.json");
+    std::fs::write(&metrics_path, json)
+        .map_err(|e| CaseError(format!("{}: {e}", metrics_path.display())))?;
+    let mut written = vec![trace_path, metrics_path];
+    for (file, spec) in &run.figures {
+        let p = out.join(file);
+        plot_png(&run.trace, spec, &p).map_err(|e| CaseError(e.to_string()))?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// The values of a named column (empty if absent).
+pub fn column(trace: &Trace, name: &str) -> Vec<f64> {
+    trace
+        .column_index(name)
+        .map(|c| trace.column(c).collect())
+        .unwrap_or_default()
+}
+
+/// Largest absolute value of a column over the rows with `t ≥ t_from`.
+pub fn max_abs_from(trace: &Trace, name: &str, t_from: f64) -> f64 {
+    let t = column(trace, "t");
+    column(trace, name)
+        .iter()
+        .zip(&t)
+        .filter(|(_, t)| **t >= t_from)
+        .fold(0.0f64, |m, (v, _)| m.max(v.abs()))
+}

@@ -1,0 +1,292 @@
+//! Scenarios with `kind = "tan-blf"`: the chapter-2 controller
+//! ([`shri_blf::TanBlfController`]) on a DC-motor arm, with the `[constraints]`
+//! table giving the joint intervals ((2.45) or constant).
+//!
+//! Extra trace columns per joint `J`: `lower[J]`, `upper[J]` (the interval),
+//! `e1[J]`, `e1_lo[J] = −k_lo`, `e1_hi[J] = k_hi` (the error's bounds),
+//! `xi[J] = e₁/k_b`, `tau[J] = K_N I` (joint torque), `dr_hat[J]`,
+//! `da_hat[J]`; and `w1_norm`, `w2_norm` (Frobenius norms of Ŵ₁, Ŵ₂).
+
+use shri_blf::{BoundLaw, BoundSource, Bounds, Centre, Interval, TanBlfConfig, TanBlfController};
+use shri_dynamics::Model;
+use shri_plant::plot::PlotSpec;
+use shri_plant::scenario::Scenario;
+use shri_plant::{Metrics, Probe};
+
+use super::{CaseError, CaseRun, column, max_abs_from};
+
+/// The `[constraints]` table.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintsSpec {
+    /// What the laws' offsets are measured from.
+    pub centre: Centre,
+    /// One law per joint.
+    pub laws: Vec<BoundLaw>,
+}
+
+fn err(scenario: &Scenario, e: impl std::fmt::Display) -> CaseError {
+    CaseError(format!("{}: {e}", scenario.name))
+}
+
+/// Runs the scenario (see the module docs).
+///
+/// # Errors
+/// An invalid controller or constraints table, or a plant/controller size
+/// mismatch, naming the field.
+pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
+    let n = model.n_joints();
+    let cfg: TanBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
+    let spec: ConstraintsSpec = scenario.constraints_as().map_err(|e| err(scenario, e))?;
+    if cfg.n_joints() != n {
+        return Err(err(
+            scenario,
+            format!("controller.k1 has {} entries for {n} joints", cfg.n_joints()),
+        ));
+    }
+    if scenario.motors.is_none() {
+        return Err(err(scenario, "the tan-blf controller drives DC motors: [[motors]] is required"));
+    }
+    let bounds = Bounds::new(spec.laws.clone(), spec.centre).map_err(|e| err(scenario, e))?;
+    let controller =
+        TanBlfController::new(cfg.clone(), bounds.clone()).map_err(|e| err(scenario, e))?;
+    let xi0 = controller.initial_state();
+    let (_, o_w2, o_dr, o_da, w) = controller.state_layout();
+    let sim = scenario
+        .build_with(model, controller, xi0)
+        .map_err(|e| err(scenario, e))?;
+    let names = model.joint_names();
+    let unit = |j: usize| {
+        if model.joints()[j].joint_type == shri_dynamics::JointType::Prismatic {
+            ("m", "N")
+        } else {
+            ("rad", "N m")
+        }
+    };
+    let mut columns = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let (u, f) = unit(j);
+        for (c, unit) in [
+            ("lower", u),
+            ("upper", u),
+            ("e1", u),
+            ("e1_lo", u),
+            ("e1_hi", u),
+            ("xi", "-"),
+            ("tau", f),
+            ("dr_hat", f),
+            ("da_hat", "V"),
+        ] {
+            columns.push((format!("{c}[{name}]"), unit.to_string()));
+        }
+    }
+    columns.push(("w1_norm".into(), "-".into()));
+    columns.push(("w2_norm".into(), "-".into()));
+    let kn = cfg.torque_constant.clone();
+    let probe_bounds = bounds.clone();
+    let mut intervals = vec![Interval::default(); n];
+    let probe: Probe = Box::new(move |t, x, xi, _u, r, out| {
+        probe_bounds.eval(t, r, &mut intervals);
+        for j in 0..n {
+            let iv = intervals[j];
+            let d = iv.distances(r.pos[j], r.vel[j]);
+            let e1 = x[j] - r.pos[j];
+            let kb = if e1 >= 0.0 { d.k_hi } else { d.k_lo };
+            let o = &mut out[9 * j..9 * j + 9];
+            o[0] = iv.lower;
+            o[1] = iv.upper;
+            o[2] = e1;
+            o[3] = -d.k_lo;
+            o[4] = d.k_hi;
+            o[5] = e1 / kb;
+            o[6] = kn[j] * x[2 * n + j];
+            o[7] = xi[o_dr + j];
+            o[8] = xi[o_da + j];
+        }
+        let norm = |s: &[f64]| s.iter().map(|v| v * v).sum::<f64>().sqrt();
+        out[9 * n] = norm(&xi[..w]);
+        out[9 * n + 1] = norm(&xi[o_w2..o_w2 + w]);
+    });
+    let mut sim = sim.with_probe(columns, probe);
+    let outcome = sim.run();
+    let trace = sim.trace().clone();
+    let metrics = metrics(&trace, model, &spec, &outcome);
+    let figures = figures(scenario, model);
+    Ok(CaseRun {
+        name: scenario.name.clone(),
+        trace,
+        metrics,
+        figures,
+        outcome,
+    })
+}
+
+/// The chapter-2 metrics: constraint margins (`max_abs_xi`, per joint and
+/// overall; `min_margin_*` in joint units), errors (`max_abs_e1_after_2s`),
+/// when the error enters `a_o` for good (`settle_time_*`, (2.45) laws only),
+/// adaptive-parameter sizes (`max_weight_norm`, `max_dr_hat`, `max_da_hat`)
+/// and efforts (`peak_input` = largest |u| commanded, `peak_torque`).
+fn metrics(
+    trace: &shri_plant::Trace,
+    model: &Model,
+    spec: &ConstraintsSpec,
+    outcome: &Result<shri_plant::RunStats, shri_plant::SimError>,
+) -> Metrics {
+    let mut m = Metrics::default();
+    let names = model.joint_names();
+    let t = column(trace, "t");
+    let t_end = t.last().copied().unwrap_or(0.0);
+    m.insert("duration", t_end);
+    m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
+    if let Ok(s) = outcome {
+        m.insert("controller_calls", s.controller_calls as f64);
+    }
+    let (mut xi_all, mut e_all, mut u_all, mut tau_all, mut dr, mut da) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (j, name) in names.iter().enumerate() {
+        let xi = max_abs_from(trace, &format!("xi[{name}]"), 0.0);
+        m.insert(format!("max_abs_xi_{j}"), xi);
+        xi_all = xi_all.max(xi);
+        let q = column(trace, &format!("q[{name}]"));
+        let lo = column(trace, &format!("lower[{name}]"));
+        let hi = column(trace, &format!("upper[{name}]"));
+        let margin = q
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .map(|(q, (l, h))| (q - l).min(h - q))
+            .fold(f64::INFINITY, f64::min);
+        if margin.is_finite() {
+            m.insert(format!("min_margin_{j}"), margin);
+        }
+        let e = max_abs_from(trace, &format!("e1[{name}]"), 2.0);
+        m.insert(format!("max_abs_e1_after_2s_{j}"), e);
+        e_all = e_all.max(e);
+        if let Some(BoundLaw::Relaxed { a_o, .. }) = spec.laws.get(j) {
+            // the last time |e₁| ≥ a_o (0 if never)
+            let e1 = column(trace, &format!("e1[{name}]"));
+            let settle = e1
+                .iter()
+                .zip(&t)
+                .filter(|(e, _)| e.abs() >= *a_o)
+                .map(|(_, t)| *t)
+                .fold(0.0f64, f64::max);
+            m.insert(format!("settle_time_{j}"), settle);
+        }
+        let u = max_abs_from(trace, &format!("u[{name}]"), 0.0);
+        m.insert(format!("peak_input_{j}"), u);
+        u_all = u_all.max(u);
+        let tau = max_abs_from(trace, &format!("tau[{name}]"), 0.0);
+        m.insert(format!("peak_torque_{j}"), tau);
+        tau_all = tau_all.max(tau);
+        dr = dr.max(max_abs_from(trace, &format!("dr_hat[{name}]"), 0.0));
+        da = da.max(max_abs_from(trace, &format!("da_hat[{name}]"), 0.0));
+    }
+    m.insert("max_abs_xi", xi_all);
+    m.insert("max_abs_e1_after_2s", e_all);
+    m.insert("peak_input", u_all);
+    m.insert("peak_torque", tau_all);
+    m.insert("max_dr_hat", dr);
+    m.insert("max_da_hat", da);
+    let w1 = max_abs_from(trace, "w1_norm", 0.0);
+    let w2 = max_abs_from(trace, "w2_norm", 0.0);
+    m.insert("max_w1_norm", w1);
+    m.insert("max_w2_norm", w2);
+    m.insert("max_weight_norm", w1.max(w2));
+    m
+}
+
+/// Figures like Figs. 2.4–2.11: per joint the position with its bounds and
+/// the error with its bounds; the commanded voltages; the joint torques;
+/// the weight norms; the disturbance-bound estimates.
+fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
+    let names = model.joint_names();
+    let s = &scenario.name;
+    let mut f = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let u = if model.joints()[j].joint_type == shri_dynamics::JointType::Prismatic {
+            "m"
+        } else {
+            "rad"
+        };
+        f.push((
+            format!("position_{}.png", j + 1),
+            PlotSpec {
+                title: format!("{s}: q{} with its bounds", j + 1),
+                y_label: format!("q{} ({u})", j + 1),
+                series: vec![(format!("q[{name}]"), format!("q{}", j + 1))],
+                dashed: vec![
+                    (format!("r[{j}]"), format!("x_d{}", j + 1)),
+                    (format!("lower[{name}]"), "lower bound".into()),
+                    (format!("upper[{name}]"), "upper bound".into()),
+                ],
+                size: (900, 450),
+            },
+        ));
+        f.push((
+            format!("error_{}.png", j + 1),
+            PlotSpec {
+                title: format!("{s}: tracking error e1,{} with its bounds", j + 1),
+                y_label: format!("e1,{} ({u})", j + 1),
+                series: vec![(format!("e1[{name}]"), format!("e1,{}", j + 1))],
+                dashed: vec![
+                    (format!("e1_lo[{name}]"), "−k_lo".into()),
+                    (format!("e1_hi[{name}]"), "k_hi".into()),
+                ],
+                size: (900, 450),
+            },
+        ));
+    }
+    let all = |prefix: &str, label: &str| -> Vec<(String, String)> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(j, n)| (format!("{prefix}[{n}]"), format!("{label}{}", j + 1)))
+            .collect()
+    };
+    f.push((
+        "voltages.png".into(),
+        PlotSpec {
+            title: format!("{s}: armature voltages (commanded)"),
+            y_label: "u (V)".into(),
+            series: all("u", "u"),
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f.push((
+        "torques.png".into(),
+        PlotSpec {
+            title: format!("{s}: joint torques K_N I"),
+            y_label: "τ (N m, N)".into(),
+            series: all("tau", "τ"),
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f.push((
+        "weights.png".into(),
+        PlotSpec {
+            title: format!("{s}: norms of the RBF network weights"),
+            y_label: "‖Ŵ‖ (-)".into(),
+            series: vec![
+                ("w1_norm".into(), "‖Ŵ1‖".into()),
+                ("w2_norm".into(), "‖Ŵ2‖".into()),
+            ],
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    let mut est = all("dr_hat", "D̂r");
+    est.extend(all("da_hat", "D̂a"));
+    f.push((
+        "estimates.png".into(),
+        PlotSpec {
+            title: format!("{s}: disturbance-bound estimates"),
+            y_label: "D̂ (N m, V)".into(),
+            series: est,
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f
+}
