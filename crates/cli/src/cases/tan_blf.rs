@@ -138,8 +138,19 @@ fn metrics(
     let t_end = t.last().copied().unwrap_or(0.0);
     m.insert("duration", t_end);
     m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
-    if let Ok(s) = outcome {
-        m.insert("controller_calls", s.controller_calls as f64);
+    match outcome {
+        Ok(s) => {
+            m.insert("controller_calls", s.controller_calls as f64);
+        }
+        Err(e) => {
+            // where and how the run stopped (e.g. the barrier crossed)
+            if let shri_plant::SimError::Control { t, source } = e {
+                m.insert("stopped_at", *t);
+                if let shri_core::ControlError::Infeasible { value, .. } = source {
+                    m.insert("stop_value", *value);
+                }
+            }
+        }
     }
     let (mut xi_all, mut e_all, mut u_all, mut tau_all, mut dr, mut da) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
