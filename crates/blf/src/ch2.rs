@@ -80,7 +80,11 @@ pub struct NetworkConfig {
 }
 
 impl NetworkConfig {
-    fn build(&self, n_inputs: usize) -> Result<RbfNetwork, BlfError> {
+    /// The network for `n_inputs` inputs.
+    ///
+    /// # Errors
+    /// [`BlfError::Config`] with shri-nn's reason.
+    pub fn build(&self, n_inputs: usize) -> Result<RbfNetwork, BlfError> {
         let layout = match self.layout {
             CentreLayout::Diagonal { lo, hi } => Layout::Diagonal { lo, hi },
             CentreLayout::Random { lo, hi, seed } => Layout::Random {

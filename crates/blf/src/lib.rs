@@ -10,6 +10,9 @@
 //!   and (3.34);
 //! * [`ch2`]: the chapter-2 controller (tangent barrier, DC-motor
 //!   backstepping, two RBF networks), [`TanBlfController`];
+//! * [`ch3`]: the chapter-3 controller (secant or log barrier on the
+//!   velocity error, constant or time-varying bounds, two acceleration
+//!   options), [`SecBlfController`];
 //! * [`feasibility`]: the design-parameter feasibility problem of §3.4,
 //!   solved with a constrained optimiser.
 //!
@@ -22,6 +25,7 @@
 pub mod barrier;
 pub mod bounds;
 pub mod ch2;
+pub mod ch3;
 mod error;
 pub mod feasibility;
 
@@ -31,4 +35,5 @@ pub use barrier::{
 };
 pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
 pub use ch2::{CentreLayout, NetworkConfig, TanBlfConfig, TanBlfController, TanBlfSignals};
+pub use ch3::{Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier};
 pub use error::BlfError;

@@ -11,6 +11,8 @@
 //! on a frame, mapped through the frame's Jacobian: `f = Jᵀ w`.
 
 use shri_core::Plant;
+
+use crate::{Saturation, SimError};
 use shri_dynamics::{Data, FrameId, Model, ReferenceFrame, aba, frame_jacobian, frame_placement};
 
 /// A joint-space signal `(t, q, q̇, out)` such as `d_r` or `f`.
@@ -35,6 +37,7 @@ pub struct RigidArm {
     disturbance: Option<JointSignal>,
     force: Option<JointSignal>,
     wrench: Option<(FrameId, WrenchSignal)>,
+    saturation: Option<Vec<Saturation>>,
     rhs: Vec<f64>,
     tmp: Vec<f64>,
     /// The last dynamics error met by `derivative` (the trait has no error
@@ -62,6 +65,7 @@ impl RigidArm {
             disturbance: None,
             force: None,
             wrench: None,
+            saturation: None,
             rhs: vec![0.0; n],
             tmp: vec![0.0; n],
             last_error: None,
@@ -87,6 +91,18 @@ impl RigidArm {
         self
     }
 
+    /// Saturates the joint torques per channel before they act, `T(τ)` of
+    /// (3.7) (`Saturation::Tanh`) or a hard clamp.
+    ///
+    /// # Errors
+    /// [`SimError::Config`] when there is not one entry per joint or a limit
+    /// is not positive and finite.
+    pub fn with_input_saturation(mut self, s: Vec<Saturation>) -> Result<Self, SimError> {
+        Saturation::validate_all(&s, self.model.n_joints(), "torque_limit")?;
+        self.saturation = Some(s);
+        Ok(self)
+    }
+
     /// The model.
     pub fn model(&self) -> &Model {
         &self.model
@@ -102,6 +118,9 @@ impl RigidArm {
     pub fn accelerations(&mut self, t: f64, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) {
         let n = self.model.n_joints();
         self.rhs.copy_from_slice(tau);
+        if let Some(s) = &self.saturation {
+            Saturation::apply_all(s, &mut self.rhs);
+        }
         if let Some(d) = &self.disturbance {
             d(t, q, qd, &mut self.tmp);
             for i in 0..n {

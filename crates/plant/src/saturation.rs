@@ -37,6 +37,26 @@ impl Saturation {
         }
     }
 
+    /// Checks one limit per channel, each valid.
+    ///
+    /// # Errors
+    /// [`crate::SimError::Config`] naming `field` (and the channel).
+    pub fn validate_all(limits: &[Saturation], n: usize, field: &str) -> Result<(), crate::SimError> {
+        if limits.len() != n {
+            return Err(crate::SimError::Config {
+                field: field.into(),
+                reason: format!("{} limits for {n} channels", limits.len()),
+            });
+        }
+        if let Some(i) = limits.iter().position(|l| !l.is_valid()) {
+            return Err(crate::SimError::Config {
+                field: format!("{field}[{i}]"),
+                reason: "a limit must be positive and finite".into(),
+            });
+        }
+        Ok(())
+    }
+
     /// Whether the parameters are valid (`max` positive and finite).
     pub fn is_valid(&self) -> bool {
         match *self {

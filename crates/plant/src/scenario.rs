@@ -54,6 +54,10 @@ pub struct Scenario {
     /// ([`ControllerSpec`]) with [`Scenario::build`]; other crates' controllers
     /// are built by their users and attached with [`Scenario::build_with`].
     pub controller: toml::Table,
+    /// Options for the case runner that runs this file (e.g. a comparison
+    /// run); shri-plant ignores it.
+    #[serde(default)]
+    pub case: Option<toml::Table>,
     /// Constraint intervals for a constrained controller (read by that
     /// controller's crate, e.g. shri-blf's bounds; shri-plant ignores it).
     #[serde(default)]
@@ -65,6 +69,10 @@ pub struct Scenario {
     /// DC motors per joint (thesis (2.2)); without them the input is the joint torque.
     #[serde(default)]
     pub motors: Option<Vec<MotorSpec>>,
+    /// Smooth joint-torque limits `T_max tanh(τ/T_max)` of (3.7) per joint
+    /// (torque-driven plants only; N m or N).
+    #[serde(default)]
+    pub torque_limit: Option<Vec<f64>>,
     /// Measurement noise (sampled mode).
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
@@ -585,7 +593,14 @@ impl Scenario {
             None => {
                 let mut x0 = self.initial.q.clone();
                 x0.extend(&self.initial.qd);
-                (AnyPlant::Rigid(self.rigid_arm(model)?), x0)
+                let mut arm = self.rigid_arm(model)?;
+                if let Some(l) = &self.torque_limit {
+                    sized("torque_limit", l, n)?;
+                    arm = arm.with_input_saturation(
+                        l.iter().map(|&max| Saturation::Tanh { max }).collect(),
+                    )?;
+                }
+                (AnyPlant::Rigid(arm), x0)
             }
             Some(motors) => {
                 if motors.len() != n {
@@ -627,6 +642,12 @@ impl Scenario {
                 (AnyPlant::Motors(plant), x0)
             }
         };
+        if self.motors.is_some() && self.torque_limit.is_some() {
+            return Err(field(
+                "torque_limit",
+                "a motor-driven plant is limited by its motors' voltage_limit",
+            ));
+        }
         if self.motors.is_none()
             && self
                 .disturbance

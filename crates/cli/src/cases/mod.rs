@@ -9,6 +9,7 @@ use shri_plant::plot::{PlotSpec, plot_png};
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, RunStats, SimError, Trace};
 
+pub mod sec_blf;
 pub mod tan_blf;
 
 /// Why a case could not be run or written.
@@ -45,8 +46,8 @@ pub struct CaseRun {
 /// # Errors
 /// Unreadable or invalid files, naming the path and field.
 pub fn load(path: &Path) -> Result<(Scenario, Model), CaseError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
     let scenario = Scenario::from_toml_str(&text)
         .map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
     let model = robot_model(&scenario, path)?;
@@ -69,7 +70,8 @@ pub fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, C
     Model::from_urdf_str(&text).map_err(|e| CaseError(format!("{}: {e}", p.display())))
 }
 
-/// Runs a scenario whose controller kind is handled here (`tan-blf`);
+/// Runs a scenario whose controller kind is handled here (`tan-blf`,
+/// `sec-blf`);
 /// `Ok(None)` for the kinds shri-plant builds itself.
 ///
 /// # Errors
@@ -77,6 +79,7 @@ pub fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, C
 pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseError> {
     match scenario.controller_kind() {
         Some("tan-blf") => tan_blf::run(scenario, model).map(Some),
+        Some("sec-blf") => sec_blf::run(scenario, model).map(Some),
         _ => Ok(None),
     }
 }

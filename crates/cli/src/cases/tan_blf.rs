@@ -41,11 +41,17 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
     if cfg.n_joints() != n {
         return Err(err(
             scenario,
-            format!("controller.k1 has {} entries for {n} joints", cfg.n_joints()),
+            format!(
+                "controller.k1 has {} entries for {n} joints",
+                cfg.n_joints()
+            ),
         ));
     }
     if scenario.motors.is_none() {
-        return Err(err(scenario, "the tan-blf controller drives DC motors: [[motors]] is required"));
+        return Err(err(
+            scenario,
+            "the tan-blf controller drives DC motors: [[motors]] is required",
+        ));
     }
     let bounds = Bounds::new(spec.laws.clone(), spec.centre).map_err(|e| err(scenario, e))?;
     let controller =
@@ -278,22 +284,22 @@ fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
         "weights.png".into(),
         PlotSpec {
             title: format!("{s}: norms of the RBF network weights"),
-            y_label: "‖Ŵ‖ (-)".into(),
+            y_label: "|W| (-)".into(),
             series: vec![
-                ("w1_norm".into(), "‖Ŵ1‖".into()),
-                ("w2_norm".into(), "‖Ŵ2‖".into()),
+                ("w1_norm".into(), "|W1|".into()),
+                ("w2_norm".into(), "|W2|".into()),
             ],
             dashed: vec![],
             size: (900, 450),
         },
     ));
-    let mut est = all("dr_hat", "D̂r");
-    est.extend(all("da_hat", "D̂a"));
+    let mut est = all("dr_hat", "Dr_hat ");
+    est.extend(all("da_hat", "Da_hat "));
     f.push((
         "estimates.png".into(),
         PlotSpec {
             title: format!("{s}: disturbance-bound estimates"),
-            y_label: "D̂ (N m, V)".into(),
+            y_label: "estimate (N m, V)".into(),
             series: est,
             dashed: vec![],
             size: (900, 450),

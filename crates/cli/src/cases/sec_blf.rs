@@ -1,0 +1,475 @@
+//! Scenarios with `kind = "sec-blf"`: the chapter-3 controller
+//! ([`shri_blf::SecBlfController`]) on a torque-driven arm. An optional
+//! `[constraints]` table gives time-varying bounds on the velocity error `z`
+//! ((3.34), `centre = "zero"`); without one the controller uses its constant
+//! `k_c`. `velocity_limit` (the `k_v` of §3.6.1) is what `max_velocity_ratio`
+//! is measured against.
+//!
+//! Extra trace columns per joint `J`: `e[J]`, `z[J]`, `alpha[J]`,
+//! `z_lo[J]`, `z_hi[J]` (the bounds on z), `v_lo[J]`, `v_hi[J]` (the
+//! velocity bounds they imply, `α + z bounds`, or `±k_v`), `z_ratio[J]`,
+//! `barrier[J]` (the barrier term of the control), `f_hat[J]`; and `w_norm`.
+
+use shri_blf::{Acceleration, BoundLaw, Bounds, Centre, SecBlfConfig, SecBlfController};
+use shri_core::Controller;
+use shri_dynamics::{Data, Model, crba};
+use shri_plant::plot::PlotSpec;
+use shri_plant::scenario::Scenario;
+use shri_plant::{Metrics, Probe};
+
+use super::{CaseError, CaseRun, column, max_abs_from};
+
+/// The `[constraints]` table of a chapter-3 scenario.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Constraints {
+    /// The velocity limit `k_v` per joint (§3.6.1: 3 rad/s), for the report.
+    #[serde(default)]
+    pub velocity_limit: Option<Vec<f64>>,
+    /// Time-varying bounds on `z` ((3.34), centre `zero`); none: constant `k_c`.
+    #[serde(default)]
+    pub centre: Option<Centre>,
+    /// One law per joint, with `centre`.
+    #[serde(default)]
+    pub laws: Option<Vec<BoundLaw>>,
+}
+
+fn err(scenario: &Scenario, e: impl std::fmt::Display) -> CaseError {
+    CaseError(format!("{}: {e}", scenario.name))
+}
+
+/// `M(q)` from the model, for the inertia-weighted option.
+fn inertia_fn(model: &Model) -> shri_blf::InertiaFn {
+    let model = model.clone();
+    let mut data = Data::new(&model);
+    let n = model.n_joints();
+    Box::new(
+        move |q: &[f64], m: &mut [f64]| match crba(&model, &mut data, q) {
+            Ok(mm) => {
+                for r in 0..n {
+                    for c in 0..n {
+                        m[r * n + c] = mm[(r, c)];
+                    }
+                }
+            }
+            Err(_) => m.fill(f64::NAN),
+        },
+    )
+}
+
+fn controller(
+    cfg: &SecBlfConfig,
+    bounds: &Option<Bounds>,
+    model: &Model,
+) -> Result<SecBlfController<Bounds>, shri_blf::BlfError> {
+    let c = match bounds {
+        None => SecBlfController::new(cfg.clone())?,
+        Some(b) => SecBlfController::with_bounds(cfg.clone(), b.clone())?,
+    };
+    Ok(match cfg.acceleration {
+        Acceleration::InertiaWeighted { .. } => c.with_inertia(inertia_fn(model)),
+        Acceleration::Filtered { .. } => c,
+    })
+}
+
+/// `[case]` options of a chapter-3 scenario.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch3Case {
+    /// Run the same scenario again with this barrier and compare (§3.6.3).
+    pub compare_barrier: Option<shri_blf::VelocityBarrier>,
+}
+
+/// Runs the scenario (see the module docs); with `[case] compare_barrier`,
+/// runs it a second time with that barrier (§3.6.3) and reports both, the
+/// second run's columns prefixed `cmp_` in the trace and `cmp_` in the
+/// metrics, plus the ratio of the barrier terms (ERRATA ch. 3: the sBLF
+/// needs less effort than the log-BLF only for `|z| < 0.486 k_c`).
+///
+/// # Errors
+/// An invalid controller, constraints or case table, naming the field.
+pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
+    let case: Ch3Case = match &scenario.case {
+        Some(t) => toml::Value::Table(t.clone())
+            .try_into()
+            .map_err(|e| err(scenario, format!("case: {e}")))?,
+        None => Ch3Case { compare_barrier: None },
+    };
+    let mut main = run_one(scenario, model, None)?;
+    let Some(other) = case.compare_barrier else {
+        return Ok(main);
+    };
+    let cmp = run_one(scenario, model, Some(other))?;
+    compare(&mut main, &cmp, model);
+    Ok(main)
+}
+
+/// The pointwise ratio of the secant to the log barrier gain at the same
+/// `ξ = z/k`: `π (1 − ξ²) sec(πξ²/2) tan(πξ²/2)`.
+pub fn sec_over_log_gain(xi: f64) -> f64 {
+    let u = std::f64::consts::FRAC_PI_2 * xi * xi;
+    std::f64::consts::PI * (1.0 - xi * xi) * u.tan() / u.cos()
+}
+
+fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
+    let names = model.joint_names();
+    for (k, v) in cmp.metrics.0.clone() {
+        main.metrics.insert(format!("cmp_{k}"), v);
+    }
+    let mut ratio_peak = 0.0f64;
+    for (j, name) in names.iter().enumerate() {
+        let a = main.metrics.get(&format!("max_abs_barrier_term_{j}")).unwrap_or(0.0);
+        let b = cmp.metrics.get(&format!("max_abs_barrier_term_{j}")).unwrap_or(0.0);
+        if b > 0.0 {
+            main.metrics.insert(format!("barrier_term_peak_ratio_{j}"), a / b);
+            ratio_peak = ratio_peak.max(a / b);
+        }
+        // along the main run: where would the other barrier have needed more?
+        let zr = column(&main.trace, &format!("z_ratio[{name}]"));
+        let r: Vec<f64> = zr.iter().filter(|x| x.is_finite()).map(|x| sec_over_log_gain(*x)).collect();
+        if !r.is_empty() {
+            let max = r.iter().copied().fold(0.0f64, f64::max);
+            let below = r.iter().filter(|x| **x < 1.0).count() as f64 / r.len() as f64;
+            main.metrics.insert(format!("max_sec_over_log_gain_{j}"), max);
+            main.metrics.insert(format!("fraction_sec_gain_below_log_{j}"), below);
+        }
+    }
+    main.metrics.insert("barrier_term_peak_ratio", ratio_peak);
+    // the comparison run's key columns beside the main run's (same grid when both completed)
+    if cmp.trace.n_rows() == main.trace.n_rows() {
+        let mut cols: Vec<(String, String)> = main
+            .trace
+            .names()
+            .iter()
+            .cloned()
+            .zip(main.trace.units().iter().cloned())
+            .collect();
+        let extra: Vec<String> = names
+            .iter()
+            .flat_map(|n| [format!("qd[{n}]"), format!("barrier[{n}]"), format!("z[{n}]")])
+            .collect();
+        let idx: Vec<usize> = extra.iter().filter_map(|c| cmp.trace.column_index(c)).collect();
+        for c in &idx {
+            cols.push((format!("cmp_{}", cmp.trace.names()[*c]), cmp.trace.units()[*c].clone()));
+        }
+        let mut t = shri_plant::Trace::new(cols, main.trace.n_rows());
+        let mut row = Vec::new();
+        for r in 0..main.trace.n_rows() {
+            row.clear();
+            row.extend_from_slice(main.trace.row(r));
+            row.extend(idx.iter().map(|c| cmp.trace.row(r)[*c]));
+            t.push_row(&row);
+        }
+        main.trace = t;
+        for (j, name) in names.iter().enumerate() {
+            let k = j + 1;
+            main.figures.push((
+                format!("compare_barrier_term_{k}.png"),
+                PlotSpec {
+                    title: format!("{}: barrier terms of the control, joint {k}", main.name),
+                    y_label: "τ_b (N m)".into(),
+                    series: vec![
+                        (format!("barrier[{name}]"), "this run".into()),
+                        (format!("cmp_barrier[{name}]"), "comparison run".into()),
+                    ],
+                    dashed: vec![],
+                    size: (900, 450),
+                },
+            ));
+            main.figures.push((
+                format!("compare_velocity_{k}.png"),
+                PlotSpec {
+                    title: format!("{}: joint velocity dq{k}/dt under both barriers", main.name),
+                    y_label: format!("dq{k}/dt (rad/s)"),
+                    series: vec![
+                        (format!("qd[{name}]"), "this run".into()),
+                        (format!("cmp_qd[{name}]"), "comparison run".into()),
+                    ],
+                    dashed: vec![],
+                    size: (900, 450),
+                },
+            ));
+        }
+    }
+}
+
+fn run_one(
+    scenario: &Scenario,
+    model: &Model,
+    barrier: Option<shri_blf::VelocityBarrier>,
+) -> Result<CaseRun, CaseError> {
+    let n = model.n_joints();
+    let mut cfg: SecBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
+    if let Some(b) = barrier {
+        cfg.barrier = b;
+    }
+    if cfg.n_joints() != n {
+        return Err(err(
+            scenario,
+            format!(
+                "controller.k1 has {} entries for {n} joints",
+                cfg.n_joints()
+            ),
+        ));
+    }
+    if scenario.motors.is_some() {
+        return Err(err(
+            scenario,
+            "the sec-blf controller commands joint torques: no [[motors]]",
+        ));
+    }
+    let cons: Ch3Constraints = match &scenario.constraints {
+        Some(_) => scenario.constraints_as().map_err(|e| err(scenario, e))?,
+        None => Ch3Constraints {
+            velocity_limit: None,
+            centre: None,
+            laws: None,
+        },
+    };
+    let bounds = match (&cons.centre, &cons.laws) {
+        (Some(c), Some(l)) => Some(Bounds::new(l.clone(), *c).map_err(|e| err(scenario, e))?),
+        (None, None) => None,
+        _ => {
+            return Err(err(
+                scenario,
+                "constraints: give both centre and laws, or neither",
+            ));
+        }
+    };
+    if let Some(kv) = &cons.velocity_limit
+        && (kv.len() != n || kv.iter().any(|k| !(*k > 0.0 && k.is_finite())))
+    {
+        return Err(err(
+            scenario,
+            "constraints.velocity_limit: one positive entry per joint",
+        ));
+    }
+    let ctrl = controller(&cfg, &bounds, model).map_err(|e| err(scenario, e))?;
+    let xi0 = ctrl.initial_state(&scenario.initial.qd);
+    let sim = scenario
+        .build_with(model, ctrl, xi0)
+        .map_err(|e| err(scenario, e))?;
+    // the probe re-evaluates a twin controller to read its internal signals
+    let mut twin = controller(&cfg, &bounds, model).map_err(|e| err(scenario, e))?;
+    let names = model.joint_names();
+    let mut columns = Vec::new();
+    for name in names {
+        for (c, unit) in [
+            ("e", "rad"),
+            ("z", "rad/s"),
+            ("alpha", "rad/s"),
+            ("z_lo", "rad/s"),
+            ("z_hi", "rad/s"),
+            ("v_lo", "rad/s"),
+            ("v_hi", "rad/s"),
+            ("z_ratio", "-"),
+            ("barrier", "N m"),
+            ("f_hat", "N m"),
+        ] {
+            columns.push((format!("{c}[{name}]"), unit.to_string()));
+        }
+    }
+    columns.push(("w_norm".into(), "-".into()));
+    let kv = cons.velocity_limit.clone();
+    let time_varying = bounds.is_some();
+    let (_, o_f, _, w) = twin.state_layout();
+    let mut u_tmp = vec![0.0; n];
+    let probe: Probe = Box::new(move |t, x, xi, _u, r, out| {
+        let ok = twin.output(t, xi, &x[..2 * n], r, &mut u_tmp).is_ok();
+        let s = twin.signals();
+        for j in 0..n {
+            let o = &mut out[10 * j..10 * j + 10];
+            if !ok {
+                o.fill(f64::NAN);
+                continue;
+            }
+            let (lo, hi) = (-s.k_lo[j], s.k_hi[j]);
+            o[0] = s.e[j];
+            o[1] = s.z[j];
+            o[2] = s.alpha[j];
+            o[3] = lo;
+            o[4] = hi;
+            let (vlo, vhi) = match (&kv, time_varying) {
+                (_, true) => (s.alpha[j] + lo, s.alpha[j] + hi),
+                (Some(kv), false) => (-kv[j], kv[j]),
+                (None, false) => (s.alpha[j] - s.k[j], s.alpha[j] + s.k[j]),
+            };
+            o[5] = vlo;
+            o[6] = vhi;
+            o[7] = s.z_ratio[j];
+            o[8] = s.barrier_term[j];
+            o[9] = xi[o_f + j];
+        }
+        out[10 * n] = xi[..w].iter().map(|v| v * v).sum::<f64>().sqrt();
+    });
+    let mut sim = sim.with_probe(columns, probe);
+    let outcome = sim.run();
+    let trace = sim.trace().clone();
+    let mut metrics = metrics(&trace, model, &cons, &outcome);
+    metrics.insert("time_varying_bounds", if time_varying { 1.0 } else { 0.0 });
+    let figures = figures(
+        scenario,
+        model,
+        cons.velocity_limit.is_some() || time_varying,
+    );
+    Ok(CaseRun {
+        name: scenario.name.clone(),
+        trace,
+        metrics,
+        figures,
+        outcome,
+    })
+}
+
+/// Chapter-3 metrics: `max_velocity_ratio` (largest `|q̇ᵢ|/k_vᵢ`, or with
+/// time-varying bounds the largest `|zᵢ|/k_wᵢ`, which is the asymmetric
+/// equivalent since (3.34) is centred on `α`), `max_abs_z_ratio`, errors,
+/// `max_weight_norm`, `max_f_hat`, `peak_input`, and the barrier term's size.
+fn metrics(
+    trace: &shri_plant::Trace,
+    model: &Model,
+    cons: &Ch3Constraints,
+    outcome: &Result<shri_plant::RunStats, shri_plant::SimError>,
+) -> Metrics {
+    let mut m = Metrics::default();
+    let names = model.joint_names();
+    let t = column(trace, "t");
+    m.insert("duration", t.last().copied().unwrap_or(0.0));
+    m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
+    match outcome {
+        Ok(s) => m.insert("controller_calls", s.controller_calls as f64),
+        Err(shri_plant::SimError::Control { t, source }) => {
+            m.insert("stopped_at", *t);
+            if let shri_core::ControlError::Infeasible { value, .. } = source {
+                m.insert("stop_value", *value);
+            }
+        }
+        Err(_) => {}
+    }
+    let time_varying = cons.laws.is_some();
+    let (mut ratio, mut zr, mut u, mut barrier, mut f_hat, mut e_tail) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let t_end = t.last().copied().unwrap_or(0.0);
+    for (j, name) in names.iter().enumerate() {
+        let z_ratio = max_abs_from(trace, &format!("z_ratio[{name}]"), 0.0);
+        m.insert(format!("max_abs_z_ratio_{j}"), z_ratio);
+        zr = zr.max(z_ratio);
+        let vr = match (&cons.velocity_limit, time_varying) {
+            (Some(kv), false) => max_abs_from(trace, &format!("qd[{name}]"), 0.0) / kv[j],
+            _ => z_ratio,
+        };
+        m.insert(format!("max_velocity_ratio_{j}"), vr);
+        ratio = ratio.max(vr);
+        m.insert(
+            format!("max_abs_qd_{j}"),
+            max_abs_from(trace, &format!("qd[{name}]"), 0.0),
+        );
+        let ui = max_abs_from(trace, &format!("u[{name}]"), 0.0);
+        m.insert(format!("peak_input_{j}"), ui);
+        u = u.max(ui);
+        let b = max_abs_from(trace, &format!("barrier[{name}]"), 0.0);
+        m.insert(format!("max_abs_barrier_term_{j}"), b);
+        barrier = barrier.max(b);
+        f_hat = f_hat.max(max_abs_from(trace, &format!("f_hat[{name}]"), 0.0));
+        let et = max_abs_from(trace, &format!("e[{name}]"), 0.8 * t_end);
+        m.insert(format!("max_abs_e_last_20pct_{j}"), et);
+        e_tail = e_tail.max(et);
+    }
+    m.insert("max_velocity_ratio", ratio);
+    m.insert("max_abs_z_ratio", zr);
+    m.insert("peak_input", u);
+    m.insert("max_abs_barrier_term", barrier);
+    m.insert("max_f_hat", f_hat);
+    m.insert("max_abs_e_last_20pct", e_tail);
+    m.insert("max_weight_norm", max_abs_from(trace, "w_norm", 0.0));
+    m
+}
+
+/// Figures like Figs. 3.1–3.11.
+fn figures(scenario: &Scenario, model: &Model, velocity_bounds: bool) -> Vec<(String, PlotSpec)> {
+    let names = model.joint_names();
+    let s = &scenario.name;
+    let mut f = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let k = j + 1;
+        f.push((
+            format!("position_{k}.png"),
+            PlotSpec {
+                title: format!("{s}: q{k} and x_d{k}"),
+                y_label: format!("q{k} (rad)"),
+                series: vec![(format!("q[{name}]"), format!("q{k}"))],
+                dashed: vec![(format!("r[{j}]"), format!("x_d{k}"))],
+                size: (900, 450),
+            },
+        ));
+        let mut dashed = vec![];
+        if velocity_bounds {
+            dashed.push((format!("v_lo[{name}]"), "lower velocity bound".into()));
+            dashed.push((format!("v_hi[{name}]"), "upper velocity bound".into()));
+        }
+        f.push((
+            format!("velocity_{k}.png"),
+            PlotSpec {
+                title: format!("{s}: joint velocity dq{k}/dt"),
+                y_label: format!("dq{k}/dt (rad/s)"),
+                series: vec![
+                    (format!("qd[{name}]"), format!("dq{k}/dt")),
+                    (format!("alpha[{name}]"), format!("α{k}")),
+                ],
+                dashed,
+                size: (900, 450),
+            },
+        ));
+        f.push((
+            format!("z_{k}.png"),
+            PlotSpec {
+                title: format!("{s}: velocity error z{k} with its bounds"),
+                y_label: format!("z{k} (rad/s)"),
+                series: vec![(format!("z[{name}]"), format!("z{k}"))],
+                dashed: vec![
+                    (format!("z_lo[{name}]"), "lower bound".into()),
+                    (format!("z_hi[{name}]"), "upper bound".into()),
+                ],
+                size: (900, 450),
+            },
+        ));
+    }
+    let all = |prefix: &str, label: &str| -> Vec<(String, String)> {
+        names
+            .iter()
+            .enumerate()
+            .map(|(j, n)| (format!("{prefix}[{n}]"), format!("{label}{}", j + 1)))
+            .collect()
+    };
+    f.push((
+        "torques.png".into(),
+        PlotSpec {
+            title: format!("{s}: control input τ (before the actuator limit)"),
+            y_label: "τ (N m)".into(),
+            series: all("u", "τ"),
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f.push((
+        "barrier_term.png".into(),
+        PlotSpec {
+            title: format!("{s}: barrier term of the control"),
+            y_label: "τ_b (N m)".into(),
+            series: all("barrier", "τ_b"),
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f.push((
+        "weights.png".into(),
+        PlotSpec {
+            title: format!("{s}: norm of the RBF network weights"),
+            y_label: "|w| (-)".into(),
+            series: vec![("w_norm".into(), "|w|".into())],
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f
+}
