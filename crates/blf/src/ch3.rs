@@ -36,7 +36,10 @@
 //!   whose derivative `(1 + g) zᵀ(τ + Δτ + f − Cα − G − Mα̇)`,
 //!   `g = (π/k_m²) sec u tan u`, `u = π zᵀMz/(2k_m²)`, needs no
 //!   acceleration. The controller then uses
-//!   `τ = −ω̂ᵀh − f̂ tanh(z/φ) − c₂ z − k₁ e/((1 + g)√(1 + e²))` and the laws
+//!   `τ = −ω̂ᵀh − f̂ tanh(z/φ) − c₂ z − c₃ g z − k₁ e/((1 + g)√(1 + e²))`
+//!   (the `c₃ g z` term, ours, plays the part of (3.20)'s `c₃` term: it adds
+//!   `−(1 + g) c₃ g zᵀz` to `V̇`, growing without bound at the barrier, so
+//!   that the push-back beats the bounded unmodelled terms) and the laws
 //!   `ω̂̇ᵢ = Πᵢ((1 + g) hᵢ zᵢ − σ_ω ω̂ᵢ)`, `f̂̇ᵢ = (1 + g) zᵢ tanh(zᵢ/φ) − σ_f f̂ᵢ`.
 //!   The cost: it needs `M(q)` (a model, supplied as a closure), and the
 //!   bound is an ellipsoid, `zᵀMz < k_m²`, so each `|zᵢ| < k_m/√λ_min(M)`.
@@ -533,7 +536,7 @@ impl<B: BoundSource> Controller for SecBlfController<B> {
             let (e, z) = (self.sig.e[i], self.sig.z[i]);
             let position = c.k1[i] * e / (1.0 + e * e).sqrt();
             let barrier = if weighted {
-                0.0
+                -c.c3[i] * self.gain * z
             } else {
                 let (gz, gk) = self.barrier_gains(z, self.sig.k[i]);
                 -gz * (c.c3[i] * z + self.sig.accel[i] - self.sig.alpha_dot[i]) - gk * self.d_k[i]

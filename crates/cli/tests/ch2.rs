@@ -49,9 +49,16 @@ fn case1_never_crosses_the_constraints_and_converges_within_2s() {
     let out = std::env::temp_dir().join("shri-test-ch2-case1");
     let files = cases::write(&r, &out).unwrap();
     assert!(files.len() >= 12, "{files:?}");
-    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "png")) {
+    for f in files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
         let bytes = std::fs::read(f).unwrap();
-        assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000, "{}", f.display());
+        assert!(
+            bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000,
+            "{}",
+            f.display()
+        );
     }
 }
 

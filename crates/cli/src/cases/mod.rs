@@ -104,10 +104,14 @@ pub fn write(run: &CaseRun, out: &Path) -> Result<Vec<PathBuf>, CaseError> {
     std::fs::write(&metrics_path, json)
         .map_err(|e| CaseError(format!("{}: {e}", metrics_path.display())))?;
     let mut written = vec![trace_path, metrics_path];
-    for (file, spec) in &run.figures {
-        let p = out.join(file);
-        plot_png(&run.trace, spec, &p).map_err(|e| CaseError(e.to_string()))?;
-        written.push(p);
+    // a run stopped before its second row has nothing to plot (its metrics
+    // and the stop reason still say what happened)
+    if run.trace.n_rows() >= 2 {
+        for (file, spec) in &run.figures {
+            let p = out.join(file);
+            plot_png(&run.trace, spec, &p).map_err(|e| CaseError(e.to_string()))?;
+            written.push(p);
+        }
     }
     Ok(written)
 }

@@ -93,7 +93,9 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
         Some(t) => toml::Value::Table(t.clone())
             .try_into()
             .map_err(|e| err(scenario, format!("case: {e}")))?,
-        None => Ch3Case { compare_barrier: None },
+        None => Ch3Case {
+            compare_barrier: None,
+        },
     };
     let mut main = run_one(scenario, model, None)?;
     let Some(other) = case.compare_barrier else {
@@ -118,20 +120,33 @@ fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
     }
     let mut ratio_peak = 0.0f64;
     for (j, name) in names.iter().enumerate() {
-        let a = main.metrics.get(&format!("max_abs_barrier_term_{j}")).unwrap_or(0.0);
-        let b = cmp.metrics.get(&format!("max_abs_barrier_term_{j}")).unwrap_or(0.0);
+        let a = main
+            .metrics
+            .get(&format!("max_abs_barrier_term_{j}"))
+            .unwrap_or(0.0);
+        let b = cmp
+            .metrics
+            .get(&format!("max_abs_barrier_term_{j}"))
+            .unwrap_or(0.0);
         if b > 0.0 {
-            main.metrics.insert(format!("barrier_term_peak_ratio_{j}"), a / b);
+            main.metrics
+                .insert(format!("barrier_term_peak_ratio_{j}"), a / b);
             ratio_peak = ratio_peak.max(a / b);
         }
         // along the main run: where would the other barrier have needed more?
         let zr = column(&main.trace, &format!("z_ratio[{name}]"));
-        let r: Vec<f64> = zr.iter().filter(|x| x.is_finite()).map(|x| sec_over_log_gain(*x)).collect();
+        let r: Vec<f64> = zr
+            .iter()
+            .filter(|x| x.is_finite())
+            .map(|x| sec_over_log_gain(*x))
+            .collect();
         if !r.is_empty() {
             let max = r.iter().copied().fold(0.0f64, f64::max);
             let below = r.iter().filter(|x| **x < 1.0).count() as f64 / r.len() as f64;
-            main.metrics.insert(format!("max_sec_over_log_gain_{j}"), max);
-            main.metrics.insert(format!("fraction_sec_gain_below_log_{j}"), below);
+            main.metrics
+                .insert(format!("max_sec_over_log_gain_{j}"), max);
+            main.metrics
+                .insert(format!("fraction_sec_gain_below_log_{j}"), below);
         }
     }
     main.metrics.insert("barrier_term_peak_ratio", ratio_peak);
@@ -146,11 +161,23 @@ fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
             .collect();
         let extra: Vec<String> = names
             .iter()
-            .flat_map(|n| [format!("qd[{n}]"), format!("barrier[{n}]"), format!("z[{n}]")])
+            .flat_map(|n| {
+                [
+                    format!("qd[{n}]"),
+                    format!("barrier[{n}]"),
+                    format!("z[{n}]"),
+                ]
+            })
             .collect();
-        let idx: Vec<usize> = extra.iter().filter_map(|c| cmp.trace.column_index(c)).collect();
+        let idx: Vec<usize> = extra
+            .iter()
+            .filter_map(|c| cmp.trace.column_index(c))
+            .collect();
         for c in &idx {
-            cols.push((format!("cmp_{}", cmp.trace.names()[*c]), cmp.trace.units()[*c].clone()));
+            cols.push((
+                format!("cmp_{}", cmp.trace.names()[*c]),
+                cmp.trace.units()[*c].clone(),
+            ));
         }
         let mut t = shri_plant::Trace::new(cols, main.trace.n_rows());
         let mut row = Vec::new();

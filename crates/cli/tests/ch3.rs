@@ -1,0 +1,158 @@
+//! Chapter 3 case studies (§3.6.1–§3.6.3): the velocity constraints hold,
+//! with the measured margins printed (`--nocapture`).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use shri::cases::{self, CaseRun, sec_blf::sec_over_log_gain};
+use shri_plant::scenario::{ModeSpec, Scenario};
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/{name}.toml"))
+}
+
+fn run(s: &Scenario, model: &shri_dynamics::Model) -> CaseRun {
+    cases::run(s, model).unwrap().expect("a sec-blf scenario")
+}
+
+fn metric(r: &CaseRun, name: &str) -> f64 {
+    r.metrics
+        .get(name)
+        .unwrap_or_else(|| panic!("no metric {name}"))
+}
+
+#[test]
+fn case1_keeps_the_velocity_below_k_v() {
+    let (s, model) = cases::load(&scenario("ch3-case1")).unwrap();
+    let r = run(&s, &model);
+    assert!(r.outcome.is_ok(), "{:?}", r.outcome);
+    let v = metric(&r, "max_velocity_ratio");
+    eprintln!(
+        "ch3-case1: max|q̇|/k_v = {v:.4} (|q̇| ≤ {:.4}, {:.4} rad/s), max|z|/k_c = {:.4}, max|e| over the last 2 s = {:.4} rad, max‖ω̂‖ = {:.3}, peak |τ| = {:.1} N m",
+        metric(&r, "max_abs_qd_0"),
+        metric(&r, "max_abs_qd_1"),
+        metric(&r, "max_abs_z_ratio"),
+        metric(&r, "max_abs_e_last_20pct"),
+        metric(&r, "max_weight_norm"),
+        metric(&r, "peak_input")
+    );
+    assert!(v < 1.0, "max |q̇|/k_v = {v}");
+    assert!(metric(&r, "max_abs_z_ratio") < 1.0);
+    assert!(metric(&r, "max_weight_norm") < 1e3 && metric(&r, "max_f_hat") < 1e3);
+}
+
+#[test]
+fn case2_stays_inside_the_time_varying_velocity_bounds() {
+    let (s, model) = cases::load(&scenario("ch3-case2")).unwrap();
+    let r = run(&s, &model);
+    assert!(r.outcome.is_ok(), "{:?}", r.outcome);
+    let v = metric(&r, "max_velocity_ratio");
+    eprintln!(
+        "ch3-case2: max |z|/k_w = {v:.4} (joints {:.4}, {:.4}); max|e| over the last 2 s = {:.4} rad; peak |τ| = {:.1} N m",
+        metric(&r, "max_velocity_ratio_0"),
+        metric(&r, "max_velocity_ratio_1"),
+        metric(&r, "max_abs_e_last_20pct"),
+        metric(&r, "peak_input")
+    );
+    assert_eq!(metric(&r, "time_varying_bounds"), 1.0);
+    assert!(v < 1.0, "q̇ left [k̲_v, k̄_v]: {v}");
+}
+
+#[test]
+fn case3_reports_the_secant_to_log_barrier_ratio() {
+    // the pointwise gain ratio crosses 1 at |z| ≈ 0.486 k_c (ERRATA ch. 3)
+    assert!(sec_over_log_gain(0.48) < 1.0 && sec_over_log_gain(0.49) > 1.0);
+    let (s, model) = cases::load(&scenario("ch3-case3")).unwrap();
+    let r = run(&s, &model);
+    assert!(r.outcome.is_ok(), "{:?}", r.outcome);
+    assert_eq!(metric(&r, "cmp_completed"), 1.0, "the log-barrier run");
+    let peak = metric(&r, "barrier_term_peak_ratio");
+    let zr = metric(&r, "max_abs_z_ratio");
+    eprintln!(
+        "ch3-case3: peak |sBLF term| / peak |log-BLF term| = {peak:.4} (joints {:.4}, {:.4}); max |z|/k_c = {zr:.4} (sBLF), {:.4} (log); largest pointwise sec/log gain ratio {:.4}; max|q̇|/k_v = {:.4} (sBLF), {:.4} (log)",
+        metric(&r, "barrier_term_peak_ratio_0"),
+        metric(&r, "barrier_term_peak_ratio_1"),
+        metric(&r, "cmp_max_abs_z_ratio"),
+        metric(&r, "max_sec_over_log_gain_0").max(metric(&r, "max_sec_over_log_gain_1")),
+        metric(&r, "max_velocity_ratio"),
+        metric(&r, "cmp_max_velocity_ratio")
+    );
+    assert!(metric(&r, "max_velocity_ratio") < 1.0 && metric(&r, "cmp_max_velocity_ratio") < 1.0);
+    // consistent with the crossover: below 0.486 k_c the secant gain is the smaller
+    if zr < 0.486 {
+        assert_eq!(metric(&r, "fraction_sec_gain_below_log_0"), 1.0);
+        assert_eq!(metric(&r, "fraction_sec_gain_below_log_1"), 1.0);
+    }
+    let files = cases::write(&r, &std::env::temp_dir().join("shri-test-ch3-case3")).unwrap();
+    assert!(
+        files
+            .iter()
+            .any(|f| f.ends_with("compare_barrier_term_1.png"))
+    );
+}
+
+fn sampled(s: &Scenario, rate: f64, acceleration: toml::Value) -> Scenario {
+    let mut s = s.clone();
+    s.mode = ModeSpec::Sampled {
+        period: 1.0 / rate,
+        substeps: 4,
+    };
+    s.controller.insert("acceleration".into(), acceleration);
+    s
+}
+
+fn filtered(rate: f64) -> toml::Value {
+    // the previous-sample difference: τ_f = one period
+    let mut t = toml::Table::new();
+    t.insert("kind".into(), toml::Value::String("filtered".into()));
+    t.insert("time_constant".into(), toml::Value::Float(1.0 / rate));
+    toml::Value::Table(t)
+}
+
+fn weighted(k_m: f64) -> toml::Value {
+    let mut t = toml::Table::new();
+    t.insert(
+        "kind".into(),
+        toml::Value::String("inertia_weighted".into()),
+    );
+    t.insert("k_m".into(), toml::Value::Float(k_m));
+    toml::Value::Table(t)
+}
+
+/// The slowest controller rates that keep §3.6.1's barrier, for both
+/// acceleration options (ERRATA ch. 3).
+#[test]
+fn case1_sampled_rates_for_both_acceleration_options() {
+    let (s, model) = cases::load(&scenario("ch3-case1")).unwrap();
+    let mut seen = Vec::new();
+    for (option, rate, acc) in [
+        ("filtered", 200.0, filtered(200.0)),
+        ("filtered", 500.0, filtered(500.0)),
+        ("inertia-weighted k_m = 1", 2000.0, weighted(1.0)),
+        ("inertia-weighted k_m = 1", 5000.0, weighted(1.0)),
+    ] {
+        let r = run(&sampled(&s, rate, acc), &model);
+        eprintln!(
+            "ch3-case1 sampled at {rate} Hz, {option}: {}",
+            match &r.outcome {
+                Ok(_) => format!(
+                    "holds, max|q̇|/k_v = {:.4}",
+                    metric(&r, "max_velocity_ratio")
+                ),
+                Err(e) => format!("crosses: {e}"),
+            }
+        );
+        seen.push(r.outcome.is_ok());
+    }
+    assert_eq!(seen, vec![false, true, false, true]);
+    // continuous, the inertia-weighted option holds too
+    let mut c = s.clone();
+    c.controller.insert("acceleration".into(), weighted(1.0));
+    let r = run(&c, &model);
+    assert!(r.outcome.is_ok(), "{:?}", r.outcome);
+    eprintln!(
+        "ch3-case1 continuous, inertia-weighted k_m = 1: max|q̇|/k_v = {:.4}, max|e| last 2 s = {:.4}",
+        metric(&r, "max_velocity_ratio"),
+        metric(&r, "max_abs_e_last_20pct")
+    );
+}
