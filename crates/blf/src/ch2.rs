@@ -37,15 +37,18 @@
 use shri_core::{ControlError, Controller, Reference, check_finite_output};
 use shri_nn::{Layout, RbfNetwork};
 
+use crate::BlfError;
 use crate::barrier::sinc;
 use crate::bounds::{BoundSource, Bounds, Interval};
-use crate::BlfError;
 
 /// Centre layout of the two networks (their input dimensions differ, so the
 /// layouts are given as scalar boxes applied to every input).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind"))]
+#[cfg_attr(
+    feature = "serde",
+    serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind")
+)]
 pub enum CentreLayout {
     /// ERRATA ch. 2: node `j` has every component `lo + (hi − lo) j/(l − 1)`
     /// (the thesis's "uniformly distributed in [−3, 3]").
@@ -93,11 +96,9 @@ impl NetworkConfig {
                 seed,
             },
         };
-        RbfNetwork::new(n_inputs, self.n_nodes, &layout, self.width).map_err(|e| {
-            BlfError::Config {
-                field: "network".into(),
-                reason: e.to_string(),
-            }
+        RbfNetwork::new(n_inputs, self.n_nodes, &layout, self.width).map_err(|e| BlfError::Config {
+            field: "network".into(),
+            reason: e.to_string(),
         })
     }
 }
@@ -366,7 +367,13 @@ impl<B: BoundSource> TanBlfController<B> {
 
     /// Everything both `output` and `derivative` need, into the scratch
     /// buffers: errors, `α`, bases, network outputs, current references.
-    fn evaluate(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> Result<(), ControlError> {
+    fn evaluate(
+        &mut self,
+        t: f64,
+        xi: &[f64],
+        y: &[f64],
+        r: &Reference,
+    ) -> Result<(), ControlError> {
         let n = self.cfg.n_joints();
         if y.len() != 3 * n {
             return Err(ControlError::Size {
@@ -389,7 +396,12 @@ impl<B: BoundSource> TanBlfController<B> {
                 actual: r.len(),
             });
         }
-        for (signal, v) in [("y", y), ("xi", xi), ("r.pos", &r.pos[..]), ("r.vel", &r.vel[..])] {
+        for (signal, v) in [
+            ("y", y),
+            ("xi", xi),
+            ("r.pos", &r.pos[..]),
+            ("r.vel", &r.vel[..]),
+        ] {
             if let Some(index) = v.iter().position(|x| !x.is_finite()) {
                 return Err(ControlError::NonFiniteInput {
                     signal,
@@ -445,7 +457,8 @@ impl<B: BoundSource> TanBlfController<B> {
             self.z1[2 * n + i] = alpha;
         }
         self.net1.basis(&self.z1, &mut self.h1);
-        self.net1.output(&xi[o_w1..o_w1 + l * n], &self.h1, &mut self.nn1);
+        self.net1
+            .output(&xi[o_w1..o_w1 + l * n], &self.h1, &mut self.nn1);
         for i in 0..n {
             let e2 = self.sig.e2[i];
             let tau_l = self.nn1[i]
@@ -467,7 +480,8 @@ impl<B: BoundSource> TanBlfController<B> {
             self.z2[4 * n + i] = t_d;
         }
         self.net2.basis(&self.z2, &mut self.h2);
-        self.net2.output(&xi[o_w2..o_w2 + l * n], &self.h2, &mut self.nn2);
+        self.net2
+            .output(&xi[o_w2..o_w2 + l * n], &self.h2, &mut self.nn2);
         Ok(())
     }
 }

@@ -35,5 +35,7 @@ pub use barrier::{
 };
 pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
 pub use ch2::{CentreLayout, NetworkConfig, TanBlfConfig, TanBlfController, TanBlfSignals};
-pub use ch3::{Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier};
+pub use ch3::{
+    Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
+};
 pub use error::BlfError;
