@@ -292,6 +292,7 @@ pub struct TanBlfController<B = Bounds> {
     nn1: Vec<f64>,
     nn2: Vec<f64>,
     sig: TanBlfSignals,
+    memo: crate::memo::Memo,
 }
 
 impl<B: BoundSource> TanBlfController<B> {
@@ -332,6 +333,7 @@ impl<B: BoundSource> TanBlfController<B> {
                 t_d: v(),
                 e3: v(),
             },
+            memo: crate::memo::Memo::new(2 * l * n + 2 * n, 3 * n, n),
             cfg,
         })
     }
@@ -374,6 +376,10 @@ impl<B: BoundSource> TanBlfController<B> {
         y: &[f64],
         r: &Reference,
     ) -> Result<(), ControlError> {
+        if self.memo.hit(t, xi, y, r) {
+            return Ok(());
+        }
+        self.memo.invalidate();
         let n = self.cfg.n_joints();
         if y.len() != 3 * n {
             return Err(ControlError::Size {
@@ -424,7 +430,7 @@ impl<B: BoundSource> TanBlfController<B> {
             } else {
                 (d.k_lo, d.d_k_lo)
             };
-            if !(kb > 0.0) {
+            if kb.is_nan() || kb <= 0.0 {
                 // the reference itself is outside its interval (Assumption 2.2)
                 return Err(ControlError::Infeasible {
                     what: format!("x_d[{i}] inside its bounds (k_b)"),
@@ -482,6 +488,7 @@ impl<B: BoundSource> TanBlfController<B> {
         self.net2.basis(&self.z2, &mut self.h2);
         self.net2
             .output(&xi[o_w2..o_w2 + l * n], &self.h2, &mut self.nn2);
+        self.memo.store(t, xi, y, r);
         Ok(())
     }
 }

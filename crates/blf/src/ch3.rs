@@ -248,6 +248,7 @@ pub struct SecBlfController<B = Bounds> {
     d_k: Vec<f64>,
     gain: f64,
     sig: SecBlfSignals,
+    memo: crate::memo::Memo,
 }
 
 impl<B> std::fmt::Debug for SecBlfController<B> {
@@ -315,6 +316,7 @@ impl<B: BoundSource> SecBlfController<B> {
                 accel: v(),
                 weighted_ratio: 0.0,
             },
+            memo: crate::memo::Memo::new(l * n + 2 * n, 2 * n, n),
             cfg,
         })
     }
@@ -345,12 +347,11 @@ impl<B: BoundSource> SecBlfController<B> {
     /// The initial state: estimates at `initial_estimate`, the velocity
     /// filter at `qd0`.
     pub fn initial_state(&self, qd0: &[f64]) -> Vec<f64> {
-        let (_, o_f, o_v, _) = self.state_layout();
+        let (_, _, o_v, _) = self.state_layout();
         let mut x = vec![self.cfg.initial_estimate; self.n_states()];
         for (i, v) in qd0.iter().enumerate().take(self.cfg.n_joints()) {
             x[o_v + i] = *v;
         }
-        let _ = o_f;
         x
     }
 
@@ -361,6 +362,10 @@ impl<B: BoundSource> SecBlfController<B> {
         y: &[f64],
         r: &Reference,
     ) -> Result<(), ControlError> {
+        if self.memo.hit(t, xi, y, r) {
+            return Ok(());
+        }
+        self.memo.invalidate();
         let n = self.cfg.n_joints();
         if y.len() != 2 * n {
             return Err(ControlError::Size {
@@ -400,7 +405,7 @@ impl<B: BoundSource> SecBlfController<B> {
             }
         }
         let (q, qd) = y.split_at(n);
-        let (_, o_f, o_v, w) = self.state_layout();
+        let (_, _, o_v, w) = self.state_layout();
         if let Some(b) = &self.bounds {
             b.eval(t, r, &mut self.intervals);
         }
@@ -441,7 +446,7 @@ impl<B: BoundSource> SecBlfController<B> {
             Acceleration::Filtered { time_constant } => {
                 for i in 0..n {
                     let (z, k) = (self.sig.z[i], self.sig.k[i]);
-                    if !(k > 0.0) || z.abs() >= k {
+                    if k.is_nan() || k <= 0.0 || z.abs() >= k {
                         return Err(ControlError::Infeasible {
                             what: format!("z[{i}] = q̇ − α"),
                             value: z,
@@ -472,7 +477,7 @@ impl<B: BoundSource> SecBlfController<B> {
                 }
                 let ratio = s.max(0.0).sqrt() / k_m;
                 self.sig.weighted_ratio = ratio;
-                if !(ratio < 1.0) {
+                if ratio.is_nan() || ratio >= 1.0 {
                     return Err(ControlError::Infeasible {
                         what: "√(zᵀMz)/k_m".into(),
                         value: ratio,
@@ -488,7 +493,7 @@ impl<B: BoundSource> SecBlfController<B> {
         }
         self.net.basis(&self.zin, &mut self.h);
         self.net.output(&xi[..w], &self.h, &mut self.nn);
-        let _ = o_f;
+        self.memo.store(t, xi, y, r);
         Ok(())
     }
 
@@ -558,7 +563,7 @@ impl<B: BoundSource> Controller for SecBlfController<B> {
             return;
         }
         let n = self.cfg.n_joints();
-        let (_, o_f, o_v, w) = self.state_layout();
+        let (_, o_f, o_v, _) = self.state_layout();
         let scale = 1.0 + self.gain;
         let l = self.cfg.network.n_nodes;
         // (3.21): ω̂̇ = Π(h z − σ ω̂) (× (1 + g) on h z for the weighted barrier)
@@ -569,7 +574,6 @@ impl<B: BoundSource> Controller for SecBlfController<B> {
                     * (scale * self.h[j] * self.sig.z[i] - self.cfg.sigma_w[i] * xi[k]);
             }
         }
-        let _ = w;
         for i in 0..n {
             let z = self.sig.z[i];
             // (3.22), ERRATA: f̂ estimates the bound

@@ -28,6 +28,7 @@ pub mod ch2;
 pub mod ch3;
 mod error;
 pub mod feasibility;
+mod memo;
 
 pub use barrier::{
     Asymmetric, AsymmetricValue, Barrier, BarrierValue, LogBarrier, QuadBarrier, SecBarrier,
