@@ -118,3 +118,43 @@ fn case1_sampled_needs_a_fast_loop() {
         vec![(1000.0, false), (2000.0, false), (5000.0, true)]
     );
 }
+
+/// 200 seeded runs of §2.4.1: initial states inside Ω_q, disturbances and
+/// the interaction force scaled by [0, 1.5], ±20 % link inertias. Within
+/// the thesis's assumptions (force within the known bound f̄: factor ≤ 1)
+/// no run may cross a barrier; the others are counted and reported.
+#[test]
+fn case1_robustness_sweep() {
+    use shri::cases::tan_blf::{RobustnessConfig, robustness};
+    let (s, model) = cases::load(&scenario("ch2-case1")).unwrap();
+    let cfg = RobustnessConfig::default();
+    let runs = robustness(&s, &model, cfg, |_| {}).unwrap();
+    assert_eq!(runs.len(), 200);
+    let (inside, outside): (Vec<_>, Vec<_>) = runs.iter().partition(|r| r.within_assumptions);
+    let stats = |v: &[&shri::cases::tan_blf::RobustRun]| {
+        let crossed = v.iter().filter(|r| !r.completed).count();
+        let worst = v
+            .iter()
+            .filter(|r| r.completed)
+            .map(|r| r.max_abs_xi)
+            .fold(0.0f64, f64::max);
+        (v.len(), crossed, worst)
+    };
+    let (ni, ci, wi) = stats(&inside);
+    let (no, co, wo) = stats(&outside);
+    eprintln!(
+        "ch2-case1 robustness (seed {}): within the assumptions {ni} runs, {ci} crossed, largest |ξ| {wi:.6}; outside (force beyond f̄) {no} runs, {co} crossed, largest |ξ| of the completed {wo:.6}",
+        cfg.seed
+    );
+    for r in runs.iter().filter(|r| !r.completed) {
+        eprintln!(
+            "  stopped: scale {:.3}, masses {:?}, q0 {:?}: {}",
+            r.disturbance_scale,
+            r.mass_factors,
+            r.q0,
+            r.stop.as_deref().unwrap_or("")
+        );
+    }
+    assert_eq!(ci, 0, "a run within the assumptions crossed a barrier");
+    assert!(wi < 1.0);
+}

@@ -267,6 +267,34 @@ impl Model {
         &self.inertias[body]
     }
 
+    /// Scales body `body`'s spatial inertia (mass, first moment and
+    /// rotational inertia) by `factor`, as a uniform change of density: the
+    /// centre of mass stays, the mass becomes `factor · m` (e.g. a ±20 % mass
+    /// error in a robustness sweep).
+    ///
+    /// # Errors
+    /// [`Error::UnknownBody`] for the world (0) or a body past the last;
+    /// [`Error::NegativeMass`] for a factor that is not positive and finite.
+    pub fn scale_body_inertia(&mut self, body: usize, factor: f64) -> Result<(), Error> {
+        if body == 0 || body >= self.inertias.len() {
+            return Err(Error::UnknownBody {
+                index: body,
+                n_bodies: self.inertias.len(),
+            });
+        }
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(Error::NegativeMass {
+                link: self.joints[body - 1].child_link.clone(),
+                mass: factor * self.inertias[body].mass,
+            });
+        }
+        let i = &mut self.inertias[body];
+        i.mass *= factor;
+        i.first_moment *= factor;
+        i.rot_origin *= factor;
+        Ok(())
+    }
+
     /// Total mass of the moving bodies (kg).
     pub fn moving_mass(&self) -> f64 {
         self.inertias[1..].iter().fold(0.0, |sum, i| sum + i.mass)

@@ -554,3 +554,34 @@ fn the_tree_has_every_joint_kind() {
             .any(|j| j.axis.iter().any(|&a| a < 0.0))
     );
 }
+
+#[test]
+fn scaling_every_body_scales_m_and_g_and_leaves_aba_unchanged() {
+    let model = Model::from_urdf_str(robots::RRP).unwrap();
+    let mut scaled = model.clone();
+    for b in 1..=model.n_joints() {
+        scaled.scale_body_inertia(b, 1.2).unwrap();
+    }
+    let (mut d0, mut d1) = (Data::new(&model), Data::new(&scaled));
+    let q = [0.3, -0.7, 0.1];
+    let qd = [0.2, 0.5, -0.3];
+    let m0 = crba_owned(&model, &mut d0, &q);
+    let m1 = crba_owned(&scaled, &mut d1, &q);
+    assert!((m1 - m0 * 1.2).abs().max() < 1e-12);
+    let g0 = gravity(&model, &mut d0, &q).unwrap().to_vec();
+    let g1 = gravity(&scaled, &mut d1, &q).unwrap().to_vec();
+    for (a, b) in g0.iter().zip(&g1) {
+        assert!((b - 1.2 * a).abs() < 1e-12);
+    }
+    // τ scaled with the bodies gives the same accelerations
+    let tau = [1.0, -2.0, 0.5];
+    let a0 = aba(&model, &mut d0, &q, &qd, &tau).unwrap().to_vec();
+    let tau1: Vec<f64> = tau.iter().map(|t| 1.2 * t).collect();
+    let a1 = aba(&scaled, &mut d1, &q, &qd, &tau1).unwrap().to_vec();
+    for (a, b) in a0.iter().zip(&a1) {
+        assert!((a - b).abs() < 1e-12);
+    }
+    assert!(scaled.clone().scale_body_inertia(0, 1.0).is_err());
+    assert!(scaled.clone().scale_body_inertia(1, -1.0).is_err());
+    assert!(scaled.clone().scale_body_inertia(9, 1.0).is_err());
+}

@@ -307,3 +307,138 @@ fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
     ));
     f
 }
+
+/// The §2.4.1 robustness sweep (issue 4): how the runs vary.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustnessConfig {
+    /// Number of runs.
+    pub runs: usize,
+    /// Seed of the sweep (run `i` uses `shri_plant::monte_carlo::run_seed(seed, i)`).
+    pub seed: u64,
+    /// Every disturbance and force expression is multiplied by a factor
+    /// drawn uniformly in this range.
+    pub disturbance_scale: (f64, f64),
+    /// Each link's inertia is scaled by `1 + δ`, `δ` uniform in `±mass_error`
+    /// (the controller is model-free, so this changes the plant only).
+    pub mass_error: f64,
+    /// `q(0)` is drawn with `ξ(0)` uniform in `±xi0_max` of the `t = 0`
+    /// interval (inside `Ω_q`).
+    pub xi0_max: f64,
+}
+
+impl Default for RobustnessConfig {
+    fn default() -> Self {
+        Self {
+            runs: 200,
+            seed: 1,
+            disturbance_scale: (0.0, 1.5),
+            mass_error: 0.2,
+            xi0_max: 0.95,
+        }
+    }
+}
+
+/// One run of the sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobustRun {
+    /// Its seed.
+    pub seed: u64,
+    /// The disturbance factor.
+    pub disturbance_scale: f64,
+    /// The inertia factor per link.
+    pub mass_factors: Vec<f64>,
+    /// `q(0)`.
+    pub q0: Vec<f64>,
+    /// Within the thesis's assumptions: the interaction force stays within the
+    /// controller's known bound `f̄` (Assumption 2.1), i.e. a factor ≤ 1.
+    pub within_assumptions: bool,
+    /// Whether the run completed (no barrier crossed, nothing non-finite).
+    pub completed: bool,
+    /// The largest `|ξ|` recorded.
+    pub max_abs_xi: f64,
+    /// Why it stopped, if it did.
+    pub stop: Option<String>,
+}
+
+/// Runs the robustness sweep of a `tan-blf` scenario in parallel.
+///
+/// # Errors
+/// An invalid scenario.
+pub fn robustness(
+    scenario: &Scenario,
+    model: &Model,
+    cfg: RobustnessConfig,
+    progress: impl Fn(usize) + Sync,
+) -> Result<Vec<RobustRun>, CaseError> {
+    let spec: ConstraintsSpec = scenario.constraints_as().map_err(|e| err(scenario, e))?;
+    let bounds = Bounds::new(spec.laws.clone(), spec.centre).map_err(|e| err(scenario, e))?;
+    let n = model.n_joints();
+    // the t = 0 interval around x_d(0)
+    let mut r0 = shri_core::Reference::new(n);
+    for (i, ch) in scenario.reference.iter().enumerate() {
+        let mut p = ch.constant;
+        let mut v = 0.0;
+        for t in &ch.terms {
+            let term = shri_core::Term {
+                sine: t.function == "sin",
+                amplitude: t.amplitude,
+                omega: t.omega,
+                phase: t.phase,
+                rate: t.rate,
+            };
+            let d = term.eval(0.0);
+            p += d[0];
+            v += d[1];
+        }
+        r0.pos[i] = p;
+        r0.vel[i] = v;
+    }
+    let mut iv = vec![Interval::default(); n];
+    bounds.eval(0.0, &r0, &mut iv);
+    let results = shri_plant::monte_carlo::monte_carlo(
+        cfg.runs,
+        cfg.seed,
+        |_, seed| -> Result<RobustRun, CaseError> {
+            let mut rng = shri_core::rng::SplitMix64::new(seed);
+            let scale = rng.range(cfg.disturbance_scale.0, cfg.disturbance_scale.1);
+            let mut m = model.clone();
+            let mut factors = Vec::with_capacity(n);
+            for b in 1..=n {
+                let f = 1.0 + rng.range(-cfg.mass_error, cfg.mass_error);
+                m.scale_body_inertia(b, f)
+                    .map_err(|e| CaseError(e.to_string()))?;
+                factors.push(f);
+            }
+            let mut s = scenario.clone();
+            for j in 0..n {
+                let x = rng.range(-cfg.xi0_max, cfg.xi0_max);
+                let d = iv[j].distances(r0.pos[j], r0.vel[j]);
+                s.initial.q[j] = r0.pos[j] + x * if x >= 0.0 { d.k_hi } else { d.k_lo };
+            }
+            if let Some(d) = &mut s.disturbance {
+                for v in [&mut d.joint, &mut d.force, &mut d.voltage]
+                    .into_iter()
+                    .flatten()
+                {
+                    for e in v.iter_mut() {
+                        *e = format!("{scale}*({e})");
+                    }
+                }
+            }
+            let q0 = s.initial.q.clone();
+            let r = run(&s, &m)?;
+            Ok(RobustRun {
+                seed,
+                disturbance_scale: scale,
+                mass_factors: factors,
+                q0,
+                within_assumptions: scale <= 1.0,
+                completed: r.outcome.is_ok(),
+                max_abs_xi: r.metrics.get("max_abs_xi").unwrap_or(f64::NAN),
+                stop: r.outcome.err().map(|e| e.to_string()),
+            })
+        },
+        progress,
+    );
+    results.into_iter().collect()
+}
