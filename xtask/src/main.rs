@@ -18,7 +18,19 @@ use std::process::{Command, ExitCode};
 type Result<T> = std::result::Result<T, String>;
 
 /// Workspace members, each built and tested on its own by `ci`.
-const CRATES: &[&str] = &["shri-core", "shri-dynamics", "shri-plant", "shri"];
+/// The library crates, each tested on its own (the `shri` binary crate's
+/// tests run once, in the workspace pass: alone it has the same features).
+const CRATES: &[&str] = &[
+    "shri-core",
+    "shri-dynamics",
+    "shri-nn",
+    "shri-blf",
+    "shri-plant",
+];
+/// Crates with optional features, also tested with all of them.
+const FEATURED: &[&str] = &["shri-plant", "shri-blf"];
+/// Crates with criterion benches.
+const BENCHED: &[&str] = &["shri-dynamics", "shri-nn", "shri-blf", "shri-plant"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -93,25 +105,25 @@ fn ci() -> Result<()> {
         run(cargo().args(["test", "-p", krate]))?;
     }
     // optional features of single crates
-    run(cargo().args(["test", "-p", "shri-plant", "--all-features"]))?;
-    run(cargo().args([
-        "clippy",
-        "-p",
-        "shri-plant",
-        "--all-targets",
-        "--all-features",
-        "--",
-        "-D",
-        "warnings",
-    ]))?;
-    run(cargo().args([
-        "bench",
-        "-p",
-        "shri-dynamics",
-        "-p",
-        "shri-plant",
-        "--no-run",
-    ]))?;
+    for krate in FEATURED {
+        run(cargo().args(["test", "-p", krate, "--all-features"]))?;
+        run(cargo().args([
+            "clippy",
+            "-p",
+            krate,
+            "--all-targets",
+            "--all-features",
+            "--",
+            "-D",
+            "warnings",
+        ]))?;
+    }
+    let mut bench = cargo();
+    bench.arg("bench");
+    for krate in BENCHED {
+        bench.args(["-p", krate]);
+    }
+    run(bench.arg("--no-run"))?;
     Ok(())
 }
 
@@ -129,7 +141,12 @@ fn shri_release() -> Result<PathBuf> {
 }
 
 fn bench() -> Result<()> {
-    run(cargo().args(["bench", "-p", "shri-dynamics", "-p", "shri-plant"]))?;
+    let mut bench = cargo();
+    bench.arg("bench");
+    for krate in BENCHED {
+        bench.args(["-p", krate]);
+    }
+    run(&mut bench)?;
     let shri = shri_release()?;
     let mut urdfs = vec![root().join("crates/dynamics/robots/arm7.urdf")];
     let shared = root().join("../shared/robots");
@@ -260,10 +277,211 @@ fn repro() -> Result<()> {
              ![positions]({case}/positions.png) ![inputs]({case}/inputs.png)\n"
         ));
     }
+    report.push_str(&constrained_cases(&shri, &out_dir)?);
     let path = out_dir.join("REPORT.md");
     std::fs::write(&path, report).map_err(|e| format!("{}: {e}", path.display()))?;
     println!("wrote {}", path.display());
     Ok(())
+}
+
+/// One claim of the thesis checked against a metric of a case's metrics.json.
+struct Claim {
+    /// What the thesis says (with the ERRATA correction where one applies).
+    text: &'static str,
+    /// The metric.
+    metric: &'static str,
+    /// The metric must be below this to hold (`None`: reported only).
+    below: Option<f64>,
+}
+
+/// The chapter 2 and 3 case studies: run each, then a table of the thesis's
+/// claims beside the measured values, and the plots.
+fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
+    let claim = |text, metric, below| Claim {
+        text,
+        metric,
+        below,
+    };
+    let cases: [(&str, &str, Vec<Claim>, &[&str]); 5] = [
+        (
+            "ch2-case1",
+            "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs",
+            vec![
+                claim(
+                    "q never leaves (k̲_o, k̄_o): max |ξ| < 1",
+                    "max_abs_xi",
+                    Some(1.0),
+                ),
+                claim(
+                    "errors converge to near zero within 2 s: max |e₁| for t ≥ 2 s ≤ 0.05 rad",
+                    "max_abs_e1_after_2s",
+                    Some(0.05),
+                ),
+                claim("NN weights bounded: max ‖Ŵ‖", "max_weight_norm", None),
+                claim("estimates bounded: max D̂_r", "max_dr_hat", None),
+                claim(
+                    "peak commanded voltage |u| (V; the plant limits it to u_M)",
+                    "peak_input",
+                    None,
+                ),
+            ],
+            &[
+                "position_1.png",
+                "position_2.png",
+                "position_3.png",
+                "error_1.png",
+                "voltages.png",
+                "weights.png",
+                "estimates.png",
+            ],
+        ),
+        (
+            "ch2-case2",
+            "§2.4.2: tight constraints a_o = [0.005, 0.01, 0.008], no saturation, 25 s",
+            vec![
+                claim(
+                    "errors never violate the constraints: max |ξ| < 1",
+                    "max_abs_xi",
+                    Some(1.0),
+                ),
+                claim(
+                    "joint 1: |e₁| < a_o for good after (s)",
+                    "settle_time_0",
+                    None,
+                ),
+                claim(
+                    "joint 2: |e₁| < a_o for good after (s)",
+                    "settle_time_1",
+                    None,
+                ),
+                claim(
+                    "joint 3: |e₁| < a_o for good after (s)",
+                    "settle_time_2",
+                    None,
+                ),
+            ],
+            &["error_1.png", "error_2.png", "error_3.png", "torques.png"],
+        ),
+        (
+            "ch3-case1",
+            "§3.6.1: two-link arm, |q̇| < k_v = 3 rad/s, c₁, k_c from the corrected feasibility check",
+            vec![
+                claim(
+                    "velocity never violates the constraint: max |q̇|/k_v < 1",
+                    "max_velocity_ratio",
+                    Some(1.0),
+                ),
+                claim(
+                    "z stays inside ±k_c: max |z|/k_c < 1",
+                    "max_abs_z_ratio",
+                    Some(1.0),
+                ),
+                claim(
+                    "tracking error over the last 2 s (rad)",
+                    "max_abs_e_last_20pct",
+                    None,
+                ),
+                claim("NN weights bounded: max ‖ω̂‖", "max_weight_norm", None),
+            ],
+            &[
+                "position_1.png",
+                "velocity_1.png",
+                "z_1.png",
+                "weights.png",
+                "torques.png",
+            ],
+        ),
+        (
+            "ch3-case2",
+            "§3.6.2: asymmetric time-varying velocity bounds (3.34), control (3.33)",
+            vec![claim(
+                "q̇ stays inside [k̲_v, k̄_v]: max |z|/k_w < 1",
+                "max_velocity_ratio",
+                Some(1.0),
+            )],
+            &["velocity_1.png", "velocity_2.png", "z_1.png", "z_2.png"],
+        ),
+        (
+            "ch3-case3",
+            "§3.6.3: secant vs log barrier, k_c = 2.5, c₁ = 2",
+            vec![
+                claim(
+                    "sBLF needs less control than the log-BLF: peak barrier-term ratio sBLF/log < 1 (ERRATA: holds only while |z| < 0.486 k_c)",
+                    "barrier_term_peak_ratio",
+                    Some(1.0),
+                ),
+                claim(
+                    "max |z|/k_c of the sBLF run (the ERRATA condition)",
+                    "max_abs_z_ratio",
+                    Some(0.486),
+                ),
+                claim(
+                    "both runs keep |q̇| < k_v: sBLF max |q̇|/k_v",
+                    "max_velocity_ratio",
+                    Some(1.0),
+                ),
+                claim("log-BLF max |q̇|/k_v", "cmp_max_velocity_ratio", Some(1.0)),
+            ],
+            &["compare_barrier_term_1.png", "compare_velocity_1.png"],
+        ),
+    ];
+    let mut md = String::from(
+        "\n## Chapters 2 and 3: constrained neural-adaptive control\n\n\
+         Each case runs its scenario file (`scenarios/<case>.toml`) with `shri repro --case`, writing \
+         `<case>/trace.csv`, `<case>/metrics.json` and the plots. Claims are the thesis's, read through \
+         ERRATA; a claim with a threshold is checked (✓/✗), the others are reported.\n",
+    );
+    for (case, title, claims, plots) in cases {
+        let dir = out_dir.join(case);
+        let status = Command::new(shri)
+            .args(["repro", "--case", case, "--out"])
+            .arg(&dir)
+            .arg("--scenarios")
+            .arg(root().join("scenarios"))
+            .current_dir(root())
+            .status()
+            .map_err(|e| format!("{case}: {e}"))?;
+        md.push_str(&format!("\n### `{case}` — {title}\n\n"));
+        if !status.success() {
+            md.push_str(
+                "**The run stopped early** (see its metrics: `stopped_at`, `stop_value`).\n\n",
+            );
+        }
+        let metrics = std::fs::read_to_string(dir.join("metrics.json")).unwrap_or_default();
+        let value = |k: &str| -> Option<f64> {
+            metrics
+                .split(&format!("\"{k}\":"))
+                .nth(1)
+                .and_then(|t| t.split([',', '}', '\n']).next())
+                .and_then(|t| t.trim().parse().ok())
+        };
+        md.push_str("| claim | metric | measured | holds |\n|---|---|---|---|\n");
+        for c in &claims {
+            let v = value(c.metric);
+            let holds = match (v, c.below) {
+                (Some(v), Some(b)) => {
+                    if v < b {
+                        "✓"
+                    } else {
+                        "✗"
+                    }
+                }
+                (None, _) => "missing",
+                (Some(_), None) => "reported",
+            };
+            md.push_str(&format!(
+                "| {} | `{}` | {} | {holds} |\n",
+                c.text.replace('|', "\\|"),
+                c.metric,
+                v.map(|v| format!("{v:.6}")).unwrap_or_else(|| "—".into())
+            ));
+        }
+        md.push('\n');
+        for p in plots {
+            md.push_str(&format!("![{case} {p}]({case}/{p})\n"));
+        }
+    }
+    Ok(md)
 }
 
 fn conformance(dir: Option<String>) -> Result<()> {

@@ -40,3 +40,7 @@ pub use ch3::{
     Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
 };
 pub use error::BlfError;
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
