@@ -160,6 +160,9 @@ pub fn run_monte_carlo(path: &Path, out: &Path, n: usize, seed: u64) -> Result<(
     let ctx = |e: shri_plant::SimError| CliError(format!("{}: {e}", path.display()));
     let scenario = Scenario::from_toml_str(&text).map_err(ctx)?;
     let model = robot_model(&scenario, path)?;
+    if scenario.controller_kind() == Some("tan-blf") {
+        return tan_blf_sweep(&scenario, &model, out, n, seed);
+    }
     // a bad file fails once, up front, not n times
     scenario.build(&model).map_err(ctx)?;
     let bar = indicatif::ProgressBar::new(n as u64);
@@ -228,6 +231,78 @@ pub fn run_monte_carlo(path: &Path, out: &Path, n: usize, seed: u64) -> Result<(
         .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
     println!(
         "{}: {ok}/{n} runs ok -> {}/runs.csv",
+        scenario.name,
+        out.display()
+    );
+    Ok(())
+}
+
+/// `--monte-carlo` for a chapter-2 scenario: the robustness sweep of
+/// `shri::cases::tan_blf::robustness` (q(0) inside Ω_q, disturbances ×[0, 1.5],
+/// ±20 % inertias), one row per run in `runs.csv`, counts in `metrics.json`.
+fn tan_blf_sweep(
+    scenario: &Scenario,
+    model: &Model,
+    out: &Path,
+    n: usize,
+    seed: u64,
+) -> Result<(), CliError> {
+    use shri::cases::tan_blf::{RobustnessConfig, robustness};
+    let cfg = RobustnessConfig {
+        runs: n,
+        seed,
+        ..RobustnessConfig::default()
+    };
+    let bar = indicatif::ProgressBar::new(n as u64);
+    let runs = robustness(scenario, model, cfg, |done| bar.set_position(done as u64))
+        .map_err(|e| CliError(e.0))?;
+    bar.finish_and_clear();
+    let mut csv =
+        String::from("run,seed,disturbance_scale,within_assumptions,completed,max_abs_xi,stop\n");
+    let mut m = shri_plant::Metrics::default();
+    let (mut inside, mut inside_crossed, mut outside, mut outside_crossed) = (0, 0, 0, 0);
+    let (mut worst_in, mut worst_out) = (0.0f64, 0.0f64);
+    for (i, r) in runs.iter().enumerate() {
+        csv.push_str(&format!(
+            "{i},{},{},{},{},{},\"{}\"\n",
+            r.seed,
+            r.disturbance_scale,
+            r.within_assumptions,
+            r.completed,
+            r.max_abs_xi,
+            r.stop.as_deref().unwrap_or("").replace('"', "'")
+        ));
+        if r.within_assumptions {
+            inside += 1;
+            inside_crossed += usize::from(!r.completed);
+            if r.completed {
+                worst_in = worst_in.max(r.max_abs_xi);
+            }
+        } else {
+            outside += 1;
+            outside_crossed += usize::from(!r.completed);
+            if r.completed {
+                worst_out = worst_out.max(r.max_abs_xi);
+            }
+        }
+    }
+    m.insert("runs", n as f64);
+    m.insert("runs_within_assumptions", inside as f64);
+    m.insert("crossed_within_assumptions", inside_crossed as f64);
+    m.insert("max_abs_xi_within_assumptions", worst_in);
+    m.insert("runs_outside_assumptions", outside as f64);
+    m.insert("crossed_outside_assumptions", outside_crossed as f64);
+    m.insert("max_abs_xi_outside_assumptions", worst_out);
+    std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    std::fs::write(out.join("runs.csv"), csv)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    let json = m
+        .to_json()
+        .map_err(|name| CliError(format!("metric '{name}' is not finite")))?;
+    std::fs::write(out.join("metrics.json"), json)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    println!(
+        "{}: {n} runs; within the assumptions {inside} ({inside_crossed} crossed, max |ξ| {worst_in:.4}); outside {outside} ({outside_crossed} crossed) -> {}/runs.csv",
         scenario.name,
         out.display()
     );
