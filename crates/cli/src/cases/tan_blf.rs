@@ -5,9 +5,12 @@
 //! Extra trace columns per joint `J`: `lower[J]`, `upper[J]` (the interval),
 //! `e1[J]`, `e1_lo[J] = −k_lo`, `e1_hi[J] = k_hi` (the error's bounds),
 //! `xi[J] = e₁/k_b`, `tau[J] = K_N I` (joint torque), `dr_hat[J]`,
-//! `da_hat[J]`; and `w1_norm`, `w2_norm` (Frobenius norms of Ŵ₁, Ŵ₂).
+//! `da_hat[J]`, `tau_d[J]`, `t_d[J]` (the current reference before and after
+//! its saturation, A), `v_applied[J]` (the voltage after the plant's limiter);
+//! and `w1_norm`, `w2_norm` (Frobenius norms of Ŵ₁, Ŵ₂).
 
 use shri_blf::{BoundLaw, BoundSource, Bounds, Centre, Interval, TanBlfConfig, TanBlfController};
+use shri_core::Controller;
 use shri_dynamics::Model;
 use shri_plant::plot::PlotSpec;
 use shri_plant::scenario::Scenario;
@@ -28,6 +31,9 @@ pub struct ConstraintsSpec {
 fn err(scenario: &Scenario, e: impl std::fmt::Display) -> CaseError {
     CaseError(format!("{}: {e}", scenario.name))
 }
+
+/// Probe columns per joint.
+const COLS: usize = 12;
 
 /// Runs the scenario (see the module docs).
 ///
@@ -82,6 +88,9 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
             ("tau", f),
             ("dr_hat", f),
             ("da_hat", "V"),
+            ("tau_d", "A"),
+            ("t_d", "A"),
+            ("v_applied", "V"),
         ] {
             columns.push((format!("{c}[{name}]"), unit.to_string()));
         }
@@ -89,16 +98,29 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
     columns.push(("w1_norm".into(), "-".into()));
     columns.push(("w2_norm".into(), "-".into()));
     let kn = cfg.torque_constant.clone();
+    let limits: Vec<Option<f64>> = scenario
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| m.voltage_limit)
+        .collect();
     let probe_bounds = bounds.clone();
     let mut intervals = vec![Interval::default(); n];
-    let probe: Probe = Box::new(move |t, x, xi, _u, r, out| {
+    // a twin controller re-evaluates the law at each row for its signals
+    // (τ_d, T_d); the bounds and ξ come from the same laws
+    let mut twin =
+        TanBlfController::new(cfg.clone(), bounds.clone()).map_err(|e| err(scenario, e))?;
+    let mut u_tmp = vec![0.0; n];
+    let probe: Probe = Box::new(move |t, x, xi, u, r, out| {
         probe_bounds.eval(t, r, &mut intervals);
+        let ok = twin.output(t, xi, x, r, &mut u_tmp).is_ok();
+        let s = twin.signals();
         for j in 0..n {
             let iv = intervals[j];
             let d = iv.distances(r.pos[j], r.vel[j]);
             let e1 = x[j] - r.pos[j];
             let kb = if e1 >= 0.0 { d.k_hi } else { d.k_lo };
-            let o = &mut out[9 * j..9 * j + 9];
+            let o = &mut out[COLS * j..COLS * (j + 1)];
             o[0] = iv.lower;
             o[1] = iv.upper;
             o[2] = e1;
@@ -108,10 +130,16 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
             o[6] = kn[j] * x[2 * n + j];
             o[7] = xi[o_dr + j];
             o[8] = xi[o_da + j];
+            o[9] = if ok { s.tau_d[j] } else { f64::NAN };
+            o[10] = if ok { s.t_d[j] } else { f64::NAN };
+            o[11] = match limits.get(j).copied().flatten() {
+                Some(m) => m * (u[j] / m).tanh(),
+                None => u[j],
+            };
         }
         let norm = |s: &[f64]| s.iter().map(|v| v * v).sum::<f64>().sqrt();
-        out[9 * n] = norm(&xi[..w]);
-        out[9 * n + 1] = norm(&xi[o_w2..o_w2 + w]);
+        out[COLS * n] = norm(&xi[..w]);
+        out[COLS * n + 1] = norm(&xi[o_w2..o_w2 + w]);
     });
     let mut sim = sim.with_probe(columns, probe);
     let outcome = sim.run();
@@ -266,6 +294,28 @@ fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
             title: format!("{s}: armature voltages (commanded)"),
             y_label: "u (V)".into(),
             series: all("u", "u"),
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    let mut v = all("v_applied", "U(u)");
+    v.truncate(names.len());
+    f.push((
+        "voltages_applied.png".into(),
+        PlotSpec {
+            title: format!("{s}: armature voltages after the limiter U(u)"),
+            y_label: "U(u) (V)".into(),
+            series: v,
+            dashed: vec![],
+            size: (900, 450),
+        },
+    ));
+    f.push((
+        "current_reference.png".into(),
+        PlotSpec {
+            title: format!("{s}: current reference τ_d (before its saturation)"),
+            y_label: "τ_d (A)".into(),
+            series: all("tau_d", "τ_d"),
             dashed: vec![],
             size: (900, 450),
         },
