@@ -16,6 +16,7 @@
 mod bench;
 mod check;
 mod eval;
+mod feasibility;
 mod sim;
 
 use std::path::PathBuf;
@@ -61,6 +62,22 @@ enum Command {
         /// Folder of scenario files (default: ./scenarios, then the repository's).
         #[arg(long)]
         scenarios: Option<PathBuf>,
+    },
+    /// The §3.4 design feasibility check on a file's [feasibility] table:
+    /// the optimal design and every constraint's margin.
+    Feasibility {
+        /// The file (TOML with a [feasibility] table).
+        file: PathBuf,
+        /// slsqp (default) or cobyla.
+        #[arg(long, default_value = "slsqp")]
+        solver: String,
+        /// Also check a design A,B,C1,KC (the same for every joint), e.g. the
+        /// thesis's printed optimum -1.2931,1.2931,1.0704,1.0820; repeatable.
+        #[arg(long, allow_hyphen_values = true)]
+        check: Vec<String>,
+        /// Write the report as JSON.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Rigid-body dynamics of a URDF robot.
     Dynamics {
@@ -182,6 +199,12 @@ fn run(cli: Cli) -> Result<(), CliError> {
             out,
             scenarios,
         } => sim::run(&sim::case_path(&case, scenarios.as_deref())?, &out),
+        Command::Feasibility {
+            file,
+            solver,
+            check,
+            out,
+        } => feasibility::run(&file, &solver, &check, out.as_deref()),
         Command::Dynamics { command } => match command {
             DynamicsCommand::Eval { urdf, inputs, out } => eval::run(&urdf, &inputs, &out),
             DynamicsCommand::Bench {

@@ -156,3 +156,52 @@ fn case1_sampled_rates_for_both_acceleration_options() {
         metric(&r, "max_abs_e_last_20pct")
     );
 }
+
+/// `shri feasibility` on the §3.6.1 file: the corrected optimum, the printed
+/// thesis optimum and case 3's k_c reported infeasible; the file is the
+/// library's §3.6.1 problem; the ch3-case1 scenario uses the optimum.
+#[test]
+fn feasibility_cli_and_the_case1_design() {
+    use shri_blf::feasibility::FeasibilityProblem;
+    let file = scenario("feasibility-ch3");
+    let out = std::env::temp_dir().join("shri-test-feasibility.json");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_shri"))
+        .args([
+            "feasibility",
+            file.to_str().unwrap(),
+            "--check=-1.2931,1.2931,1.0704,1.0820",
+            "--check=-1.2931,1.2931,2,2.5",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["feasible"], true);
+    let c1 = v["c1"][0].as_f64().unwrap();
+    let kc = v["kc"][0].as_f64().unwrap();
+    // ERRATA (D): c1 = 2/(1 + tanh 1.2931), k_c = c1 tanh 1.2931
+    let t = 1.2931f64.tanh();
+    assert!(
+        (c1 - 2.0 / (1.0 + t)).abs() < 1e-6 && (kc - 2.0 * t / (1.0 + t)).abs() < 1e-6,
+        "{c1} {kc}"
+    );
+    let printed = &v["checks"][0]["violated"];
+    assert_eq!(printed[0]["constraint"], "velocity_bound[0]");
+    assert!((printed[0]["margin"].as_f64().unwrap() + 0.1524).abs() < 1e-9);
+    assert!((v["checks"][1]["violated"][0]["margin"].as_f64().unwrap() + 2.5).abs() < 1e-9);
+    // the TOML file is the library's §3.6.1 problem
+    #[derive(serde::Deserialize)]
+    struct F {
+        feasibility: FeasibilityProblem,
+    }
+    let f: F = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    assert_eq!(f.feasibility, FeasibilityProblem::thesis_3_6_1());
+    // the case-1 scenario runs the optimum (to its 6 printed digits)
+    let (s, _) = cases::load(&scenario("ch3-case1")).unwrap();
+    let cfg: shri_blf::SecBlfConfig = s.controller_as().unwrap();
+    assert!((cfg.c1[0] - c1).abs() < 1e-6 && (cfg.k_c[0] - kc).abs() < 1e-6);
+}

@@ -460,9 +460,9 @@ pub fn robustness(
                 factors.push(f);
             }
             let mut s = scenario.clone();
-            for j in 0..n {
+            for (j, interval) in iv.iter().enumerate() {
                 let x = rng.range(-cfg.xi0_max, cfg.xi0_max);
-                let d = iv[j].distances(r0.pos[j], r0.vel[j]);
+                let d = interval.distances(r0.pos[j], r0.vel[j]);
                 s.initial.q[j] = r0.pos[j] + x * if x >= 0.0 { d.k_hi } else { d.k_lo };
             }
             if let Some(d) = &mut s.disturbance {
