@@ -156,7 +156,9 @@ impl Parser<'_> {
                     || b[end] == b'.'
                     || ((b[end] == b'e' || b[end] == b'E')
                         && end + 1 < b.len()
-                        && (b[end + 1].is_ascii_digit() || b[end + 1] == b'-' || b[end + 1] == b'+'))
+                        && (b[end + 1].is_ascii_digit()
+                            || b[end + 1] == b'-'
+                            || b[end + 1] == b'+'))
                     || ((b[end] == b'-' || b[end] == b'+')
                         && end > 0
                         && (b[end - 1] == b'e' || b[end - 1] == b'E')))
@@ -330,11 +332,18 @@ mod tests {
             ("2*cos(q[1])", 2.0 * (-0.4f64).cos()),
             ("-2^2 + 1e-1 + 2.5E+1", -4.0 + 0.1 + 25.0),
             ("2^3^2", 512.0),
-            ("(1 - sign(qd[0])) / sqrt(abs(-4)) + tanh(0) + ln(exp(pi))", std::f64::consts::PI),
+            (
+                "(1 - sign(qd[0])) / sqrt(abs(-4)) + tanh(0) + ln(exp(pi))",
+                std::f64::consts::PI,
+            ),
         ];
         for (src, want) in cases {
             let e = Expr::parse(src).unwrap();
-            assert!((e.eval(t, &q, &qd) - want).abs() < 1e-14, "{src}: {}", e.eval(t, &q, &qd));
+            assert!(
+                (e.eval(t, &q, &qd) - want).abs() < 1e-14,
+                "{src}: {}",
+                e.eval(t, &q, &qd)
+            );
         }
         assert_eq!(Expr::parse("q[2] + qd[1]").unwrap().max_joint(), Some(2));
         assert!(!Expr::parse("sin(t)").unwrap().uses_state());

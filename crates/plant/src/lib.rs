@@ -26,6 +26,8 @@ mod arm;
 mod control;
 mod environment;
 mod error;
+#[cfg(feature = "scenario")]
+pub mod expr;
 mod human;
 mod integrate;
 #[cfg(feature = "parallel")]
@@ -34,8 +36,6 @@ mod motor;
 #[cfg(feature = "plot")]
 pub mod plot;
 mod saturation;
-#[cfg(feature = "scenario")]
-pub mod expr;
 #[cfg(feature = "scenario")]
 pub mod scenario;
 mod sim;

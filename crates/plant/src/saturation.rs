@@ -41,7 +41,11 @@ impl Saturation {
     ///
     /// # Errors
     /// [`crate::SimError::Config`] naming `field` (and the channel).
-    pub fn validate_all(limits: &[Saturation], n: usize, field: &str) -> Result<(), crate::SimError> {
+    pub fn validate_all(
+        limits: &[Saturation],
+        n: usize,
+        field: &str,
+    ) -> Result<(), crate::SimError> {
         if limits.len() != n {
             return Err(crate::SimError::Config {
                 field: field.into(),

@@ -400,10 +400,20 @@ impl Scenario {
         let mut arm = RigidArm::new(model.clone());
         if let Some(d) = &self.disturbance {
             if let Some(v) = &d.joint {
-                arm = arm.with_disturbance(joint_signal(parse_exprs("disturbance.joint", v, n, true)?));
+                arm = arm.with_disturbance(joint_signal(parse_exprs(
+                    "disturbance.joint",
+                    v,
+                    n,
+                    true,
+                )?));
             }
             if let Some(v) = &d.force {
-                arm = arm.with_joint_force(joint_signal(parse_exprs("disturbance.force", v, n, true)?));
+                arm = arm.with_joint_force(joint_signal(parse_exprs(
+                    "disturbance.force",
+                    v,
+                    n,
+                    true,
+                )?));
             }
         }
         Ok(arm)

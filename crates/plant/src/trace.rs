@@ -22,7 +22,10 @@ impl Trace {
 
     /// Rows it has room for without allocating.
     pub fn capacity_rows(&self) -> usize {
-        self.data.capacity().checked_div(self.names.len()).unwrap_or(0)
+        self.data
+            .capacity()
+            .checked_div(self.names.len())
+            .unwrap_or(0)
     }
 
     /// Number of columns.
