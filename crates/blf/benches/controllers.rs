@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     // chapter 3: n = 2, l = 50 nodes, Z ∈ ℝ⁸
-    for (name, acc) in [
+    for (name, acceleration) in [
         (
             "ch3_sec_blf_step_n2_l50_filtered",
             Acceleration::Filtered {
@@ -71,23 +71,8 @@ fn bench(c: &mut Criterion) {
         ),
     ] {
         let cfg = SecBlfConfig {
-            k1: vec![1.0; 2],
-            c1: vec![1.075; 2],
-            c2: vec![1.0; 2],
-            c3: vec![1.0; 2],
-            k_c: vec![0.925; 2],
-            pi_gain: vec![200.0; 2],
-            sigma_w: vec![0.05; 2],
-            sigma_f: vec![0.05; 2],
-            phi: vec![0.5; 2],
-            barrier: VelocityBarrier::Sec,
-            acceleration: acc,
-            network: NetworkConfig {
-                n_nodes: 50,
-                width: 10.0,
-                layout: CentreLayout::Diagonal { lo: -1.5, hi: 1.5 },
-            },
-            initial_estimate: 0.0,
+            acceleration,
+            ..SecBlfConfig::thesis_3_6_1(1.075, 0.925)
         };
         let mut c3 = SecBlfController::<Bounds>::new(cfg)
             .unwrap()

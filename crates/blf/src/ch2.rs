@@ -381,42 +381,7 @@ impl<B: BoundSource> TanBlfController<B> {
         }
         self.memo.invalidate();
         let n = self.cfg.n_joints();
-        if y.len() != 3 * n {
-            return Err(ControlError::Size {
-                signal: "y",
-                expected: 3 * n,
-                actual: y.len(),
-            });
-        }
-        if xi.len() != self.n_states() {
-            return Err(ControlError::Size {
-                signal: "xi",
-                expected: self.n_states(),
-                actual: xi.len(),
-            });
-        }
-        if r.len() != n {
-            return Err(ControlError::Size {
-                signal: "r",
-                expected: n,
-                actual: r.len(),
-            });
-        }
-        for (signal, v) in [
-            ("y", y),
-            ("xi", xi),
-            ("r.pos", &r.pos[..]),
-            ("r.vel", &r.vel[..]),
-        ] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-                return Err(ControlError::NonFiniteInput {
-                    signal,
-                    index,
-                    value: v[index],
-                    t,
-                });
-            }
-        }
+        crate::memo::check_step_inputs(t, (xi, self.n_states()), (y, 3 * n), (r, n), false)?;
         let (o_w1, o_w2, o_dr, _o_da, _) = self.state_layout();
         let l = self.cfg.network.n_nodes;
         self.bounds.eval(t, r, &mut self.intervals);

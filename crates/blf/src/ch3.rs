@@ -124,6 +124,35 @@ pub struct SecBlfConfig {
 }
 
 impl SecBlfConfig {
+    /// The §3.6.1 values for 2 joints with the given `c₁` and `k_c`: `k₁ = 1`,
+    /// `c₂ = c₃ = 1`, `Π = 200`, `σ_ω = σ_f = 0.05`, `φ = 0.5`, 50 nodes on the
+    /// diagonal of `[−1.5, 1.5]` with width 10, the secant barrier, the
+    /// filtered acceleration with `τ_f = 1 ms`, initial estimates 0.
+    pub fn thesis_3_6_1(c1: f64, k_c: f64) -> Self {
+        let v = |x: f64| vec![x; 2];
+        Self {
+            k1: v(1.0),
+            c1: v(c1),
+            c2: v(1.0),
+            c3: v(1.0),
+            k_c: v(k_c),
+            pi_gain: v(200.0),
+            sigma_w: v(0.05),
+            sigma_f: v(0.05),
+            phi: v(0.5),
+            barrier: VelocityBarrier::Sec,
+            acceleration: Acceleration::Filtered {
+                time_constant: 1e-3,
+            },
+            network: NetworkConfig {
+                n_nodes: 50,
+                width: 10.0,
+                layout: crate::ch2::CentreLayout::Diagonal { lo: -1.5, hi: 1.5 },
+            },
+            initial_estimate: 0.0,
+        }
+    }
+
     /// Number of joints.
     pub fn n_joints(&self) -> usize {
         self.k1.len()
@@ -367,43 +396,7 @@ impl<B: BoundSource> SecBlfController<B> {
         }
         self.memo.invalidate();
         let n = self.cfg.n_joints();
-        if y.len() != 2 * n {
-            return Err(ControlError::Size {
-                signal: "y",
-                expected: 2 * n,
-                actual: y.len(),
-            });
-        }
-        if xi.len() != self.n_states() {
-            return Err(ControlError::Size {
-                signal: "xi",
-                expected: self.n_states(),
-                actual: xi.len(),
-            });
-        }
-        if r.len() != n {
-            return Err(ControlError::Size {
-                signal: "r",
-                expected: n,
-                actual: r.len(),
-            });
-        }
-        for (signal, v) in [
-            ("y", y),
-            ("xi", xi),
-            ("r.pos", &r.pos[..]),
-            ("r.vel", &r.vel[..]),
-            ("r.acc", &r.acc[..]),
-        ] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-                return Err(ControlError::NonFiniteInput {
-                    signal,
-                    index,
-                    value: v[index],
-                    t,
-                });
-            }
-        }
+        crate::memo::check_step_inputs(t, (xi, self.n_states()), (y, 2 * n), (r, n), true)?;
         let (q, qd) = y.split_at(n);
         let (_, _, o_v, w) = self.state_layout();
         if let Some(b) = &self.bounds {

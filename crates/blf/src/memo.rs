@@ -2,7 +2,7 @@
 //! the simulator (and a sampled loop) calls both with the same arguments,
 //! so the second call skips the bases, networks and barriers.
 
-use shri_core::Reference;
+use shri_core::{ControlError, Reference};
 
 /// The arguments of the last successful evaluation.
 #[derive(Debug, Clone, Default)]
@@ -60,4 +60,47 @@ impl Memo {
     pub(crate) fn invalidate(&mut self) {
         self.valid = false;
     }
+}
+
+/// The input checks every control step starts with: lengths of `y`, `ξ`,
+/// `r`, and finiteness of `y`, `ξ`, `r.pos`, `r.vel` (and `r.acc` when the
+/// law reads it).
+pub(crate) fn check_step_inputs(
+    t: f64,
+    (xi, n_xi): (&[f64], usize),
+    (y, n_y): (&[f64], usize),
+    (r, n_r): (&Reference, usize),
+    uses_acc: bool,
+) -> Result<(), ControlError> {
+    for (signal, expected, actual) in [
+        ("y", n_y, y.len()),
+        ("xi", n_xi, xi.len()),
+        ("r", n_r, r.len()),
+    ] {
+        if expected != actual {
+            return Err(ControlError::Size {
+                signal,
+                expected,
+                actual,
+            });
+        }
+    }
+    let acc: &[f64] = if uses_acc { &r.acc } else { &[] };
+    for (signal, v) in [
+        ("y", y),
+        ("xi", xi),
+        ("r.pos", &r.pos[..]),
+        ("r.vel", &r.vel[..]),
+        ("r.acc", acc),
+    ] {
+        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            return Err(ControlError::NonFiniteInput {
+                signal,
+                index,
+                value: v[index],
+                t,
+            });
+        }
+    }
+    Ok(())
 }

@@ -45,23 +45,8 @@ pub fn ch2() -> TanBlfController {
 /// The §3.6.1 controller (50 nodes).
 pub fn ch3(acceleration: Acceleration) -> SecBlfController {
     let cfg = SecBlfConfig {
-        k1: vec![1.0; 2],
-        c1: vec![1.075; 2],
-        c2: vec![1.0; 2],
-        c3: vec![1.0; 2],
-        k_c: vec![0.925; 2],
-        pi_gain: vec![200.0; 2],
-        sigma_w: vec![0.05; 2],
-        sigma_f: vec![0.05; 2],
-        phi: vec![0.5; 2],
-        barrier: VelocityBarrier::Sec,
         acceleration,
-        network: NetworkConfig {
-            n_nodes: 50,
-            width: 10.0,
-            layout: CentreLayout::Diagonal { lo: -1.5, hi: 1.5 },
-        },
-        initial_estimate: 0.0,
+        ..SecBlfConfig::thesis_3_6_1(1.075, 0.925)
     };
     let c = SecBlfController::new(cfg).unwrap();
     // a constant SPD inertia stands in for M(q)

@@ -9,6 +9,9 @@ use shri_plant::plot::{PlotSpec, plot_png};
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, RunStats, SimError, Trace};
 
+/// Size of the case figures (px).
+const FIGURE: (u32, u32) = (900, 450);
+
 pub mod sec_blf;
 pub mod tan_blf;
 
@@ -132,4 +135,49 @@ pub fn max_abs_from(trace: &Trace, name: &str, t_from: f64) -> f64 {
         .zip(&t)
         .filter(|(_, t)| **t >= t_from)
         .fold(0.0f64, |m, (v, _)| m.max(v.abs()))
+}
+
+/// A figure of the case runners' size.
+pub fn figure(
+    title: String,
+    y_label: impl Into<String>,
+    series: Vec<(String, String)>,
+    dashed: Vec<(String, String)>,
+) -> PlotSpec {
+    PlotSpec {
+        title,
+        y_label: y_label.into(),
+        series,
+        dashed,
+        size: FIGURE,
+    }
+}
+
+/// `prefix[J]` of every joint, labelled `label1`, `label2`, ….
+pub fn per_joint(names: &[String], prefix: &str, label: &str) -> Vec<(String, String)> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(j, n)| (format!("{prefix}[{n}]"), format!("{label}{}", j + 1)))
+        .collect()
+}
+
+/// `duration`, `completed`, and how a stopped run stopped (`stopped_at`,
+/// `stop_value` for a barrier crossed) or `controller_calls`.
+pub fn outcome_metrics(m: &mut Metrics, trace: &Trace, outcome: &Result<RunStats, SimError>) {
+    m.insert(
+        "duration",
+        column(trace, "t").last().copied().unwrap_or(0.0),
+    );
+    m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
+    match outcome {
+        Ok(s) => m.insert("controller_calls", s.controller_calls as f64),
+        Err(SimError::Control { t, source }) => {
+            m.insert("stopped_at", *t);
+            if let shri_core::ControlError::Infeasible { value, .. } = source {
+                m.insert("stop_value", *value);
+            }
+        }
+        Err(_) => {}
+    }
 }

@@ -17,7 +17,7 @@ use shri_plant::plot::PlotSpec;
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, Probe};
 
-use super::{CaseError, CaseRun, column, max_abs_from};
+use super::{CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint};
 
 /// The `[constraints]` table of a chapter-3 scenario.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -192,29 +192,27 @@ fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
             let k = j + 1;
             main.figures.push((
                 format!("compare_barrier_term_{k}.png"),
-                PlotSpec {
-                    title: format!("{}: barrier terms of the control, joint {k}", main.name),
-                    y_label: "τ_b (N m)".into(),
-                    series: vec![
+                figure(
+                    format!("{}: barrier terms of the control, joint {k}", main.name),
+                    "τ_b (N m)",
+                    vec![
                         (format!("barrier[{name}]"), "this run".into()),
                         (format!("cmp_barrier[{name}]"), "comparison run".into()),
                     ],
-                    dashed: vec![],
-                    size: (900, 450),
-                },
+                    vec![],
+                ),
             ));
             main.figures.push((
                 format!("compare_velocity_{k}.png"),
-                PlotSpec {
-                    title: format!("{}: joint velocity dq{k}/dt under both barriers", main.name),
-                    y_label: format!("dq{k}/dt (rad/s)"),
-                    series: vec![
+                figure(
+                    format!("{}: joint velocity dq{k}/dt under both barriers", main.name),
+                    format!("dq{k}/dt (rad/s)"),
+                    vec![
                         (format!("qd[{name}]"), "this run".into()),
                         (format!("cmp_qd[{name}]"), "comparison run".into()),
                     ],
-                    dashed: vec![],
-                    size: (900, 450),
-                },
+                    vec![],
+                ),
             ));
         }
     }
@@ -361,18 +359,7 @@ fn metrics(
     let mut m = Metrics::default();
     let names = model.joint_names();
     let t = column(trace, "t");
-    m.insert("duration", t.last().copied().unwrap_or(0.0));
-    m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
-    match outcome {
-        Ok(s) => m.insert("controller_calls", s.controller_calls as f64),
-        Err(shri_plant::SimError::Control { t, source }) => {
-            m.insert("stopped_at", *t);
-            if let shri_core::ControlError::Infeasible { value, .. } = source {
-                m.insert("stop_value", *value);
-            }
-        }
-        Err(_) => {}
-    }
+    outcome_metrics(&mut m, trace, outcome);
     let time_varying = cons.laws.is_some();
     let (mut ratio, mut zr, mut u, mut barrier, mut f_hat, mut e_tail) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -421,13 +408,12 @@ fn figures(scenario: &Scenario, model: &Model, velocity_bounds: bool) -> Vec<(St
         let k = j + 1;
         f.push((
             format!("position_{k}.png"),
-            PlotSpec {
-                title: format!("{s}: q{k} and x_d{k}"),
-                y_label: format!("q{k} (rad)"),
-                series: vec![(format!("q[{name}]"), format!("q{k}"))],
-                dashed: vec![(format!("r[{j}]"), format!("x_d{k}"))],
-                size: (900, 450),
-            },
+            figure(
+                format!("{s}: q{k} and x_d{k}"),
+                format!("q{k} (rad)"),
+                vec![(format!("q[{name}]"), format!("q{k}"))],
+                vec![(format!("r[{j}]"), format!("x_d{k}"))],
+            ),
         ));
         let mut dashed = vec![];
         if velocity_bounds {
@@ -436,67 +422,55 @@ fn figures(scenario: &Scenario, model: &Model, velocity_bounds: bool) -> Vec<(St
         }
         f.push((
             format!("velocity_{k}.png"),
-            PlotSpec {
-                title: format!("{s}: joint velocity dq{k}/dt"),
-                y_label: format!("dq{k}/dt (rad/s)"),
-                series: vec![
+            figure(
+                format!("{s}: joint velocity dq{k}/dt"),
+                format!("dq{k}/dt (rad/s)"),
+                vec![
                     (format!("qd[{name}]"), format!("dq{k}/dt")),
                     (format!("alpha[{name}]"), format!("α{k}")),
                 ],
                 dashed,
-                size: (900, 450),
-            },
+            ),
         ));
         f.push((
             format!("z_{k}.png"),
-            PlotSpec {
-                title: format!("{s}: velocity error z{k} with its bounds"),
-                y_label: format!("z{k} (rad/s)"),
-                series: vec![(format!("z[{name}]"), format!("z{k}"))],
-                dashed: vec![
+            figure(
+                format!("{s}: velocity error z{k} with its bounds"),
+                format!("z{k} (rad/s)"),
+                vec![(format!("z[{name}]"), format!("z{k}"))],
+                vec![
                     (format!("z_lo[{name}]"), "lower bound".into()),
                     (format!("z_hi[{name}]"), "upper bound".into()),
                 ],
-                size: (900, 450),
-            },
+            ),
         ));
     }
-    let all = |prefix: &str, label: &str| -> Vec<(String, String)> {
-        names
-            .iter()
-            .enumerate()
-            .map(|(j, n)| (format!("{prefix}[{n}]"), format!("{label}{}", j + 1)))
-            .collect()
-    };
     f.push((
         "torques.png".into(),
-        PlotSpec {
-            title: format!("{s}: control input τ (before the actuator limit)"),
-            y_label: "τ (N m)".into(),
-            series: all("u", "τ"),
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: control input τ (before the actuator limit)"),
+            "τ (N m)",
+            per_joint(names, "u", "τ"),
+            vec![],
+        ),
     ));
     f.push((
         "barrier_term.png".into(),
-        PlotSpec {
-            title: format!("{s}: barrier term of the control"),
-            y_label: "τ_b (N m)".into(),
-            series: all("barrier", "τ_b"),
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: barrier term of the control"),
+            "τ_b (N m)",
+            per_joint(names, "barrier", "τ_b"),
+            vec![],
+        ),
     ));
     f.push((
         "weights.png".into(),
-        PlotSpec {
-            title: format!("{s}: norm of the RBF network weights"),
-            y_label: "|w| (-)".into(),
-            series: vec![("w_norm".into(), "|w|".into())],
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: norm of the RBF network weights"),
+            "|w| (-)",
+            vec![("w_norm".into(), "|w|".into())],
+            vec![],
+        ),
     ));
     f
 }

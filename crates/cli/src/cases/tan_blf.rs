@@ -16,7 +16,7 @@ use shri_plant::plot::PlotSpec;
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, Probe};
 
-use super::{CaseError, CaseRun, column, max_abs_from};
+use super::{CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint};
 
 /// The `[constraints]` table.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -169,23 +169,7 @@ fn metrics(
     let mut m = Metrics::default();
     let names = model.joint_names();
     let t = column(trace, "t");
-    let t_end = t.last().copied().unwrap_or(0.0);
-    m.insert("duration", t_end);
-    m.insert("completed", if outcome.is_ok() { 1.0 } else { 0.0 });
-    match outcome {
-        Ok(s) => {
-            m.insert("controller_calls", s.controller_calls as f64);
-        }
-        Err(e) => {
-            // where and how the run stopped (e.g. the barrier crossed)
-            if let shri_plant::SimError::Control { t, source } = e {
-                m.insert("stopped_at", *t);
-                if let shri_core::ControlError::Infeasible { value, .. } = source {
-                    m.insert("stop_value", *value);
-                }
-            }
-        }
-    }
+    outcome_metrics(&mut m, trace, outcome);
     let (mut xi_all, mut e_all, mut u_all, mut tau_all, mut dr, mut da) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for (j, name) in names.iter().enumerate() {
@@ -255,105 +239,90 @@ fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
         };
         f.push((
             format!("position_{}.png", j + 1),
-            PlotSpec {
-                title: format!("{s}: q{} with its bounds", j + 1),
-                y_label: format!("q{} ({u})", j + 1),
-                series: vec![(format!("q[{name}]"), format!("q{}", j + 1))],
-                dashed: vec![
+            figure(
+                format!("{s}: q{} with its bounds", j + 1),
+                format!("q{} ({u})", j + 1),
+                vec![(format!("q[{name}]"), format!("q{}", j + 1))],
+                vec![
                     (format!("r[{j}]"), format!("x_d{}", j + 1)),
                     (format!("lower[{name}]"), "lower bound".into()),
                     (format!("upper[{name}]"), "upper bound".into()),
                 ],
-                size: (900, 450),
-            },
+            ),
         ));
         f.push((
             format!("error_{}.png", j + 1),
-            PlotSpec {
-                title: format!("{s}: tracking error e1,{} with its bounds", j + 1),
-                y_label: format!("e1,{} ({u})", j + 1),
-                series: vec![(format!("e1[{name}]"), format!("e1,{}", j + 1))],
-                dashed: vec![
+            figure(
+                format!("{s}: tracking error e1,{} with its bounds", j + 1),
+                format!("e1,{} ({u})", j + 1),
+                vec![(format!("e1[{name}]"), format!("e1,{}", j + 1))],
+                vec![
                     (format!("e1_lo[{name}]"), "−k_lo".into()),
                     (format!("e1_hi[{name}]"), "k_hi".into()),
                 ],
-                size: (900, 450),
-            },
+            ),
         ));
     }
-    let all = |prefix: &str, label: &str| -> Vec<(String, String)> {
-        names
-            .iter()
-            .enumerate()
-            .map(|(j, n)| (format!("{prefix}[{n}]"), format!("{label}{}", j + 1)))
-            .collect()
-    };
     f.push((
         "voltages.png".into(),
-        PlotSpec {
-            title: format!("{s}: armature voltages (commanded)"),
-            y_label: "u (V)".into(),
-            series: all("u", "u"),
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: armature voltages (commanded)"),
+            "u (V)",
+            per_joint(names, "u", "u"),
+            vec![],
+        ),
     ));
-    let mut v = all("v_applied", "U(u)");
+    let mut v = per_joint(names, "v_applied", "U(u)");
     v.truncate(names.len());
     f.push((
         "voltages_applied.png".into(),
-        PlotSpec {
-            title: format!("{s}: armature voltages after the limiter U(u)"),
-            y_label: "U(u) (V)".into(),
-            series: v,
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: armature voltages after the limiter U(u)"),
+            "U(u) (V)",
+            v,
+            vec![],
+        ),
     ));
     f.push((
         "current_reference.png".into(),
-        PlotSpec {
-            title: format!("{s}: current reference τ_d (before its saturation)"),
-            y_label: "τ_d (A)".into(),
-            series: all("tau_d", "τ_d"),
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: current reference τ_d (before its saturation)"),
+            "τ_d (A)",
+            per_joint(names, "tau_d", "τ_d"),
+            vec![],
+        ),
     ));
     f.push((
         "torques.png".into(),
-        PlotSpec {
-            title: format!("{s}: joint torques K_N I"),
-            y_label: "τ (N m, N)".into(),
-            series: all("tau", "τ"),
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: joint torques K_N I"),
+            "τ (N m, N)",
+            per_joint(names, "tau", "τ"),
+            vec![],
+        ),
     ));
     f.push((
         "weights.png".into(),
-        PlotSpec {
-            title: format!("{s}: norms of the RBF network weights"),
-            y_label: "|W| (-)".into(),
-            series: vec![
+        figure(
+            format!("{s}: norms of the RBF network weights"),
+            "|W| (-)",
+            vec![
                 ("w1_norm".into(), "|W1|".into()),
                 ("w2_norm".into(), "|W2|".into()),
             ],
-            dashed: vec![],
-            size: (900, 450),
-        },
+            vec![],
+        ),
     ));
-    let mut est = all("dr_hat", "Dr_hat ");
-    est.extend(all("da_hat", "Da_hat "));
+    let mut est = per_joint(names, "dr_hat", "Dr_hat ");
+    est.extend(per_joint(names, "da_hat", "Da_hat "));
     f.push((
         "estimates.png".into(),
-        PlotSpec {
-            title: format!("{s}: disturbance-bound estimates"),
-            y_label: "estimate (N m, V)".into(),
-            series: est,
-            dashed: vec![],
-            size: (900, 450),
-        },
+        figure(
+            format!("{s}: disturbance-bound estimates"),
+            "estimate (N m, V)",
+            est,
+            vec![],
+        ),
     ));
     f
 }
