@@ -28,9 +28,15 @@ const CRATES: &[&str] = &[
     "shri-plant",
 ];
 /// Crates with optional features, also tested with all of them.
-const FEATURED: &[&str] = &["shri-plant", "shri-blf"];
+const FEATURED: &[&str] = &["shri-plant", "shri-blf", "shri-riccati"];
 /// Crates with criterion benches.
-const BENCHED: &[&str] = &["shri-dynamics", "shri-nn", "shri-blf", "shri-plant"];
+const BENCHED: &[&str] = &[
+    "shri-dynamics",
+    "shri-nn",
+    "shri-blf",
+    "shri-riccati",
+    "shri-plant",
+];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -79,10 +79,30 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Riccati tools (chapter 5).
+    Riccati {
+        #[command(subcommand)]
+        command: RiccatiCommand,
+    },
     /// Rigid-body dynamics of a URDF robot.
     Dynamics {
         #[command(subcommand)]
         command: DynamicsCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum RiccatiCommand {
+    /// Fixed end-point LQ by the inverse differential Riccati equation:
+    /// {"t0","tf","n_steps","A","B","Q","R","S"?,"x0","xf"} in, the optimal
+    /// {"t","x","u","lambda0","cost","endpoint_error"} out.
+    Solve {
+        /// The problem (JSON).
+        #[arg(long)]
+        problem: PathBuf,
+        /// Where to write the solution (JSON).
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -205,6 +225,15 @@ fn run(cli: Cli) -> Result<(), CliError> {
             check,
             out,
         } => feasibility::run(&file, &solver, &check, out.as_deref()),
+        Command::Riccati {
+            command: RiccatiCommand::Solve { problem, out },
+        } => {
+            let text = std::fs::read_to_string(&problem)
+                .map_err(|e| CliError(format!("{}: {e}", problem.display())))?;
+            let solution = shri_riccati::json::solve_json(&text)
+                .map_err(|e| CliError(format!("{}: {e}", problem.display())))?;
+            std::fs::write(&out, solution).map_err(|e| CliError(format!("{}: {e}", out.display())))
+        }
         Command::Dynamics { command } => match command {
             DynamicsCommand::Eval { urdf, inputs, out } => eval::run(&urdf, &inputs, &out),
             DynamicsCommand::Bench {
