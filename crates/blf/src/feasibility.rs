@@ -63,7 +63,7 @@
 //! 0. **Start grid.** For a fixed `Ω₀ = [a, b]` the constraints (3.27) and
 //!    `c₁ > 0` are *linear* in `(c₁, k_c)`, and so is `J`: a two-variable LP,
 //!    solved exactly by enumerating the intersections of its lines and box.
-//!    This LP is solved for every `[a, b]` of a grid (17 points per free end,
+//!    This LP is solved for every `[a, b]` of a grid (65 points per free end,
 //!    `b ≥ a + δ`, narrowest intervals included), giving feasible starts and,
 //!    for infeasible cells, the exact least-violating `(c₁, k_c)`.
 //! 1. **Phase I** (only if no grid cell is feasible; elastic, L1): minimise
@@ -71,13 +71,15 @@
 //!    weight `w_j = 1` for the thesis's conditions (3.27) and `w_j = 10` for
 //!    the domain constraints (interval, `c₁ > 0`, `e(0) ∈ Ω₀`), so that a
 //!    violation is attributed to (3.27) where possible, from the four
-//!    least-violating grid points. If no run reaches a feasible point, the
-//!    problem is declared infeasible and [`FeasibilityError::Infeasible`]
-//!    names every constraint violated at the least-violating point found,
-//!    with its margin. Never a silent wrong point.
-//! 2. **Phase II**: the problem proper, from the four best grid points, each
-//!    run restarted from its own result until `J` stops decreasing (by
-//!    `1e-12` relative). The problem is not convex: for §3.6.1 the design
+//!    least-violating grid points, always with SLSQP (NLopt's COBYLA can loop
+//!    forever on this degenerate problem; we hit it, see upstream nlopt#118
+//!    and #370). If no run reaches a feasible point, the problem is
+//!    declared infeasible and [`FeasibilityError::Infeasible`] names every
+//!    constraint violated at the least-violating point found, with its
+//!    margin. Never a silent wrong point.
+//! 2. **Phase II**: the problem proper, from the eight best grid points at
+//!    least four grid steps apart (distinct basins), each run restarted from
+//!    its own result until `J` stops decreasing (by `1e-12` relative). The problem is not convex: for §3.6.1 the design
 //!    `a = b = 0, c₁ = 2, k_c = 0` is a strict *local* optimum with `J = −6`
 //!    per joint, and with `q̇(0) ≠ ẋ_d(0)` the optimum can be a degenerate
 //!    `Ω₀` (`a = b`) at the error where `z(0) = 0`; the grid is what finds
@@ -97,7 +99,10 @@
 //! scored here (feasible within `1e-12`, then by `J`; in phase I by the
 //! violation), and the best one is kept. Non-finite iterates (SLSQP can
 //! produce NaN after a degenerate step) are ignored; a panic inside a
-//! solver becomes [`FeasibilityError::SolverFailed`].
+//! solver becomes [`FeasibilityError::SolverFailed`]. COBYLA runs on a
+//! watchdog thread and is abandoned after 20 s with
+//! [`FeasibilityError::SolverFailed`] (the abandoned thread spins until the
+//! process exits); no such hang has been seen in phase II.
 //!
 //! The solver is SLSQP ([`slsqp`], sequential quadratic programming with the
 //! analytic gradients below) by default, or COBYLA ([`cobyla`],
@@ -114,8 +119,9 @@
 //! `k_b`, which the thesis never gives: `k_b = 1, 1.5, 2` give
 //! `c₁ ≈ 1.1353, 1.0498, 1.0183`. Without `k_b` the problem is unbounded
 //! (`J` decreases without limit as `Ω₀` grows, since `tanh` saturates while
-//! `b − a` does not), so the printed `a* = −b* = −1.2931` can only be `∓k_b`. The printed optimum `c₁* = 1.0704, k_c* = 1.0820`
-//! violates `velocity_bound` by `0.1524` (`c₁ + x̄_d1 + k_c = 3.1524 > 3`),
+//! `b − a` does not), so the printed `a* = −b* = −1.2931` can only be `∓k_b`.
+//!
+//! The printed optimum `c₁* = 1.0704, k_c* = 1.0820` violates `velocity_bound` by `0.1524` (`c₁ + x̄_d1 + k_c = 3.1524 > 3`),
 //! and case study §3.6.3 (`c₁ = 2, k_c = 2.5`) by `2.5`; with `k_c = 2.5`
 //! fixed no `c₁ ≥ 0` is feasible (best margin `−0.5`, at `c₁ = 0`).
 //!
@@ -139,6 +145,8 @@
 use std::cell::{Cell, RefCell};
 use std::fmt;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::mpsc;
+use std::time::Duration;
 
 /// Absolute tolerance on a constraint margin: a margin `≥ −MARGIN_TOLERANCE`
 /// counts as satisfied. Solver results satisfy every constraint to `1e-12`
@@ -1093,13 +1101,22 @@ impl JointProblem {
     /// intervals `b = a + δ`. Those matter: with `q̇(0) ≠ ẋ_d(0)` the optimum
     /// may be a degenerate `Ω₀` (`a = b` when `δ = 0`) at the error where
     /// `z_i(0) = 0`, so that `k_c` can drop to zero.
-    fn grid(&self) -> Vec<(f64, f64)> {
-        let d = self.delta;
-        let (lo, hi) = if self.kb > d {
-            (-self.kb + d, self.kb - d)
+    fn grid_range(&self) -> (f64, f64) {
+        if self.kb > self.delta {
+            (-self.kb + self.delta, self.kb - self.delta)
         } else {
             (-self.kb, self.kb)
-        };
+        }
+    }
+
+    fn grid_step(&self) -> f64 {
+        let (lo, hi) = self.grid_range();
+        (hi - lo) / (GRID - 1) as f64
+    }
+
+    fn grid(&self) -> Vec<(f64, f64)> {
+        let d = self.delta;
+        let (lo, hi) = self.grid_range();
         let vals: Vec<f64> = (0..GRID)
             .map(|k| lo + (hi - lo) * k as f64 / (GRID - 1) as f64)
             .collect();
@@ -1140,7 +1157,6 @@ impl JointProblem {
         runs: &mut usize,
     ) -> Result<JointOutcome, FeasibilityError> {
         let free = self.free();
-        let kinds = self.kinds();
         let violated_at = |v: &[f64; 4]| -> Vec<ConstraintValue> {
             self.evaluate(joint, v)
                 .into_iter()
@@ -1156,22 +1172,8 @@ impl JointProblem {
                 JointOutcome::Infeasible(v, violated)
             });
         }
-        let nf = free.len();
-        let box_free: Vec<(f64, f64)> = free.iter().map(|&k| self.bound(k)).collect();
-        let to_free = |v: &[f64; 4]| -> Vec<f64> {
-            free.iter()
-                .zip(&box_free)
-                .map(|(&k, &(lo, hi))| v[k].clamp(lo, hi))
-                .collect()
-        };
-        let from_free = |x: &[f64]| -> [f64; 4] {
-            let x: Vec<f64> = x
-                .iter()
-                .zip(&box_free)
-                .map(|(xi, &(lo, hi))| xi.clamp(lo, hi))
-                .collect();
-            self.full(&free, &x)
-        };
+        let p1 = Nlp::new(*self, free.clone(), true);
+        let p2 = Nlp::new(*self, free.clone(), false);
 
         // 0. Grid over Ω₀ with the exact LP in (c₁, k_c), or the user's start.
         let mut feasible_starts: Vec<(f64, [f64; 4])> = Vec::new();
@@ -1187,7 +1189,7 @@ impl JointProblem {
                 }
             }
             Some(v0) => {
-                let v0 = from_free(&to_free(&v0));
+                let v0 = p2.design(&p2.to_free(&v0));
                 if self.is_feasible(&v0) {
                     feasible_starts.push((self.objective(&v0, None), v0));
                 }
@@ -1197,66 +1199,18 @@ impl JointProblem {
         feasible_starts.sort_by(|x, y| x.0.total_cmp(&y.0));
         least.sort_by(|x, y| x.0.total_cmp(&y.0));
 
-        // 1. Phase I (elastic L1) only if the grid found no feasible design.
+        // 1. Phase I (elastic L1), only if no start is feasible. Always with
+        //    SLSQP: NLopt's COBYLA can loop forever inside its trust-region
+        //    LP (`trstlp`) on this degenerate problem (seen here; upstream
+        //    nlopt#118, #370).
         if feasible_starts.is_empty() {
-            let m = kinds.len();
-            let slack_cap = 10.0 * (self.kv + self.kb + self.s.abs() + self.xd1_bar + 1.0);
-            let mut p1_bounds = box_free.clone();
-            p1_bounds.extend(std::iter::repeat_n((0.0, slack_cap), m));
-            let p1_objective = |x: &[f64], grad: Option<&mut [f64]>| -> f64 {
-                if let Some(g) = grad {
-                    g[..nf].fill(0.0);
-                    for (j, kind) in kinds.iter().enumerate() {
-                        g[nf + j] = kind.phase1_weight();
-                    }
-                }
-                kinds
-                    .iter()
-                    .enumerate()
-                    .map(|(j, kind)| kind.phase1_weight() * x[nf + j])
-                    .sum()
-            };
-            let p1_constraints: Vec<Box<ConFn<'_>>> = kinds
-                .iter()
-                .enumerate()
-                .map(|(j, &kind)| {
-                    let free = &free;
-                    Box::new(move |x: &[f64], grad: Option<&mut [f64]>| {
-                        let v = self.full(free, &x[..nf]);
-                        let mut g4 = [0.0; 4];
-                        let val =
-                            self.value(kind, &v, Some(&mut g4)) - self.shift(kind) + x[nf + j];
-                        if let Some(g) = grad {
-                            g.fill(0.0);
-                            for (k, &var) in free.iter().enumerate() {
-                                g[k] = g4[var];
-                            }
-                            g[nf + j] = 1.0;
-                        }
-                        val
-                    }) as Box<ConFn<'_>>
-                })
-                .collect();
-            let p1_score = |x: &[f64]| self.violation(&from_free(&x[..nf]));
-            let p1 = Nlp {
-                bounds: p1_bounds,
-                objective: &p1_objective,
-                constraints: &p1_constraints,
-                score: &p1_score,
-            };
             let (mut best_viol, mut best_v) = (least[0].0, least[0].1);
             let mut found = None;
             for &(_, v0) in least.iter().take(PHASE1_STARTS) {
-                let mut x0 = to_free(&v0);
-                let v0 = self.full(&free, &x0);
-                for kind in &kinds {
-                    let viol = (self.shift(*kind) - self.value(*kind, &v0, None)).max(0.0);
-                    x0.push(viol.min(slack_cap));
-                }
-                let out = run(solver, &p1, &x0, joint)?;
+                let out = run(Solver::Slsqp, &p1, &p1.phase1_start(&v0), joint)?;
                 *evaluations += out.evaluations;
                 *runs += 1;
-                let v = from_free(&out.x[..nf]);
+                let v = p1.design(&out.x);
                 let viol = self.violation(&v);
                 if viol < best_viol {
                     (best_viol, best_v) = (viol, v);
@@ -1281,56 +1235,15 @@ impl JointProblem {
 
         // 2. Phase II from the best starts, each restarted from its own
         //    result until it stops improving.
-        let p2_objective = |x: &[f64], grad: Option<&mut [f64]>| -> f64 {
-            let v = self.full(&free, x);
-            let mut g4 = [0.0; 4];
-            let f = self.objective(&v, Some(&mut g4));
-            if let Some(g) = grad {
-                for (k, &var) in free.iter().enumerate() {
-                    g[k] = g4[var];
-                }
-            }
-            f
-        };
-        let p2_constraints: Vec<Box<ConFn<'_>>> = kinds
-            .iter()
-            .map(|&kind| {
-                let free = &free;
-                Box::new(move |x: &[f64], grad: Option<&mut [f64]>| {
-                    let v = self.full(free, x);
-                    let mut g4 = [0.0; 4];
-                    let val = self.value(kind, &v, Some(&mut g4)) - self.shift(kind);
-                    if let Some(g) = grad {
-                        for (k, &var) in free.iter().enumerate() {
-                            g[k] = g4[var];
-                        }
-                    }
-                    val
-                }) as Box<ConFn<'_>>
-            })
-            .collect();
-        let p2_score = |x: &[f64]| {
-            let v = from_free(x);
-            if self.is_feasible_within(&v, SOLVER_TOLERANCE) {
-                self.objective(&v, None)
-            } else {
-                f64::INFINITY
-            }
-        };
-        let p2 = Nlp {
-            bounds: box_free.clone(),
-            objective: &p2_objective,
-            constraints: &p2_constraints,
-            score: &p2_score,
-        };
         let mut best = feasible_starts[0];
-        for &(j0, v0) in feasible_starts.iter().take(PHASE2_STARTS) {
+        let spacing = self.grid_step() * DIVERSITY_STEPS;
+        for (j0, v0) in diverse(&feasible_starts, spacing, PHASE2_STARTS) {
             let (mut fx, mut vx) = (j0, v0);
             for _ in 0..MAX_RESTARTS {
-                let out = run(solver, &p2, &to_free(&vx), joint)?;
+                let out = run(solver, &p2, &p2.to_free(&vx), joint)?;
                 *evaluations += out.evaluations;
                 *runs += 1;
-                let v = from_free(&out.x);
+                let v = p2.design(&out.x);
                 if !self.is_feasible(&v) {
                     break;
                 }
@@ -1352,12 +1265,33 @@ impl JointProblem {
 }
 
 /// Points per free end of `Ω₀` in the start grid.
-const GRID: usize = 17;
+const GRID: usize = 65;
 /// Phase-I runs (from the least-violating grid points) before declaring
 /// the problem infeasible.
 const PHASE1_STARTS: usize = 4;
-/// Phase-II starts (the best grid points).
-const PHASE2_STARTS: usize = 4;
+/// Phase-II starts: the best grid points, at least `DIVERSITY_STEPS` grid
+/// steps apart in `(a, b)` so that distinct basins are tried.
+const PHASE2_STARTS: usize = 8;
+/// See `PHASE2_STARTS`.
+const DIVERSITY_STEPS: f64 = 4.0;
+
+/// Up to `max` of `sorted` (best first), each at least `spacing` (max-norm
+/// in `(a, b)`) from those already taken.
+fn diverse(sorted: &[(f64, [f64; 4])], spacing: f64, max: usize) -> Vec<(f64, [f64; 4])> {
+    let mut out: Vec<(f64, [f64; 4])> = Vec::new();
+    for &(j, v) in sorted {
+        if out.len() == max {
+            break;
+        }
+        let far = out
+            .iter()
+            .all(|(_, w)| (v[A] - w[A]).abs().max((v[B] - w[B]).abs()) >= spacing);
+        if far {
+            out.push((j, v));
+        }
+    }
+    out
+}
 /// Relative decrease of `J` that counts as an improvement in phase II.
 const IMPROVEMENT: f64 = 1e-12;
 /// Runs per phase-II start (each from the previous result).
@@ -1371,17 +1305,140 @@ struct GainChoice {
     least: ([f64; 4], f64),
 }
 
-/// A function `x ↦ value` with optional gradient output; constraints are
-/// satisfied when `≥ 0`.
-type ConFn<'a> = dyn Fn(&[f64], Option<&mut [f64]>) -> f64 + 'a;
+/// How long a COBYLA run may take before it is abandoned (see [`run`]).
+/// Normal runs take milliseconds.
+const COBYLA_DEADLINE: Duration = Duration::from_secs(20);
 
-struct Nlp<'a> {
+/// One joint's nonlinear program in the free variables, owned (so that a
+/// COBYLA run can be moved to a watchdog thread). Phase II: the §3.4
+/// problem. Phase I: `[free variables, slacks s_j]`, minimise `Σ w_j s_j`
+/// subject to `value_j − shift_j + s_j ≥ 0`. Constraints are `≥ 0`.
+#[derive(Debug, Clone)]
+struct Nlp {
+    jp: JointProblem,
+    free: Vec<usize>,
+    kinds: Vec<ConstraintKind>,
+    phase1: bool,
     bounds: Vec<(f64, f64)>,
-    objective: &'a ConFn<'a>,
-    constraints: &'a [Box<ConFn<'a>>],
-    /// How the caller ranks points (lower is better, `∞` for unusable):
-    /// the run returns the best-scored point it evaluated.
-    score: &'a dyn Fn(&[f64]) -> f64,
+}
+
+impl Nlp {
+    fn new(jp: JointProblem, free: Vec<usize>, phase1: bool) -> Self {
+        let kinds = jp.kinds();
+        let mut bounds: Vec<(f64, f64)> = free.iter().map(|&k| jp.bound(k)).collect();
+        if phase1 {
+            let cap = 10.0 * (jp.kv + jp.kb + jp.s.abs() + jp.xd1_bar + 1.0);
+            bounds.extend(std::iter::repeat_n((0.0, cap), kinds.len()));
+        }
+        Self {
+            jp,
+            free,
+            kinds,
+            phase1,
+            bounds,
+        }
+    }
+
+    fn nf(&self) -> usize {
+        self.free.len()
+    }
+
+    /// The free variables of `v`, clamped into the box.
+    fn to_free(&self, v: &[f64; 4]) -> Vec<f64> {
+        self.free
+            .iter()
+            .zip(&self.bounds)
+            .map(|(&k, &(lo, hi))| v[k].clamp(lo, hi))
+            .collect()
+    }
+
+    /// The design `[a, b, c₁, k_c]` of `x` (its free part clamped into the
+    /// box, fixed entries filled in).
+    fn design(&self, x: &[f64]) -> [f64; 4] {
+        let x: Vec<f64> = x
+            .iter()
+            .zip(&self.bounds)
+            .map(|(xi, &(lo, hi))| xi.clamp(lo, hi))
+            .collect();
+        self.jp.full(&self.free, &x)
+    }
+
+    /// Phase-I start: the design's free variables and the slacks that make
+    /// every elastic constraint hold.
+    fn phase1_start(&self, v: &[f64; 4]) -> Vec<f64> {
+        let mut x = self.to_free(v);
+        let v = self.design(&x);
+        for (kind, &(_, cap)) in self.kinds.iter().zip(&self.bounds[self.nf()..]) {
+            let viol = (self.jp.shift(*kind) - self.jp.value(*kind, &v, None)).max(0.0);
+            x.push(viol.min(cap));
+        }
+        x
+    }
+
+    fn objective(&self, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let nf = self.nf();
+        if self.phase1 {
+            if let Some(g) = grad {
+                g[..nf].fill(0.0);
+                for (j, kind) in self.kinds.iter().enumerate() {
+                    g[nf + j] = kind.phase1_weight();
+                }
+            }
+            return self
+                .kinds
+                .iter()
+                .enumerate()
+                .map(|(j, kind)| kind.phase1_weight() * x[nf + j])
+                .sum();
+        }
+        let v = self.jp.full(&self.free, x);
+        let mut g4 = [0.0; 4];
+        let f = self.jp.objective(&v, Some(&mut g4));
+        if let Some(g) = grad {
+            for (k, &var) in self.free.iter().enumerate() {
+                g[k] = g4[var];
+            }
+        }
+        f
+    }
+
+    fn constraint(&self, j: usize, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let nf = self.nf();
+        let kind = self.kinds[j];
+        let v = self.jp.full(&self.free, &x[..nf]);
+        let mut g4 = [0.0; 4];
+        let mut val = self.jp.value(kind, &v, Some(&mut g4)) - self.jp.shift(kind);
+        if self.phase1 {
+            val += x[nf + j];
+        }
+        if let Some(g) = grad {
+            g.fill(0.0);
+            for (k, &var) in self.free.iter().enumerate() {
+                g[k] = g4[var];
+            }
+            if self.phase1 {
+                g[nf + j] = 1.0;
+            }
+        }
+        val
+    }
+
+    /// How points are ranked (lower is better, `∞` for unusable): phase I by
+    /// the true violation of the design, phase II by `J` among points
+    /// feasible within `SOLVER_TOLERANCE`.
+    fn score(&self, x: &[f64]) -> f64 {
+        if x.len() != self.bounds.len() || !x.iter().all(|xi| xi.is_finite()) {
+            return f64::INFINITY;
+        }
+        let v = self.design(&x[..self.nf()]);
+        if self.phase1 {
+            self.jp.violation(&v)
+        } else if self.jp.is_feasible_within(&v, SOLVER_TOLERANCE) {
+            self.jp.objective(&v, None)
+        } else {
+            f64::INFINITY
+        }
+    }
 }
 
 struct RunOutcome {
@@ -1390,118 +1447,157 @@ struct RunOutcome {
 }
 
 /// Runs one solver on `nlp` from `x0` and returns the best point by
-/// `nlp.score` among every point the solver evaluated, its returned point and
-/// `x0`, whatever the solver's status. This matters: NLopt's SLSQP and COBYLA
-/// (which both crates translate) call a point feasible only if every
-/// constraint holds *exactly* (tolerance 0, not settable through the crates'
-/// API). SLSQP's iterates typically reach active constraints from outside,
-/// by ~1e-16, so it may never record them and returns its starting point
-/// with `RoundoffLimited`, although it did walk to the optimum. Scoring every
-/// evaluated point with our own tolerance recovers the iterate. A panic
-/// inside the solver becomes an error.
+/// [`Nlp::score`] among every point the solver evaluated, its returned point
+/// and `x0`, whatever the solver's status. This matters: NLopt's SLSQP and
+/// COBYLA (which both crates translate) call a point feasible only if every
+/// constraint holds *exactly* (tolerance 0, not settable through the
+/// crates' API). SLSQP's iterates typically reach active constraints from
+/// outside, by ~1e-16, so it may never record them and returns its starting
+/// point with `RoundoffLimited`, although it did walk to the optimum.
+/// Scoring every evaluated point with our own tolerance recovers the iterate.
+///
+/// A panic inside a solver becomes [`FeasibilityError::SolverFailed`]. COBYLA
+/// runs on a separate thread and is abandoned after [`COBYLA_DEADLINE`]:
+/// NLopt's COBYLA can loop forever without evaluating anything (upstream
+/// nlopt#118, #370; seen here on phase-I problems, which is why phase I uses
+/// SLSQP). An abandoned thread keeps spinning until the process exits; the
+/// call returns [`FeasibilityError::SolverFailed`].
 fn run(
     solver: Solver,
-    nlp: &Nlp<'_>,
+    nlp: &Nlp,
     x0: &[f64],
     joint: usize,
 ) -> Result<RunOutcome, FeasibilityError> {
-    let count = Cell::new(0usize);
-    let n = x0.len();
-    let best = RefCell::new(((nlp.score)(x0), x0.to_vec()));
-    let record = |x: &[f64]| {
-        // SLSQP may wander into NaN after a degenerate step.
-        if !x.iter().all(|xi| xi.is_finite()) {
-            return;
-        }
-        let sc = (nlp.score)(x);
-        if sc < best.borrow().0 {
-            *best.borrow_mut() = (sc, x.to_vec());
-        }
+    let failed = |reason: String| FeasibilityError::SolverFailed {
+        solver,
+        joint,
+        reason,
     };
-    let outcome = catch_unwind(AssertUnwindSafe(|| match solver {
-        Solver::Slsqp => {
-            let f = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                count.set(count.get() + 1);
-                record(x);
-                (nlp.objective)(x, g)
-            };
-            // slsqp wants c(x) ≤ 0.
-            let cons: Vec<Box<dyn slsqp::Func<()> + '_>> = nlp
-                .constraints
-                .iter()
-                .map(|c| {
-                    Box::new(
-                        move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| match g {
-                            Some(g) => {
-                                let v = c(x, Some(&mut *g));
-                                g.iter_mut().for_each(|gi| *gi = -*gi);
-                                -v
-                            }
-                            None => -c(x, None),
-                        },
-                    ) as Box<dyn slsqp::Func<()> + '_>
-                })
-                .collect();
-            let cons_ref: Vec<&dyn slsqp::Func<()>> = cons.iter().map(|c| c.as_ref()).collect();
-            let tols = slsqp::StopTols {
-                ftol_rel: 1e-15,
-                ftol_abs: 1e-15,
-                xtol_rel: 1e-13,
-                ..slsqp::StopTols::default()
-            };
-            match slsqp::minimize(f, x0, &nlp.bounds, &cons_ref, (), 2000, Some(tols)) {
-                Ok((_, x, _)) | Err((_, x, _)) => x,
-            }
-        }
+    match solver {
+        Solver::Slsqp => catch_unwind(AssertUnwindSafe(|| run_slsqp(nlp, x0)))
+            .map_err(|_| failed("the solver panicked".into())),
         Solver::Cobyla => {
-            let f = |x: &[f64], _: &mut ()| {
-                count.set(count.get() + 1);
-                record(x);
-                (nlp.objective)(x, None)
-            };
-            // cobyla wants c(x) ≥ 0.
-            let cons: Vec<Box<dyn cobyla::Func<()> + '_>> = nlp
-                .constraints
-                .iter()
-                .map(|c| {
-                    Box::new(move |x: &[f64], _: &mut ()| c(x, None))
-                        as Box<dyn cobyla::Func<()> + '_>
+            let (tx, rx) = mpsc::channel();
+            let (nlp, x0) = (nlp.clone(), x0.to_vec());
+            std::thread::Builder::new()
+                .name("shri-blf-cobyla".into())
+                .spawn(move || {
+                    let out = catch_unwind(AssertUnwindSafe(|| run_cobyla(&nlp, &x0)));
+                    // The receiver may have given up: nothing to do then.
+                    let _ = tx.send(out.ok());
                 })
-                .collect();
-            let cons_ref: Vec<&dyn cobyla::Func<()>> = cons.iter().map(|c| c.as_ref()).collect();
-            let tols = cobyla::StopTols {
-                xtol_abs: vec![1e-11; n],
-                ..cobyla::StopTols::default()
-            };
-            match cobyla::minimize(
-                f,
-                x0,
-                &nlp.bounds,
-                &cons_ref,
-                (),
-                4_000,
-                cobyla::RhoBeg::All(0.1),
-                Some(tols),
-            ) {
-                Ok((_, x, _)) | Err((_, x, _)) => x,
+                .map_err(|e| failed(format!("cannot start the solver thread: {e}")))?;
+            match rx.recv_timeout(COBYLA_DEADLINE) {
+                Ok(Some(out)) => Ok(out),
+                Ok(None) | Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    Err(failed("the solver panicked".into()))
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => Err(failed(format!(
+                    "no answer within {COBYLA_DEADLINE:?} (NLopt COBYLA can loop forever in its trust-region LP); try Solver::Slsqp"
+                ))),
             }
         }
-    }));
-    match outcome {
-        Ok(x) => {
-            // A non-finite returned point is ignored by `record`.
-            if x.len() == n {
-                record(&x);
-            }
-            Ok(RunOutcome {
-                x: best.into_inner().1,
-                evaluations: count.get(),
-            })
-        }
-        Err(_) => Err(FeasibilityError::SolverFailed {
-            solver,
-            joint,
-            reason: "the solver panicked".into(),
-        }),
     }
+}
+
+/// Keeps the best-scored point seen.
+struct Recorder<'a> {
+    nlp: &'a Nlp,
+    best: RefCell<(f64, Vec<f64>)>,
+    count: Cell<usize>,
+}
+
+impl<'a> Recorder<'a> {
+    fn new(nlp: &'a Nlp, x0: &[f64]) -> Self {
+        Self {
+            nlp,
+            best: RefCell::new((nlp.score(x0), x0.to_vec())),
+            count: Cell::new(0),
+        }
+    }
+
+    fn record(&self, x: &[f64]) {
+        // SLSQP may wander into NaN after a degenerate step: score = ∞.
+        let sc = self.nlp.score(x);
+        if sc < self.best.borrow().0 {
+            *self.best.borrow_mut() = (sc, x.to_vec());
+        }
+    }
+
+    fn finish(self, returned: &[f64]) -> RunOutcome {
+        self.record(returned);
+        RunOutcome {
+            x: self.best.into_inner().1,
+            evaluations: self.count.get(),
+        }
+    }
+}
+
+fn run_slsqp(nlp: &Nlp, x0: &[f64]) -> RunOutcome {
+    let rec = Recorder::new(nlp, x0);
+    let f = |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
+        rec.count.set(rec.count.get() + 1);
+        rec.record(x);
+        nlp.objective(x, g)
+    };
+    // slsqp wants c(x) ≤ 0.
+    let cons: Vec<Box<dyn slsqp::Func<()> + '_>> = (0..nlp.kinds.len())
+        .map(|j| {
+            Box::new(
+                move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| match g {
+                    Some(g) => {
+                        let v = nlp.constraint(j, x, Some(&mut *g));
+                        g.iter_mut().for_each(|gi| *gi = -*gi);
+                        -v
+                    }
+                    None => -nlp.constraint(j, x, None),
+                },
+            ) as Box<dyn slsqp::Func<()> + '_>
+        })
+        .collect();
+    let cons_ref: Vec<&dyn slsqp::Func<()>> = cons.iter().map(|c| c.as_ref()).collect();
+    let tols = slsqp::StopTols {
+        ftol_rel: 1e-15,
+        ftol_abs: 1e-15,
+        xtol_rel: 1e-13,
+        ..slsqp::StopTols::default()
+    };
+    let x = match slsqp::minimize(f, x0, &nlp.bounds, &cons_ref, (), 2000, Some(tols)) {
+        Ok((_, x, _)) | Err((_, x, _)) => x,
+    };
+    rec.finish(&x)
+}
+
+fn run_cobyla(nlp: &Nlp, x0: &[f64]) -> RunOutcome {
+    let rec = Recorder::new(nlp, x0);
+    let f = |x: &[f64], _: &mut ()| {
+        rec.count.set(rec.count.get() + 1);
+        rec.record(x);
+        nlp.objective(x, None)
+    };
+    // cobyla wants c(x) ≥ 0.
+    let cons: Vec<Box<dyn cobyla::Func<()> + '_>> = (0..nlp.kinds.len())
+        .map(|j| {
+            Box::new(move |x: &[f64], _: &mut ()| nlp.constraint(j, x, None))
+                as Box<dyn cobyla::Func<()> + '_>
+        })
+        .collect();
+    let cons_ref: Vec<&dyn cobyla::Func<()>> = cons.iter().map(|c| c.as_ref()).collect();
+    let tols = cobyla::StopTols {
+        xtol_abs: vec![1e-11; x0.len()],
+        ..cobyla::StopTols::default()
+    };
+    let x = match cobyla::minimize(
+        f,
+        x0,
+        &nlp.bounds,
+        &cons_ref,
+        (),
+        4_000,
+        cobyla::RhoBeg::All(0.1),
+        Some(tols),
+    ) {
+        Ok((_, x, _)) | Err((_, x, _)) => x,
+    };
+    rec.finish(&x)
 }
