@@ -300,7 +300,7 @@ struct Claim {
     below: Option<f64>,
 }
 
-/// The chapter 2 and 3 case studies: run each, then a table of the thesis's
+/// The case studies of chapters 2, 3 and 5: run each, then a table of the thesis's
 /// claims beside the measured values, and the plots.
 fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
     let claim = |text, metric, below| Claim {
@@ -308,7 +308,7 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         metric,
         below,
     };
-    let cases: [(&str, &str, Vec<Claim>, &[&str]); 5] = [
+    let cases: [(&str, &str, Vec<Claim>, &[&str]); 6] = [
         (
             "ch2-case1",
             "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs",
@@ -430,9 +430,37 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
             ],
             &["compare_barrier_term_1.png", "compare_velocity_1.png"],
         ),
+        (
+            "ch5",
+            "§5.5: iDRE plan on the environment (5.33) (corrected A), IK, position control (5.28) corrected",
+            vec![
+                claim("λ(t₀)₁ (ERRATA: −8.80217)", "lambda0_0", None),
+                claim("λ(t₀)₂ (ERRATA: −139.40772)", "lambda0_1", None),
+                claim("λ(t₀)₃ (ERRATA: −1.30107)", "lambda0_2", None),
+                claim("λ(t₀)₄ (ERRATA: −50.85129)", "lambda0_3", None),
+                claim("cost (5.25) (ERRATA: ≈ 252.0)", "cost", None),
+                claim("largest |f_e| component (ERRATA: ≈ 3.81 N)", "max_fe", None),
+                claim(
+                    "the plan reaches X_f: ‖X(t_f) − X_f‖ < 1e-8",
+                    "endpoint_error",
+                    Some(1e-8),
+                ),
+                claim(
+                    "tracking error → 0: max |e| over the last 1 s < 1e-6 rad",
+                    "max_abs_tracking_error_last_1s",
+                    Some(1e-6),
+                ),
+            ],
+            &[
+                "positions.png",
+                "errors.png",
+                "force.png",
+                "end_effector.png",
+            ],
+        ),
     ];
     let mut md = String::from(
-        "\n## Chapters 2 and 3: constrained neural-adaptive control\n\n\
+        "\n## Case studies (chapters 2, 3 and 5)\n\n\
          Each case runs its scenario file (`scenarios/<case>.toml`) with `shri repro --case`, writing \
          `<case>/trace.csv`, `<case>/metrics.json` and the plots. Claims are the thesis's, read through \
          ERRATA; a claim with a threshold is checked (✓/✗), the others are reported.\n",

@@ -20,6 +20,29 @@ fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, CliEr
 
 /// Runs the scenario at `path`, writing into `out`.
 pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
+    // files with their own runner (chapter 5: plan, then track)
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
+    if text
+        .lines()
+        .any(|l| l.trim_start().starts_with("runner = \"idre-position\""))
+    {
+        let case = shri::cases::ch5::run(&text).map_err(|e| CliError(e.0))?;
+        let files = shri::cases::write(&case, out).map_err(|e| CliError(e.0))?;
+        return match &case.outcome {
+            Ok(stats) => {
+                println!(
+                    "{}: {} rows -> {} ({} files)",
+                    case.name,
+                    stats.rows,
+                    out.display(),
+                    files.len()
+                );
+                Ok(())
+            }
+            Err(e) => Err(CliError(format!("{}: the run stopped: {e}", case.name))),
+        };
+    }
     {
         let (scenario, model) = shri::cases::load(path).map_err(|e| CliError(e.0))?;
         if let Some(case) = shri::cases::run(&scenario, &model).map_err(|e| CliError(e.0))? {

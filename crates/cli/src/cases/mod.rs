@@ -12,6 +12,7 @@ use shri_plant::{Metrics, RunStats, SimError, Trace};
 /// Size of the case figures (px).
 const FIGURE: (u32, u32) = (900, 450);
 
+pub mod ch5;
 pub mod sec_blf;
 pub mod tan_blf;
 
