@@ -507,7 +507,12 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
                 "| {} | `{}` | {} | {holds} |\n",
                 c.text.replace('|', "\\|"),
                 c.metric,
-                v.map(|v| format!("{v:.6}")).unwrap_or_else(|| "—".into())
+                v.map(|v| if v != 0.0 && v.abs() < 1e-3 {
+                    format!("{v:.3e}")
+                } else {
+                    format!("{v:.6}")
+                })
+                .unwrap_or_else(|| "—".into())
             ));
         }
         md.push('\n');
