@@ -170,26 +170,8 @@ impl SecBlfConfig {
                 reason: "no joints".into(),
             });
         }
-        let check = |name: &str, v: &Vec<f64>, strict: bool| -> Result<(), BlfError> {
-            if v.len() != n {
-                return Err(BlfError::Config {
-                    field: name.into(),
-                    reason: format!("{} entries for {n} joints", v.len()),
-                });
-            }
-            for (i, &x) in v.iter().enumerate() {
-                if !x.is_finite() || x < 0.0 || (strict && x == 0.0) {
-                    return Err(BlfError::Config {
-                        field: format!("{name}[{i}]"),
-                        reason: format!(
-                            "{x} must be finite and {}",
-                            if strict { "> 0" } else { "≥ 0" }
-                        ),
-                    });
-                }
-            }
-            Ok(())
-        };
+        let check =
+            |name: &str, v: &Vec<f64>, strict: bool| crate::error::check_gains(name, v, n, strict);
         for (name, v) in [
             ("k1", &self.k1),
             ("c1", &self.c1),

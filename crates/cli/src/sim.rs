@@ -244,14 +244,7 @@ pub fn run_monte_carlo(path: &Path, out: &Path, n: usize, seed: u64) -> Result<(
     }
     summary.insert("runs", n as f64);
     summary.insert("runs_ok", ok as f64);
-    std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
-    std::fs::write(out.join("runs.csv"), csv)
-        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
-    let json = summary
-        .to_json()
-        .map_err(|name| CliError(format!("metric '{name}' is not finite")))?;
-    std::fs::write(out.join("metrics.json"), json)
-        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    write_sweep(out, &csv, &summary)?;
     println!(
         "{}: {ok}/{n} runs ok -> {}/runs.csv",
         scenario.name,
@@ -316,18 +309,23 @@ fn tan_blf_sweep(
     m.insert("runs_outside_assumptions", outside as f64);
     m.insert("crossed_outside_assumptions", outside_crossed as f64);
     m.insert("max_abs_xi_outside_assumptions", worst_out);
-    std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
-    std::fs::write(out.join("runs.csv"), csv)
-        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
-    let json = m
-        .to_json()
-        .map_err(|name| CliError(format!("metric '{name}' is not finite")))?;
-    std::fs::write(out.join("metrics.json"), json)
-        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    write_sweep(out, &csv, &m)?;
     println!(
         "{}: {n} runs; within the assumptions {inside} ({inside_crossed} crossed, max |ξ| {worst_in:.4}); outside {outside} ({outside_crossed} crossed) -> {}/runs.csv",
         scenario.name,
         out.display()
     );
     Ok(())
+}
+
+/// A sweep's outputs: `runs.csv` and the summary `metrics.json`.
+fn write_sweep(out: &Path, csv: &str, summary: &shri_plant::Metrics) -> Result<(), CliError> {
+    std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    std::fs::write(out.join("runs.csv"), csv)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+    let json = summary
+        .to_json()
+        .map_err(|name| CliError(format!("metric '{name}' is not finite")))?;
+    std::fs::write(out.join("metrics.json"), json)
+        .map_err(|e| CliError(format!("{}: {e}", out.display())))
 }
