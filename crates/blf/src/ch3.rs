@@ -57,7 +57,10 @@ use crate::BlfError;
 use crate::bounds::{BoundSource, Bounds, Interval};
 use crate::ch2::NetworkConfig;
 
-/// Which barrier bounds the velocity error `z`.
+/// Which barrier bounds the velocity error `z`. With asymmetric bounds the
+/// log barrier's gain `1/(k² − z²)` jumps at `z = 0` between `1/k_hi²` and
+/// `1/k_lo²` (the secant's vanishes there and does not): prefer `Sec` with
+/// [`SecBlfController::with_bounds`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]

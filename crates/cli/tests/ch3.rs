@@ -128,6 +128,9 @@ fn case1_sampled_rates_for_both_acceleration_options() {
     for (option, rate, acc) in [
         ("filtered", 200.0, filtered(200.0)),
         ("filtered", 500.0, filtered(500.0)),
+        // faster is not safer with option (a): ERRATA's independent run
+        // crosses at 10 kHz near t = 0.045 s too
+        ("filtered", 10000.0, filtered(10000.0)),
         ("inertia-weighted k_m = 1", 2000.0, weighted(1.0)),
         ("inertia-weighted k_m = 1", 5000.0, weighted(1.0)),
     ] {
@@ -144,7 +147,7 @@ fn case1_sampled_rates_for_both_acceleration_options() {
         );
         seen.push(r.outcome.is_ok());
     }
-    assert_eq!(seen, vec![false, true, false, true]);
+    assert_eq!(seen, vec![false, true, false, false, true]);
     // continuous, the inertia-weighted option holds too
     let mut c = s.clone();
     c.controller.insert("acceleration".into(), weighted(1.0));
@@ -200,8 +203,14 @@ fn feasibility_cli_and_the_case1_design() {
     }
     let f: F = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     assert_eq!(f.feasibility, FeasibilityProblem::thesis_3_6_1());
-    // the case-1 scenario runs the optimum (to its 6 printed digits)
+    // the case-1 scenario runs a point strictly inside the feasible set,
+    // within 1e-3 of the optimum
     let (s, _) = cases::load(&scenario("ch3-case1")).unwrap();
     let cfg: shri_blf::SecBlfConfig = s.controller_as().unwrap();
-    assert!((cfg.c1[0] - c1).abs() < 1e-6 && (cfg.k_c[0] - kc).abs() < 1e-6);
+    assert!((cfg.c1[0] - c1).abs() < 1e-3 && (cfg.k_c[0] - kc).abs() < 1e-3);
+    let point = shri_blf::feasibility::DesignPoint::uniform(2, -1.29, 1.29, cfg.c1[0], cfg.k_c[0]);
+    let values = f.feasibility.check(&point).unwrap();
+    let worst = values.iter().map(|c| c.value).fold(f64::INFINITY, f64::min);
+    eprintln!("ch3-case1 design: smallest constraint value {worst:.3e}");
+    assert!(values.iter().all(|c| c.value > 0.0), "{values:?}");
 }

@@ -294,6 +294,18 @@ pub fn run(text: &str) -> Result<CaseRun, CaseError> {
                 .map_err(|e| err(&name, format!("IK at t = {t}: {e}")))?;
         let qk = pick(qa, qb, near);
         prev = Some(qk);
+        // the closed-form IK assumes the §5.5 link lengths: check it on the model
+        shri_dynamics::forward_kinematics(&model, &mut data, &qk).map_err(|e| err(&name, e))?;
+        let p = shri_dynamics::frame_placement(&model, &data, frame).map_err(|e| err(&name, e))?;
+        if (p.trans.x - x[0]).abs() + (p.trans.z - x[1]).abs() > 1e-9 {
+            return Err(err(
+                &name,
+                format!(
+                    "the IK (L1 = L2 = 1.5 m) does not fit robot '{}' at t = {t}",
+                    sc.robot
+                ),
+            ));
+        }
         let (j, _) = frame_jacobian_time_variation(
             &model,
             &mut data,
