@@ -158,8 +158,15 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
     }
+    // dashed curves that pair one-to-one with the solid ones (references)
+    // share their colours; other dashed curves (bounds) take the next ones
+    let offset = if dashed.len() == solid.len() {
+        0
+    } else {
+        solid.len()
+    };
     for (k, &(c, label)) in dashed.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()].mix(0.8);
+        let color = COLORS[(k + offset) % COLORS.len()].mix(0.8);
         let pts: Vec<(f64, f64)> = t
             .iter()
             .copied()
