@@ -3,31 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-use shri_dynamics::{Model, robots};
+use shri_dynamics::Model;
 use shri_plant::plot::{PlotSpec, plot_png};
 use shri_plant::scenario::{Scenario, tracking_metrics};
 
-use crate::{CliError, load_model};
-
-fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, CliError> {
-    if let Some((_, urdf)) = robots::ALL.iter().find(|(name, _)| *name == scenario.robot) {
-        return Model::from_urdf_str(urdf)
-            .map_err(|e| CliError(format!("bundled robot '{}': {e}", scenario.robot)));
-    }
-    let dir = scenario_path.parent().unwrap_or(Path::new("."));
-    load_model(&dir.join(&scenario.robot))
-}
+use crate::CliError;
 
 /// Runs the scenario at `path`, writing into `out`.
 pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
-    // files with their own runner (chapter 5: plan, then track)
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
-    if text
-        .lines()
-        .any(|l| l.trim_start().starts_with("runner = \"idre-position\""))
-    {
-        let case = shri::cases::ch5::run(&text).map_err(|e| CliError(e.0))?;
+    if let Some(case) = shri::cases::run_file(path).map_err(|e| CliError(e.0))? {
         let files = shri::cases::write(&case, out).map_err(|e| CliError(e.0))?;
         return match &case.outcome {
             Ok(stats) => {
@@ -40,37 +24,15 @@ pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
                 );
                 Ok(())
             }
-            Err(e) => Err(CliError(format!("{}: the run stopped: {e}", case.name))),
+            Err(e) => Err(CliError(format!(
+                "{}: the run stopped: {e} (trace, metrics and plots up to then are in {})",
+                case.name,
+                out.display()
+            ))),
         };
     }
-    {
-        let (scenario, model) = shri::cases::load(path).map_err(|e| CliError(e.0))?;
-        if let Some(case) = shri::cases::run(&scenario, &model).map_err(|e| CliError(e.0))? {
-            let files = shri::cases::write(&case, out).map_err(|e| CliError(e.0))?;
-            return match &case.outcome {
-                Ok(stats) => {
-                    println!(
-                        "{}: {} rows -> {} ({} files)",
-                        case.name,
-                        stats.rows,
-                        out.display(),
-                        files.len()
-                    );
-                    Ok(())
-                }
-                Err(e) => Err(CliError(format!(
-                    "{}: the run stopped: {e} (trace, metrics and plots up to then are in {})",
-                    case.name,
-                    out.display()
-                ))),
-            };
-        }
-    }
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
     let ctx = |e: shri_plant::SimError| CliError(format!("{}: {e}", path.display()));
-    let scenario = Scenario::from_toml_str(&text).map_err(ctx)?;
-    let model = robot_model(&scenario, path)?;
+    let (scenario, model) = shri::cases::load(path).map_err(|e| CliError(e.0))?;
     let mut sim = scenario.build(&model).map_err(ctx)?;
     let stats = sim.run().map_err(ctx)?;
     std::fs::create_dir_all(out).map_err(|e| CliError(format!("{}: {e}", out.display())))?;
@@ -178,11 +140,8 @@ pub fn case_path(name: &str, dir: Option<&Path>) -> Result<PathBuf, CliError> {
 /// does), one metrics row per run in `DIR/runs.csv`, and the mean and worst
 /// of each metric over the successful runs in `DIR/metrics.json`.
 pub fn run_monte_carlo(path: &Path, out: &Path, n: usize, seed: u64) -> Result<(), CliError> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| CliError(format!("{}: {e}", path.display())))?;
     let ctx = |e: shri_plant::SimError| CliError(format!("{}: {e}", path.display()));
-    let scenario = Scenario::from_toml_str(&text).map_err(ctx)?;
-    let model = robot_model(&scenario, path)?;
+    let (scenario, model) = shri::cases::load(path).map_err(|e| CliError(e.0))?;
     if scenario.controller_kind() == Some("tan-blf") {
         return tan_blf_sweep(&scenario, &model, out, n, seed);
     }

@@ -20,7 +20,7 @@ use nalgebra::DMatrix;
 use crate::coeffs::{Coeffs, Consts, grid_time, hamiltonian_scale};
 use crate::dense::{all_finite, axpy_into, mul, rk4_combine};
 use crate::fixed_endpoint::auto_substeps;
-use crate::system::{LtvSystem, check_dims, check_finite, check_finite_scalar};
+use crate::system::{LtvSystem, check_dims, check_finite};
 use crate::weights::{PSD_TOL, check_square, min_max, symmetrised};
 use crate::{Error, SolveOptions, Weights};
 
@@ -62,17 +62,7 @@ pub fn solve_dre<S: LtvSystem + ?Sized>(
     problem: &DreProblem,
     options: &SolveOptions,
 ) -> Result<DreSolution, Error> {
-    check_finite_scalar("t0", problem.t0)?;
-    check_finite_scalar("tf", problem.tf)?;
-    if problem.tf <= problem.t0 {
-        return Err(Error::Horizon {
-            t0: problem.t0,
-            tf: problem.tf,
-        });
-    }
-    if problem.n_steps == 0 {
-        return Err(Error::Zero { field: "n_steps" });
-    }
+    crate::system::check_horizon(problem.t0, problem.tf, problem.n_steps)?;
     let (n, m) = check_dims(system, true)?;
     problem.weights.check_dims(n, m)?;
     check_finite("F", &problem.terminal)?;

@@ -72,7 +72,7 @@ use crate::coeffs::{Coeffs, Consts, dim, grid_time, hamiltonian_scale};
 use crate::dense::{
     all_finite, axpy_into, dot, mul, mul_tr_vec, mul_vec, norm_inf, norm2, quad, rk4_combine,
 };
-use crate::system::{LtvSystem, check_dims, check_finite_scalar, check_finite_vec};
+use crate::system::{LtvSystem, check_dims, check_finite_vec};
 use crate::{Error, Weights};
 
 /// `Ξ(t₀)` with `λ_min/λ_max` below this is refused as singular
@@ -292,17 +292,7 @@ pub fn solve_fixed_endpoint<S: LtvSystem + ?Sized>(
     problem: &FixedEndpointProblem,
     options: &SolveOptions,
 ) -> Result<FixedEndpointSolution, Error> {
-    check_finite_scalar("t0", problem.t0)?;
-    check_finite_scalar("tf", problem.tf)?;
-    if problem.tf <= problem.t0 {
-        return Err(Error::Horizon {
-            t0: problem.t0,
-            tf: problem.tf,
-        });
-    }
-    if problem.n_steps == 0 {
-        return Err(Error::Zero { field: "n_steps" });
-    }
+    crate::system::check_horizon(problem.t0, problem.tf, problem.n_steps)?;
     let (n, m) = check_dims(system, true)?;
     problem.weights.check_dims(n, m)?;
     for (field, v) in [("x0", &problem.x0), ("xf", &problem.xf)] {

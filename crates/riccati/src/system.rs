@@ -280,3 +280,16 @@ pub(crate) fn check_finite_scalar(field: &'static str, x: f64) -> Result<(), Err
         })
     }
 }
+
+/// A horizon `t0 < tf` (both finite) split into `n_steps ≥ 1` intervals.
+pub(crate) fn check_horizon(t0: f64, tf: f64, n_steps: usize) -> Result<(), Error> {
+    check_finite_scalar("t0", t0)?;
+    check_finite_scalar("tf", tf)?;
+    if tf <= t0 {
+        return Err(Error::Horizon { t0, tf });
+    }
+    if n_steps == 0 {
+        return Err(Error::Zero { field: "n_steps" });
+    }
+    Ok(())
+}

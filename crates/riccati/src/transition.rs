@@ -94,14 +94,7 @@ pub fn reachability_gramian<S: LtvSystem + ?Sized>(
     tf: f64,
     n_steps: usize,
 ) -> Result<DMatrix<f64>, Error> {
-    check_finite_scalar("t0", t0)?;
-    check_finite_scalar("tf", tf)?;
-    if tf <= t0 {
-        return Err(Error::Horizon { t0, tf });
-    }
-    if n_steps == 0 {
-        return Err(Error::Zero { field: "n_steps" });
-    }
+    crate::system::check_horizon(t0, tf, n_steps)?;
     let (n, m) = check_dims(system, true)?;
     let nn = n * n;
     let mut a = [vec![0.0; nn], vec![0.0; nn], vec![0.0; nn]];

@@ -88,6 +88,32 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseEr
     }
 }
 
+/// Runs the case file at `path` if a runner here handles it: a file with
+/// its own schema (`runner = "idre-position"`: chapter 5), or a scenario of
+/// a controller kind of [`run`]. `Ok(None)` for shri-plant's own kinds.
+///
+/// # Errors
+/// Unreadable or invalid files, naming the path and field.
+pub fn run_file(path: &Path) -> Result<Option<CaseRun>, CaseError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
+    let runner = toml::from_str::<toml::Table>(&text)
+        .ok()
+        .and_then(|t| t.get("runner").and_then(|r| r.as_str()).map(str::to_owned));
+    match runner.as_deref() {
+        Some("idre-position") => return ch5::run(&text).map(Some),
+        Some(other) => {
+            return Err(CaseError(format!(
+                "{}: unknown runner '{other}'",
+                path.display()
+            )));
+        }
+        None => {}
+    }
+    let (scenario, model) = load(path)?;
+    run(&scenario, &model)
+}
+
 /// Writes `trace.csv`, `metrics.json` and the figures into `out`.
 ///
 /// # Errors
