@@ -25,16 +25,18 @@ const CRATES: &[&str] = &[
     "shri-dynamics",
     "shri-nn",
     "shri-blf",
+    "shri-impedance",
     "shri-plant",
 ];
 /// Crates with optional features, also tested with all of them.
-const FEATURED: &[&str] = &["shri-plant", "shri-blf", "shri-riccati"];
+const FEATURED: &[&str] = &["shri-plant", "shri-blf", "shri-riccati", "shri-impedance"];
 /// Crates with criterion benches.
 const BENCHED: &[&str] = &[
     "shri-dynamics",
     "shri-nn",
     "shri-blf",
     "shri-riccati",
+    "shri-impedance",
     "shri-plant",
 ];
 
@@ -308,7 +310,7 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         metric,
         below,
     };
-    let cases: [(&str, &str, Vec<Claim>, &[&str]); 6] = [
+    let cases: [(&str, &str, Vec<Claim>, &[&str]); 8] = [
         (
             "ch2-case1",
             "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs",
@@ -458,9 +460,91 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
                 "end_effector.png",
             ],
         ),
+        (
+            "ch4",
+            "§4.4: neural adaptive impedance (Theorem 4.2, Algorithm 4.1 with B̂ ≥ B_min), human limb (4.4) with relative damping, against a fixed impedance",
+            vec![
+                claim(
+                    "‖e₁(t)‖ < κ_e throughout: max ‖e₁‖/κ_e < 1 (the maximum is ‖e₁(0)‖ = 0.566 m)",
+                    "max_e1_over_kappa",
+                    Some(1.0),
+                ),
+                claim(
+                    "e₁ ultimately bounded: max ‖e₁‖ over the last quarter (m)",
+                    "max_e1_norm_last_quarter",
+                    None,
+                ),
+                claim("NN weights bounded: max ‖Ŵ₁‖", "max_w1_norm", None),
+                claim(
+                    "impedance stays positive: min B̂_r (N s/m; floor B_min = 0.5)",
+                    "min_damping",
+                    None,
+                ),
+                claim("max B̂_r (N s/m)", "max_damping", None),
+                claim(
+                    "human force RMS, first quarter (N; K_in ramps it up from 0)",
+                    "human_force_rms_first_quarter",
+                    None,
+                ),
+                claim(
+                    "human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter",
+                    None,
+                ),
+                claim(
+                    "the human's force falls over the run: last/first quarter RMS < 1",
+                    "human_force_rms_last_over_first_quarter",
+                    Some(1.0),
+                ),
+                claim(
+                    "fixed impedance B̂_r(0), K̂_r(0): human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter_fixed",
+                    None,
+                ),
+                claim(
+                    "adapting the impedance lowers the human's force: adaptive/fixed last-quarter RMS < 1",
+                    "human_force_rms_last_quarter_adaptive_over_fixed",
+                    Some(1.0),
+                ),
+                claim(
+                    "max |x − x_d| over the last quarter (m)",
+                    "max_tracking_error_last_quarter",
+                    None,
+                ),
+            ],
+            &[
+                "positions.png",
+                "velocities.png",
+                "path.png",
+                "model_following_error.png",
+                "damping.png",
+                "stiffness.png",
+                "human_force.png",
+                "nn.png",
+            ],
+        ),
+        (
+            "ch4-fixed-impedance",
+            "baseline the thesis lacks: §4.4 with the same inner loop and B_r, K_r fixed at the adaptive law's initial values",
+            vec![
+                claim(
+                    "‖e₁(t)‖ < κ_e throughout: max ‖e₁‖/κ_e < 1",
+                    "max_e1_over_kappa",
+                    Some(1.0),
+                ),
+                claim("B_r (N s/m)", "min_damping", None),
+                claim("K_r (N/m)", "min_stiffness", None),
+                claim(
+                    "human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter",
+                    None,
+                ),
+            ],
+            &["human_force.png", "model_following_error.png"],
+        ),
     ];
     let mut md = String::from(
-        "\n## Case studies (chapters 2, 3 and 5)\n\n\
+        "\n## Case studies (chapters 2 to 5)\n\n\
          Each case runs its scenario file (`scenarios/<case>.toml`) with `shri repro --case`, writing \
          `<case>/trace.csv`, `<case>/metrics.json` and the plots. Claims are the thesis's, read through \
          ERRATA; a claim with a threshold is checked (✓/✗), the others are reported.\n",

@@ -75,6 +75,7 @@ pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
                 .map(|j| (format!("r[{j}]"), format!("q_d {}", names[j])))
                 .collect(),
             size: (900, 500),
+            x_axis: None,
         },
         PlotSpec {
             title: format!("{}: control inputs", scenario.name),
@@ -89,6 +90,7 @@ pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
                 .collect(),
             dashed: vec![],
             size: (900, 500),
+            x_axis: None,
         },
     ];
     for (file, spec) in ["positions.png", "inputs.png"].iter().zip(&figures) {

@@ -23,6 +23,21 @@ pub struct PlotSpec {
     pub dashed: Vec<(String, String)>,
     /// Size in pixels.
     pub size: (u32, u32),
+    /// The horizontal axis: time (`None`) or trace columns, for a path plot
+    /// such as an end-effector trajectory in the plane.
+    pub x_axis: Option<XAxis>,
+}
+
+/// The horizontal axis of a path plot: its label (with unit) and the
+/// column each curve is drawn against — one column for every curve, or one
+/// per curve in the order `series` then `dashed` (e.g. `x[1]` for the
+/// actual path and `xd[1]` for the desired one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct XAxis {
+    /// Label, e.g. `"x (m)"`.
+    pub label: String,
+    /// One column, or one per curve.
+    pub columns: Vec<String>,
 }
 
 /// Why a plot was not written.
@@ -91,7 +106,25 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
                 column: name.to_owned(),
             })
     };
-    let t_col = col("t")?;
+    let n_curves = spec.series.len() + spec.dashed.len();
+    let x_cols: Vec<usize> = match &spec.x_axis {
+        None => vec![col("t")?; n_curves.max(1)],
+        Some(ax) if ax.columns.len() == 1 => vec![col(&ax.columns[0])?; n_curves.max(1)],
+        Some(ax) if ax.columns.len() == n_curves => ax
+            .columns
+            .iter()
+            .map(|c| col(c))
+            .collect::<Result<_, _>>()?,
+        Some(ax) => {
+            return Err(PlotError::Backend {
+                plot,
+                message: format!(
+                    "x axis names {} columns for {n_curves} curves",
+                    ax.columns.len()
+                ),
+            });
+        }
+    };
     let solid: Vec<(usize, &str)> = spec
         .series
         .iter()
@@ -102,7 +135,6 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
         .iter()
         .map(|(c, l)| col(c).map(|i| (i, l.as_str())))
         .collect::<Result<_, _>>()?;
-    let t: Vec<f64> = trace.column(t_col).collect();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for &(c, _) in solid.iter().chain(&dashed) {
         for v in trace.column(c).filter(|v| v.is_finite()) {
@@ -110,17 +142,33 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
             hi = hi.max(v);
         }
     }
-    let (t0, t1) = (
-        t.first().copied().unwrap_or(0.0),
-        t.last().copied().unwrap_or(0.0),
-    );
-    if !(lo.is_finite() && hi.is_finite()) || t1 <= t0 {
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &c in &x_cols {
+        for v in trace.column(c).filter(|v| v.is_finite()) {
+            t0 = t0.min(v);
+            t1 = t1.max(v);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite() && t0.is_finite()) || t1 <= t0 {
         return Err(PlotError::Empty { plot });
     }
     let pad = if hi > lo {
         0.05 * (hi - lo)
     } else {
         lo.abs().max(1.0) * 0.05
+    };
+    if spec.x_axis.is_some() {
+        let xpad = 0.05 * (t1 - t0);
+        t0 -= xpad;
+        t1 += xpad;
+    }
+    let x_label = spec.x_axis.as_ref().map_or("t (s)", |a| a.label.as_str());
+    let points = |k: usize, c: usize| -> Vec<(f64, f64)> {
+        trace
+            .column(x_cols[k])
+            .zip(trace.column(c))
+            .filter(|(x, v)| x.is_finite() && v.is_finite())
+            .collect()
     };
     let backend_err = |e: String| PlotError::Backend {
         plot: plot.clone(),
@@ -137,19 +185,14 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
         .map_err(|e| backend_err(e.to_string()))?;
     chart
         .configure_mesh()
-        .x_desc("t (s)")
+        .x_desc(x_label)
         .y_desc(spec.y_label.as_str())
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| backend_err(e.to_string()))?;
     for (k, &(c, label)) in solid.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
-        let pts: Vec<(f64, f64)> = t
-            .iter()
-            .copied()
-            .zip(trace.column(c))
-            .filter(|(_, v)| v.is_finite())
-            .collect();
+        let pts = points(k, c);
         chart
             .draw_series(LineSeries::new(pts, color.stroke_width(2)))
             .map_err(|e| backend_err(e.to_string()))?
@@ -167,12 +210,7 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
     };
     for (k, &(c, label)) in dashed.iter().enumerate() {
         let color = COLORS[(k + offset) % COLORS.len()].mix(0.8);
-        let pts: Vec<(f64, f64)> = t
-            .iter()
-            .copied()
-            .zip(trace.column(c))
-            .filter(|(_, v)| v.is_finite())
-            .collect();
+        let pts = points(solid.len() + k, c);
         chart
             .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
             .map_err(|e| backend_err(e.to_string()))?
@@ -214,12 +252,13 @@ mod tests {
             series: vec![("q".into(), "q".into())],
             dashed: vec![],
             size: (400, 300),
+            x_axis: None,
         };
         plot_png(&tr, &spec, &dir.join("sine.png")).unwrap();
         assert!(std::fs::metadata(dir.join("sine.png")).unwrap().len() > 1000);
         let bad = PlotSpec {
             series: vec![("nope".into(), "x".into())],
-            ..spec
+            ..spec.clone()
         };
         assert_eq!(
             plot_png(&tr, &bad, &dir.join("bad.png")).unwrap_err(),
@@ -228,5 +267,25 @@ mod tests {
                 column: "nope".into()
             }
         );
+        // a path plot: q against the time column drawn as a curve
+        let path = PlotSpec {
+            x_axis: Some(XAxis {
+                label: "t as x (s)".into(),
+                columns: vec!["t".into()],
+            }),
+            ..spec.clone()
+        };
+        plot_png(&tr, &path, &dir.join("path.png")).unwrap();
+        let wrong = PlotSpec {
+            x_axis: Some(XAxis {
+                label: "x".into(),
+                columns: vec!["t".into(), "q".into()],
+            }),
+            ..spec
+        };
+        assert!(matches!(
+            plot_png(&tr, &wrong, &dir.join("wrong.png")),
+            Err(PlotError::Backend { .. })
+        ));
     }
 }

@@ -1,7 +1,7 @@
 //! The human limb of (4.4) and its coupling to an arm.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shri_core::{Analytic, Reference, Term};
+use shri_core::{Analytic, Plant, Reference, Term};
 use shri_dynamics::{Data, Model, Vec3, forward_kinematics, frame_placement, robots};
 use shri_plant::*;
 
@@ -145,4 +145,90 @@ fn task_space_view_outputs_the_end_effector_and_maps_forces_through_j_transpose(
     let p0 = frame_placement(&model, &data, ee).unwrap().trans;
     assert!((p0.x - (0.3f64.cos() + 1.5f64.cos())).abs() < 1e-12);
     assert!(TaskSpaceArm::new(RigidArm::new(model), ee, vec![4]).is_err());
+}
+
+#[test]
+fn task_space_view_with_a_human_equals_the_arm_with_the_limb_wrench_and_reports_f_h() {
+    // the same limb, once inside the task-space view and once as a wrench on
+    // the joint-space arm: identical accelerations, and the view's extra
+    // outputs are the limb's force at the measured task motion
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let ee = model.require_frame("ee").unwrap();
+    let circle = Analytic {
+        channels: vec![
+            (
+                1.0,
+                vec![Term {
+                    sine: false,
+                    amplitude: 0.5,
+                    omega: 1.0,
+                    phase: 0.0,
+                    rate: 0.0,
+                }],
+            ),
+            (
+                1.0,
+                vec![Term {
+                    sine: true,
+                    amplitude: 0.5,
+                    omega: 1.0,
+                    phase: 0.0,
+                    rate: 0.0,
+                }],
+            ),
+        ],
+    };
+    let limb = HumanLimb::thesis_4_4(vec![0, 2], circle);
+    let mut view = TaskSpaceArm::new(RigidArm::new(model.clone()), ee, vec![0, 2])
+        .unwrap()
+        .with_human(limb.clone())
+        .unwrap();
+    let mut arm = RigidArm::new(model.clone()).with_wrench(ee, limb.clone().into_wrench());
+    assert_eq!(view.n_outputs(), 6);
+    let x = [0.4, 1.1, -0.7, 0.9];
+    let (t, f_task) = (4.0, [3.0, -2.0]);
+    let (mut dx_view, mut dx_arm) = ([0.0f64; 4], [0.0f64; 4]);
+    view.derivative(t, &x, &f_task, &mut dx_view);
+    // τ = Jᵀ F for the arm alone
+    let mut data = Data::new(&model);
+    let j = shri_dynamics::frame_jacobian(
+        &model,
+        &mut data,
+        &x[..2],
+        ee,
+        shri_dynamics::ReferenceFrame::LocalWorldAligned,
+    )
+    .unwrap()
+    .clone();
+    let tau: Vec<f64> = (0..2)
+        .map(|c| j[(0, c)] * f_task[0] + j[(2, c)] * f_task[1])
+        .collect();
+    arm.derivative(t, &x, &tau, &mut dx_arm);
+    for i in 0..4 {
+        assert!(
+            (dx_view[i] - dx_arm[i]).abs() < 1e-10,
+            "dx[{i}]: view {} vs arm {}",
+            dx_view[i],
+            dx_arm[i]
+        );
+    }
+    let mut y = [0.0; 6];
+    view.output(t, &x, &mut y);
+    let mut f = [0.0; 2];
+    limb.force(t, &y[..2], &y[2..4], &mut f);
+    assert!(f.iter().any(|v| v.abs() > 1.0), "a non-trivial force {f:?}");
+    assert_eq!(&y[4..], &f[..]);
+    // a limb with the wrong number of channels is refused
+    let bad = HumanLimb::thesis_4_4(
+        vec![0],
+        Analytic {
+            channels: vec![(1.0, vec![])],
+        },
+    );
+    assert!(
+        TaskSpaceArm::new(RigidArm::new(model), ee, vec![0, 2])
+            .unwrap()
+            .with_human(bad)
+            .is_err()
+    );
 }

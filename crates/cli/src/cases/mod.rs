@@ -12,6 +12,7 @@ use shri_plant::{Metrics, RunStats, SimError, Trace};
 /// Size of the case figures (px).
 const FIGURE: (u32, u32) = (900, 450);
 
+pub mod ch4;
 pub mod ch5;
 pub mod sec_blf;
 pub mod tan_blf;
@@ -89,7 +90,8 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseEr
 }
 
 /// Runs the case file at `path` if a runner here handles it: a file with
-/// its own schema (`runner = "idre-position"`: chapter 5), or a scenario of
+/// its own schema (`runner = "impedance-adaptive"`: chapter 4,
+/// `"idre-position"`: chapter 5), or a scenario of
 /// a controller kind of [`run`]. `Ok(None)` for shri-plant's own kinds.
 ///
 /// # Errors
@@ -102,6 +104,7 @@ pub fn run_file(path: &Path) -> Result<Option<CaseRun>, CaseError> {
         .and_then(|t| t.get("runner").and_then(|r| r.as_str()).map(str::to_owned));
     match runner.as_deref() {
         Some("idre-position") => return ch5::run(&text).map(Some),
+        Some("impedance-adaptive") => return ch4::run(&text).map(Some),
         Some(other) => {
             return Err(CaseError(format!(
                 "{}: unknown runner '{other}'",
@@ -177,6 +180,7 @@ pub fn figure(
         series,
         dashed,
         size: FIGURE,
+        x_axis: None,
     }
 }
 

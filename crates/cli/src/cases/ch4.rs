@@ -1,0 +1,677 @@
+//! The chapter-4 cases (§4.4): the neural adaptive impedance controller of
+//! Theorem 4.2 (inner loop (4.20) with the NN (4.11)–(4.12), reference model
+//! (4.2), outer loop Algorithm 4.1 with the projection `B̂ ≥ B_min` of
+//! ERRATA ch. 4) on the §4.4 two-link arm in the vertical plane, with the
+//! human limb (4.4) (relative damping, ERRATA) holding the end effector and
+//! intending the circle `x_d = [1 + ½cos t, 1 + ½sin t]`.
+//!
+//! The thesis leaves open (ERRATA ch. 4 "Missing") and the scenario file
+//! fixes: `x_b(0)` (default 0, so `x_m(0) = x_d(0)` and
+//! `‖e₁(0)‖ = ‖x_d(0) − x(0)‖ = 0.566 m`), the barrier `κ_e` (> 0.566),
+//! `t_f`, `B_min`, the elbow branch of the start configuration (the
+//! inertias are in `two_link_ch4.urdf`).
+//!
+//! `fixed_impedance = true` is the baseline the thesis lacks: the same inner
+//! loop with the impedance frozen at the adaptive law's `B̂_r(0)`, `K̂_r(0)`
+//! (evaluated at the start, not typed in). `compare_fixed = true` also runs
+//! that baseline and reports its metrics with the suffix `_fixed`.
+//!
+//! The scenario file has its own schema (`runner = "impedance-adaptive"`),
+//! read by [`Ch4Scenario`].
+
+use shri_core::{Analytic, Controller, Plant, Reference, ReferenceSource, Term};
+use shri_dynamics::task_space::TaskSpace;
+use shri_dynamics::{Data, FrameId, Model};
+use shri_impedance::{ImpedanceConfig, ImpedanceController, ImpedanceLaw};
+use shri_plant::plot::XAxis;
+use shri_plant::{
+    DormandPrinceConfig, HumanLimb, Integrator, Metrics, Mode, RigidArm, RunStats, SimConfig,
+    SimError, Simulation, TaskSpaceArm, Trace,
+};
+
+use super::{CaseError, CaseRun, column, figure, outcome_metrics};
+
+/// The desired circle `x_d = c + r[cos ωt, sin ωt]` (§4.4: c = [1, 1] m,
+/// r = 0.5 m, ω = 1 rad/s).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Circle {
+    /// Centre (m).
+    pub centre: [f64; 2],
+    /// Radius (m).
+    pub radius: f64,
+    /// Angular rate (rad/s).
+    pub omega: f64,
+}
+
+/// The human limb (4.4), §4.4 values.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HumanConfig {
+    /// `(c₀, c₁)` of `C_h = c₀ − c₁ sin ẋ` (N·s/m; §4.4: 21, 20).
+    pub damping: [f64; 2],
+    /// `(g₀, g₁)` of `G_h = g₀ − g₁ sin ẋ` (N/m; §4.4: 201, 200).
+    pub stiffness: [f64; 2],
+    /// `m` of `K_in = 1 − e^{−m²t²}` (1/s; §4.4: 0.3).
+    pub ramp: f64,
+    /// Damp `ẋ − ẋ_d` (ERRATA default) instead of the printed `ẋ`.
+    pub relative_damping: bool,
+}
+
+/// Elbow branch of the start configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ElbowBranch {
+    /// `q₂ ≥ 0`.
+    Positive,
+    /// `q₂ ≤ 0`.
+    Negative,
+}
+
+/// `scenarios/ch4*.toml`.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Ch4Scenario {
+    /// Must be `"impedance-adaptive"`.
+    pub runner: String,
+    /// Name.
+    pub name: String,
+    /// A bundled planar two-link robot.
+    pub robot: String,
+    /// Its end-effector frame.
+    pub ee_frame: String,
+    /// World axes of the two task coordinates (`[0, 2]`: the x–z plane).
+    pub axes: [usize; 2],
+    /// `t_f` (s).
+    pub duration: f64,
+    /// `x(0)` (m; §4.4: [1.1, 0.6]).
+    pub x0: [f64; 2],
+    /// `ẋ(0)` (m/s; §4.4: 0).
+    pub x_dot0: [f64; 2],
+    /// Elbow branch of the inverse kinematics of `x(0)`.
+    pub elbow: ElbowBranch,
+    /// The human's intention `x_d(t)`.
+    pub circle: Circle,
+    /// `x_b(0)` (m).
+    pub xb0: [f64; 2],
+    /// `ẋ_b(0)` (m/s).
+    pub xb_dot0: [f64; 2],
+    /// The controller.
+    pub controller: ImpedanceConfig,
+    /// The human limb.
+    pub human: HumanConfig,
+    /// Freeze the impedance at the adaptive law's `B̂_r(0)`, `K̂_r(0)`.
+    #[serde(default)]
+    pub fixed_impedance: bool,
+    /// Also run the fixed-impedance twin and report it (suffix `_fixed`).
+    #[serde(default)]
+    pub compare_fixed: bool,
+    /// Relative and absolute tolerance of the Dormand–Prince integrator.
+    pub tolerance: f64,
+    /// Trace row spacing (s).
+    pub output_period: f64,
+}
+
+fn err(name: &str, e: impl std::fmt::Display) -> CaseError {
+    CaseError(format!("{name}: {e}"))
+}
+
+impl Ch4Scenario {
+    /// Parses and checks a scenario file's text.
+    ///
+    /// # Errors
+    /// TOML errors (naming the field), a wrong runner, non-finite or
+    /// non-positive times and tolerances, an invalid controller
+    /// configuration.
+    pub fn from_toml_str(text: &str) -> Result<Self, CaseError> {
+        let sc: Self = toml::from_str(text)
+            .map_err(|e| CaseError(format!("ch4 scenario: {}", e.to_string().trim())))?;
+        if sc.runner != "impedance-adaptive" {
+            return Err(err(&sc.name, format!("runner '{}'", sc.runner)));
+        }
+        for (field, v) in [
+            ("duration", sc.duration),
+            ("tolerance", sc.tolerance),
+            ("output_period", sc.output_period),
+            ("circle.radius", sc.circle.radius),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(err(
+                    &sc.name,
+                    format!("{field} = {v} must be finite and > 0"),
+                ));
+            }
+        }
+        let all = sc
+            .x0
+            .iter()
+            .chain(&sc.x_dot0)
+            .chain(&sc.xb0)
+            .chain(&sc.xb_dot0)
+            .chain(&sc.circle.centre)
+            .chain([&sc.circle.omega, &sc.human.ramp])
+            .chain(&sc.human.damping)
+            .chain(&sc.human.stiffness);
+        if all.into_iter().any(|v| !v.is_finite()) {
+            return Err(err(
+                &sc.name,
+                "x0, x_dot0, xb0, xb_dot0, circle and human must be finite",
+            ));
+        }
+        if sc.controller.n_task() != 2 {
+            return Err(err(
+                &sc.name,
+                "controller: two task coordinates (k1 of length 2)",
+            ));
+        }
+        sc.controller.validate().map_err(|e| err(&sc.name, e))?;
+        Ok(sc)
+    }
+
+    fn intention(&self) -> Analytic {
+        let c = &self.circle;
+        let term = |sine| Term {
+            sine,
+            amplitude: c.radius,
+            omega: c.omega,
+            phase: 0.0,
+            rate: 0.0,
+        };
+        Analytic {
+            channels: vec![
+                (c.centre[0], vec![term(false)]),
+                (c.centre[1], vec![term(true)]),
+            ],
+        }
+    }
+
+    fn limb(&self) -> HumanLimb {
+        HumanLimb {
+            axes: self.axes.to_vec(),
+            intention: self.intention(),
+            damping: (self.human.damping[0], self.human.damping[1]),
+            stiffness: (self.human.stiffness[0], self.human.stiffness[1]),
+            ramp: self.human.ramp,
+            relative_damping: self.human.relative_damping,
+        }
+    }
+}
+
+/// The model, its end-effector frame and the start `q(0)`, `q̇(0)`.
+fn start(sc: &Ch4Scenario) -> Result<(Model, FrameId, Vec<f64>), CaseError> {
+    let name = &sc.name;
+    let urdf = shri_dynamics::robots::ALL
+        .iter()
+        .find(|(n, _)| *n == sc.robot)
+        .map(|(_, u)| *u)
+        .ok_or_else(|| err(name, format!("unknown bundled robot '{}'", sc.robot)))?;
+    let model = Model::from_urdf_str(urdf).map_err(|e| err(name, e))?;
+    if model.n_joints() != 2 {
+        return Err(err(name, "a planar two-link robot is required"));
+    }
+    let frame = model
+        .require_frame(&sc.ee_frame)
+        .map_err(|e| err(name, e))?;
+    // link lengths from the model's zero configuration: the tip is at l₁ + l₂
+    let mut data = Data::new(&model);
+    let tip = |data: &mut Data, q: &[f64]| -> Result<[f64; 2], CaseError> {
+        shri_dynamics::forward_kinematics(&model, data, q).map_err(|e| err(name, e))?;
+        let p = shri_dynamics::frame_placement(&model, data, frame).map_err(|e| err(name, e))?;
+        Ok([p.trans[sc.axes[0]], p.trans[sc.axes[1]]])
+    };
+    let l1 = {
+        // the elbow's position at q = 0 is l₁ along the first axis: the tip
+        // at q = (0, π) is at l₁ − l₂, at q = 0 at l₁ + l₂
+        let a = tip(&mut data, &[0.0, 0.0])?[0];
+        let b = tip(&mut data, &[0.0, std::f64::consts::PI])?[0];
+        ((a + b) / 2.0, (a - b) / 2.0)
+    };
+    let elbow = match sc.elbow {
+        ElbowBranch::Positive => shri_dynamics::ik::Elbow::Positive,
+        ElbowBranch::Negative => shri_dynamics::ik::Elbow::Negative,
+    };
+    let q0 = shri_dynamics::ik::two_link_ik(l1.0, l1.1, sc.x0[0], sc.x0[1], elbow)
+        .map_err(|e| err(name, format!("x0: {e}")))?;
+    let p = tip(&mut data, &q0)?;
+    if (p[0] - sc.x0[0]).abs() + (p[1] - sc.x0[1]).abs() > 1e-9 {
+        return Err(err(
+            name,
+            format!(
+                "the planar IK does not fit robot '{}' (tip at {p:?})",
+                sc.robot
+            ),
+        ));
+    }
+    // q̇(0) = J⁻¹ ẋ(0)
+    let j = shri_dynamics::frame_jacobian(
+        &model,
+        &mut data,
+        &q0,
+        frame,
+        shri_dynamics::ReferenceFrame::LocalWorldAligned,
+    )
+    .map_err(|e| err(name, e))?;
+    let (a, b) = (sc.axes[0], sc.axes[1]);
+    let jm = nalgebra::Matrix2::new(j[(a, 0)], j[(a, 1)], j[(b, 0)], j[(b, 1)]);
+    let ji = jm
+        .try_inverse()
+        .ok_or_else(|| err(name, "singular Jacobian at x0"))?;
+    let v = ji * nalgebra::Vector2::new(sc.x_dot0[0], sc.x_dot0[1]);
+    Ok((model, frame, vec![q0[0], q0[1], v[0], v[1]]))
+}
+
+fn plant(sc: &Ch4Scenario, model: &Model, frame: FrameId) -> Result<TaskSpaceArm, CaseError> {
+    TaskSpaceArm::new(RigidArm::new(model.clone()), frame, sc.axes.to_vec())
+        .and_then(|p| p.with_human(sc.limb()))
+        .map_err(|e| err(&sc.name, e))
+}
+
+/// Probe columns, in order.
+const PROBE: [(&str, &str); 27] = [
+    ("x[1]", "m"),
+    ("x[2]", "m"),
+    ("xdot[1]", "m/s"),
+    ("xdot[2]", "m/s"),
+    ("xd_dot[1]", "m/s"),
+    ("xd_dot[2]", "m/s"),
+    ("xm[1]", "m"),
+    ("xm[2]", "m"),
+    ("e1[1]", "m"),
+    ("e1[2]", "m"),
+    ("e1_norm", "m"),
+    ("kappa_e", "m"),
+    ("es[1]", "m/s"),
+    ("es[2]", "m/s"),
+    ("e2[1]", "m"),
+    ("e2[2]", "m"),
+    ("B[1]", "N s/m"),
+    ("B[2]", "N s/m"),
+    ("K[1]", "N/m"),
+    ("K[2]", "N/m"),
+    ("fh[1]", "N"),
+    ("fh[2]", "N"),
+    ("fh_norm", "N"),
+    ("fhat[1]", "N"),
+    ("fhat[2]", "N"),
+    ("nn_target_err", "N"),
+    ("w1_norm", "1"),
+];
+
+/// One closed-loop run of `ctrl_cfg` on the scenario's plant.
+fn simulate(
+    sc: &Ch4Scenario,
+    ctrl_cfg: ImpedanceConfig,
+) -> Result<(Trace, Result<RunStats, SimError>, ImpedanceConfig), CaseError> {
+    let name = &sc.name;
+    let (model, frame, x0) = start(sc)?;
+    let mut p = plant(sc, &model, frame)?;
+    let reference = sc.intention();
+    let mut r0 = Reference::new(2);
+    reference.eval(0.0, &mut r0);
+    let mut y0 = vec![0.0; 6];
+    p.output(0.0, &x0, &mut y0);
+    let mut ctrl = ImpedanceController::new(ctrl_cfg).map_err(|e| err(name, e))?;
+    let mut xi0 = ctrl
+        .initial_state(&y0, &r0, &sc.xb0, &sc.xb_dot0)
+        .map_err(|e| err(name, e))?;
+    if sc.fixed_impedance {
+        let mut u = [0.0; 2];
+        ctrl.output(0.0, &xi0, &y0, &r0, &mut u)
+            .map_err(|e| err(name, e))?;
+        let s = ctrl.signals();
+        let mut cfg = ctrl.config().clone();
+        cfg.impedance = ImpedanceLaw::Fixed {
+            b: s.b.clone(),
+            k: s.k.clone(),
+        };
+        ctrl = ImpedanceController::new(cfg).map_err(|e| err(name, e))?;
+        xi0 = ctrl
+            .initial_state(&y0, &r0, &sc.xb0, &sc.xb_dot0)
+            .map_err(|e| err(name, e))?;
+    }
+    let used = ctrl.config().clone();
+    // the probe re-evaluates the controller on its own copy, and the
+    // task-space dynamics (4.1) for the NN's target Mẍ_r + Cẋ_r + G (4.11)
+    let mut pctrl = ctrl.clone();
+    let mut pplant = plant(sc, &model, frame)?;
+    let mut ts = TaskSpace::new(&model, frame, &sc.axes, 1e-6).map_err(|e| err(name, e))?;
+    let mut pdata = Data::new(&model);
+    let pmodel = model.clone();
+    let kappa = used.inner.kappa_e.unwrap_or(f64::NAN);
+    let mut py = [0.0; 6];
+    let mut pu = [0.0; 2];
+    let probe: shri_plant::Probe = Box::new(move |t, x, xi, _u, r, out| {
+        pplant.output(t, x, &mut py);
+        out[..4].copy_from_slice(&py[..4]);
+        out[4] = r.vel[0];
+        out[5] = r.vel[1];
+        if pctrl.output(t, xi, &py, r, &mut pu).is_err() {
+            out[6..].fill(f64::NAN);
+            return;
+        }
+        let s = pctrl.signals();
+        out[6..8].copy_from_slice(&s.xm);
+        out[8..10].copy_from_slice(&s.e1);
+        out[10] = s.e1_norm;
+        out[11] = kappa;
+        out[12..14].copy_from_slice(&s.es);
+        out[14..16].copy_from_slice(&s.e2);
+        out[16..18].copy_from_slice(&s.b);
+        out[18..20].copy_from_slice(&s.k);
+        out[20..22].copy_from_slice(&py[4..6]);
+        out[22] = py[4].hypot(py[5]);
+        out[23..25].copy_from_slice(&s.f_hat);
+        out[25] = match ts.compute(&pmodel, &mut pdata, &x[..2], &x[2..4]) {
+            Ok(d) => {
+                let mut e2 = 0.0;
+                for i in 0..2 {
+                    let mut target = d.gravity[i];
+                    for j in 0..2 {
+                        target += d.mass[(i, j)] * s.xr_ddot[j] + d.coriolis[(i, j)] * s.xr_dot[j];
+                    }
+                    e2 += (s.f_hat[i] - target).powi(2);
+                }
+                e2.sqrt()
+            }
+            Err(_) => f64::NAN,
+        };
+        out[26] = s.w1_norm;
+    });
+    let columns = PROBE
+        .iter()
+        .map(|(n, u)| (n.to_string(), u.to_string()))
+        .collect();
+    let cfg = SimConfig {
+        duration: sc.duration,
+        mode: Mode::Continuous {
+            integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(
+                sc.tolerance,
+                sc.tolerance,
+            )),
+            output_period: sc.output_period,
+        },
+        x0,
+        xi0,
+        noise: None,
+        state_names: Some(vec![
+            ("q[1]".into(), "rad".into()),
+            ("q[2]".into(), "rad".into()),
+            ("qd[1]".into(), "rad/s".into()),
+            ("qd[2]".into(), "rad/s".into()),
+        ]),
+        input_names: Some(vec![
+            ("tau[1]".into(), "N".into()),
+            ("tau[2]".into(), "N".into()),
+        ]),
+    };
+    let mut sim = Simulation::new(p, ctrl, reference, cfg)
+        .map_err(|e| err(name, e))?
+        .with_probe(columns, probe);
+    let outcome = sim.run();
+    Ok((sim.trace().clone(), outcome, used))
+}
+
+/// RMS of a column over the rows with `from ≤ t ≤ to`.
+fn rms_between(trace: &Trace, name: &str, from: f64, to: f64) -> f64 {
+    let t = column(trace, "t");
+    let v = column(trace, name);
+    let (mut s, mut k) = (0.0, 0usize);
+    for (x, t) in v.iter().zip(&t) {
+        if *t >= from && *t <= to {
+            s += x * x;
+            k += 1;
+        }
+    }
+    if k == 0 {
+        f64::NAN
+    } else {
+        (s / k as f64).sqrt()
+    }
+}
+
+fn extreme(trace: &Trace, name: &str, from: f64, max: bool) -> f64 {
+    let t = column(trace, "t");
+    let it = column(trace, name)
+        .into_iter()
+        .zip(t)
+        .filter(|(_, t)| *t >= from)
+        .map(|(v, _)| v);
+    if max {
+        it.fold(f64::NEG_INFINITY, f64::max)
+    } else {
+        it.fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The metrics of one run (names with `suffix`).
+fn metrics_of(
+    m: &mut Metrics,
+    trace: &Trace,
+    outcome: &Result<RunStats, SimError>,
+    cfg: &ImpedanceConfig,
+    suffix: &str,
+) {
+    let key = |k: &str| format!("{k}{suffix}");
+    let t_end = column(trace, "t").last().copied().unwrap_or(0.0);
+    let q1 = 0.25 * t_end;
+    let q3 = 0.75 * t_end;
+    let max_e1 = extreme(trace, "e1_norm", 0.0, true);
+    m.insert(key("max_e1_norm"), max_e1);
+    if let Some(kappa) = cfg.inner.kappa_e {
+        m.insert(key("kappa_e"), kappa);
+        m.insert(key("max_e1_over_kappa"), max_e1 / kappa);
+        m.insert(key("min_barrier_margin"), kappa - max_e1);
+    }
+    m.insert(
+        key("max_e1_norm_last_quarter"),
+        extreme(trace, "e1_norm", q3, true),
+    );
+    let es = |from| {
+        super::max_abs_from(trace, "es[1]", from).max(super::max_abs_from(trace, "es[2]", from))
+    };
+    m.insert(key("max_abs_es"), es(0.0));
+    m.insert(key("max_abs_es_last_quarter"), es(q3));
+    let e2 = |from| {
+        super::max_abs_from(trace, "e2[1]", from).max(super::max_abs_from(trace, "e2[2]", from))
+    };
+    m.insert(key("max_abs_e2"), e2(0.0));
+    m.insert(key("max_abs_e2_last_quarter"), e2(q3));
+    // trajectory following x − x_d (what the human intends)
+    let (x1, x2, r1, r2) = (
+        column(trace, "x[1]"),
+        column(trace, "x[2]"),
+        column(trace, "r[0]"),
+        column(trace, "r[1]"),
+    );
+    let t = column(trace, "t");
+    let track = (0..t.len())
+        .filter(|&k| t[k] >= q3)
+        .map(|k| (x1[k] - r1[k]).hypot(x2[k] - r2[k]))
+        .fold(0.0f64, f64::max);
+    m.insert(key("max_tracking_error_last_quarter"), track);
+    m.insert(
+        key("human_force_rms_first_quarter"),
+        rms_between(trace, "fh_norm", 0.0, q1),
+    );
+    m.insert(
+        key("human_force_rms_last_quarter"),
+        rms_between(trace, "fh_norm", q3, t_end),
+    );
+    m.insert(
+        key("human_force_rms_second_quarter"),
+        rms_between(trace, "fh_norm", q1, 0.5 * t_end),
+    );
+    m.insert(
+        key("human_force_rms_last_over_first_quarter"),
+        rms_between(trace, "fh_norm", q3, t_end) / rms_between(trace, "fh_norm", 0.0, q1),
+    );
+    m.insert(
+        key("human_force_rms"),
+        rms_between(trace, "fh_norm", 0.0, t_end),
+    );
+    m.insert(key("max_human_force"), extreme(trace, "fh_norm", 0.0, true));
+    let both = |n: &str, max: bool| {
+        let a = extreme(trace, &format!("{n}[1]"), 0.0, max);
+        let b = extreme(trace, &format!("{n}[2]"), 0.0, max);
+        if max { a.max(b) } else { a.min(b) }
+    };
+    m.insert(key("min_damping"), both("B", false));
+    m.insert(key("max_damping"), both("B", true));
+    m.insert(key("min_stiffness"), both("K", false));
+    m.insert(key("max_stiffness"), both("K", true));
+    m.insert(key("max_w1_norm"), extreme(trace, "w1_norm", 0.0, true));
+    m.insert(
+        key("max_abs_tau"),
+        super::max_abs_from(trace, "tau[1]", 0.0).max(super::max_abs_from(trace, "tau[2]", 0.0)),
+    );
+    m.insert(
+        key("nn_error_rms_last_quarter"),
+        rms_between(trace, "nn_target_err", q3, t_end),
+    );
+    let mut om = Metrics::default();
+    outcome_metrics(&mut om, trace, outcome);
+    for (k, v) in om.0 {
+        m.insert(key(&k), v);
+    }
+}
+
+/// Runs a chapter-4 case file's text.
+///
+/// # Errors
+/// An invalid scenario or controller configuration, a start outside the
+/// barrier, naming the field.
+pub fn run(text: &str) -> Result<CaseRun, CaseError> {
+    let sc = Ch4Scenario::from_toml_str(text)?;
+    let name = sc.name.clone();
+    let (trace, outcome, used) = simulate(&sc, sc.controller.clone())?;
+    let mut m = Metrics::default();
+    metrics_of(&mut m, &trace, &outcome, &used, "");
+    if sc.compare_fixed && !sc.fixed_impedance {
+        let twin = Ch4Scenario {
+            fixed_impedance: true,
+            ..sc.clone()
+        };
+        let (tr, out, cfg) = simulate(&twin, sc.controller.clone())?;
+        metrics_of(&mut m, &tr, &out, &cfg, "_fixed");
+        let k = "human_force_rms_last_quarter";
+        if let (Some(a), Some(f)) = (m.get(k), m.get(&format!("{k}_fixed"))) {
+            m.insert("human_force_rms_last_quarter_adaptive_over_fixed", a / f);
+        }
+    }
+    let figures = vec![
+        (
+            "positions.png".into(),
+            figure(
+                format!("{name}: end-effector position x (solid) and intention x_d (dashed)"),
+                "x (m)",
+                vec![("x[1]".into(), "x1".into()), ("x[2]".into(), "x2".into())],
+                vec![
+                    ("r[0]".into(), "x_d1".into()),
+                    ("r[1]".into(), "x_d2".into()),
+                ],
+            ),
+        ),
+        (
+            "velocities.png".into(),
+            figure(
+                format!("{name}: end-effector velocity (solid) and desired (dashed)"),
+                "ẋ (m/s)",
+                vec![
+                    ("xdot[1]".into(), "ẋ1".into()),
+                    ("xdot[2]".into(), "ẋ2".into()),
+                ],
+                vec![
+                    ("xd_dot[1]".into(), "ẋ_d1".into()),
+                    ("xd_dot[2]".into(), "ẋ_d2".into()),
+                ],
+            ),
+        ),
+        ("path.png".into(), {
+            let mut f = figure(
+                format!("{name}: end-effector path in the plane"),
+                "x2 (m)",
+                vec![("x[2]".into(), "actual".into())],
+                vec![("r[1]".into(), "desired x_d".into())],
+            );
+            f.x_axis = Some(XAxis {
+                label: "x1 (m)".into(),
+                columns: vec!["x[1]".into(), "r[0]".into()],
+            });
+            f.size = (700, 650);
+            f
+        }),
+        (
+            "model_following_error.png".into(),
+            figure(
+                format!("{name}: model-following error e1 = x_m − x and its barrier κ_e"),
+                "e1 (m)",
+                vec![
+                    ("e1[1]".into(), "e1,1".into()),
+                    ("e1[2]".into(), "e1,2".into()),
+                    ("e1_norm".into(), "‖e1‖".into()),
+                ],
+                if used.inner.kappa_e.is_some() {
+                    vec![("kappa_e".into(), "κ_e".into())]
+                } else {
+                    vec![]
+                },
+            ),
+        ),
+        (
+            "damping.png".into(),
+            figure(
+                format!("{name}: target impedance damping B_r"),
+                "B_r (N s/m)",
+                vec![
+                    ("B[1]".into(), "B_r,1".into()),
+                    ("B[2]".into(), "B_r,2".into()),
+                ],
+                vec![],
+            ),
+        ),
+        (
+            "stiffness.png".into(),
+            figure(
+                format!("{name}: target impedance stiffness K_r = B_r²/4"),
+                "K_r (N/m)",
+                vec![
+                    ("K[1]".into(), "K_r,1".into()),
+                    ("K[2]".into(), "K_r,2".into()),
+                ],
+                vec![],
+            ),
+        ),
+        (
+            "human_force.png".into(),
+            figure(
+                format!("{name}: human force f_H"),
+                "f_H (N)",
+                vec![
+                    ("fh[1]".into(), "f_H,1".into()),
+                    ("fh[2]".into(), "f_H,2".into()),
+                ],
+                vec![],
+            ),
+        ),
+        (
+            "nn.png".into(),
+            figure(
+                format!("{name}: NN estimate Ŵ1ᵀh1 and its error against Mẍ_r + Cẋ_r + G"),
+                "N",
+                vec![
+                    ("fhat[1]".into(), "Ŵ1ᵀh1 (1)".into()),
+                    ("fhat[2]".into(), "Ŵ1ᵀh1 (2)".into()),
+                    ("nn_target_err".into(), "‖error‖".into()),
+                ],
+                vec![],
+            ),
+        ),
+    ];
+    Ok(CaseRun {
+        name,
+        trace,
+        metrics: m,
+        figures,
+        outcome,
+    })
+}
