@@ -26,10 +26,17 @@ const CRATES: &[&str] = &[
     "shri-nn",
     "shri-blf",
     "shri-impedance",
+    "shri-aan",
     "shri-plant",
 ];
 /// Crates with optional features, also tested with all of them.
-const FEATURED: &[&str] = &["shri-plant", "shri-blf", "shri-riccati", "shri-impedance"];
+const FEATURED: &[&str] = &[
+    "shri-plant",
+    "shri-blf",
+    "shri-riccati",
+    "shri-impedance",
+    "shri-aan",
+];
 /// Crates with criterion benches.
 const BENCHED: &[&str] = &[
     "shri-dynamics",
@@ -37,6 +44,7 @@ const BENCHED: &[&str] = &[
     "shri-blf",
     "shri-riccati",
     "shri-impedance",
+    "shri-aan",
     "shri-plant",
 ];
 
@@ -190,8 +198,8 @@ fn repro() -> Result<()> {
     let mut report = String::from(
         "# shri reproduction report\n\nStage 1 (dynamics foundation): every robot of the thesis's case studies, \
          evaluated by `shri dynamics eval` on seeded samples (`<robot>.out.json`, schema version 1), checked by \
-         `shri dynamics check` and timed by `shri dynamics bench`. The case studies of chapters 2–6 are added to \
-         this report as their issues land.\n\n## Timing (mean ns per call)\n\n\
+         `shri dynamics check` and timed by `shri dynamics bench`; then the baseline simulations and the case \
+         studies of chapters 2–6.\n\n## Timing (mean ns per call)\n\n\
          | robot | DoF | fk | jacobian | rnea | crba | coriolis | gravity | aba |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     let mut checks = String::from(
@@ -300,6 +308,8 @@ struct Claim {
     metric: &'static str,
     /// The metric must be below this to hold (`None`: reported only).
     below: Option<f64>,
+    /// The metric must be above this to hold.
+    above: Option<f64>,
 }
 
 /// The case studies of chapters 2, 3 and 5: run each, then a table of the thesis's
@@ -309,8 +319,25 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         text,
         metric,
         below,
+        above: None,
     };
-    let cases: [(&str, &str, Vec<Claim>, &[&str]); 8] = [
+    let claim_above = |text, metric, above| Claim {
+        text,
+        metric,
+        below: None,
+        above: Some(above),
+    };
+    let ch6_plots: &[&str] = &[
+        "positions.png",
+        "velocities.png",
+        "errors.png",
+        "velocity_errors.png",
+        "uncertainty.png",
+        "control.png",
+        "human.png",
+        "weights.png",
+    ];
+    let cases: [(&str, &str, Vec<Claim>, &[&str]); 12] = [
         (
             "ch2-case1",
             "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs",
@@ -542,9 +569,114 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
             ],
             &["human_force.png", "model_following_error.png"],
         ),
+        (
+            "ch6",
+            "§6.6 as printed (ERRATA robot: M₀ of the classic two-link arm, true plant 0.8·M₀; f_h = 2 + 4‖e‖ + 3‖ė‖; ι = 100), AAN law (6.19) corrected, against the plain law (6.14)",
+            vec![
+                claim(
+                    "the tracking error enters the 0.01 rad bound and stays: exits after entry = 0",
+                    "error_bound_exits_after_entry",
+                    Some(0.5),
+                ),
+                claim("entered the bound at (s)", "error_bound_entered_at", None),
+                claim(
+                    "max |e| over the last 5 s (rad; ERRATA's independent run ≈ 1e-3)",
+                    "max_abs_e_last_5s",
+                    None,
+                ),
+                claim(
+                    "‖E‖ over the last 5 s inside Theorem 6.1's residual radius ζ‖ε*‖: max ‖E‖ (rad, rad/s)",
+                    "max_norm_E_last_5s",
+                    None,
+                ),
+                claim(
+                    "Theorem 6.1's radius ζ‖ε*‖ with ε* measured over the last 5 s",
+                    "theory_radius_last_5s",
+                    None,
+                ),
+                claim(
+                    "estimated uncertainty f̂ tracks the true f of (6.8): correlation over the last 5 s (ERRATA ≈ 0.9998)",
+                    "uncertainty_correlation_last_5s",
+                    None,
+                ),
+                claim("robot's share of the work, AAN", "robot_work_share", None),
+                claim(
+                    "robot's share of the work, plain law (6.14)",
+                    "robot_work_share_no_aan",
+                    None,
+                ),
+                claim(
+                    "change of the robot's share due to the AAN term (ERRATA: +2e-7, no effect)",
+                    "robot_work_share_change",
+                    None,
+                ),
+            ],
+            ch6_plots,
+        ),
+        (
+            "ch6-no-aan",
+            "baseline the thesis lacks: §6.6 with the plain law (6.14) (+σ), no AAN term",
+            vec![
+                claim("max |e| over the last 5 s (rad)", "max_abs_e_last_5s", None),
+                claim("robot's share of the work", "robot_work_share", None),
+            ],
+            &["errors.png", "uncertainty.png"],
+        ),
+        (
+            "ch6-patient",
+            "§6.6's robot and controller with a simulated patient (saturated, lagged PD toward q_d; our model), AAN with ι = 0.1, against the plain law",
+            vec![
+                claim(
+                    "the AAN term lowers the robot's share of the work: share(AAN) − share(plain) < 0",
+                    "robot_work_share_change",
+                    Some(0.0),
+                ),
+                claim_above(
+                    "at the cost of a larger error: max |e| last 5 s, AAN − plain > 0 (rad)",
+                    "max_abs_e_last_5s_change",
+                    0.0,
+                ),
+                claim("robot's share of the work, AAN", "robot_work_share", None),
+                claim(
+                    "robot's share of the work, plain law",
+                    "robot_work_share_no_aan",
+                    None,
+                ),
+                claim(
+                    "change of the robot's own work W_r (J; the share falls mostly because the patient works more)",
+                    "robot_work_change",
+                    None,
+                ),
+                claim(
+                    "change of the patient's work W_h (J)",
+                    "human_work_change",
+                    None,
+                ),
+                claim(
+                    "max |e| over the last 5 s, AAN (rad)",
+                    "max_abs_e_last_5s",
+                    None,
+                ),
+                claim(
+                    "fraction of the run the patient's torque is at its limit",
+                    "patient_near_limit_fraction",
+                    None,
+                ),
+            ],
+            ch6_plots,
+        ),
+        (
+            "ch6-patient-no-aan",
+            "the simulated patient with the plain law (6.14): the robot does almost everything",
+            vec![
+                claim("max |e| over the last 5 s (rad)", "max_abs_e_last_5s", None),
+                claim("robot's share of the work", "robot_work_share", None),
+            ],
+            &["errors.png", "human.png"],
+        ),
     ];
     let mut md = String::from(
-        "\n## Case studies (chapters 2 to 5)\n\n\
+        "\n## Case studies (chapters 2 to 6)\n\n\
          Each case runs its scenario file (`scenarios/<case>.toml`) with `shri repro --case`, writing \
          `<case>/trace.csv`, `<case>/metrics.json` and the plots. Claims are the thesis's, read through \
          ERRATA; a claim with a threshold is checked (✓/✗), the others are reported.\n",
@@ -576,16 +708,23 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         md.push_str("| claim | metric | measured | holds |\n|---|---|---|---|\n");
         for c in &claims {
             let v = value(c.metric);
-            let holds = match (v, c.below) {
-                (Some(v), Some(b)) => {
+            let holds = match (v, c.below, c.above) {
+                (None, _, _) => "missing",
+                (Some(v), Some(b), _) => {
                     if v < b {
                         "✓"
                     } else {
                         "✗"
                     }
                 }
-                (None, _) => "missing",
-                (Some(_), None) => "reported",
+                (Some(v), None, Some(a)) => {
+                    if v > a {
+                        "✓"
+                    } else {
+                        "✗"
+                    }
+                }
+                (Some(_), None, None) => "reported",
             };
             md.push_str(&format!(
                 "| {} | `{}` | {} | {holds} |\n",
@@ -603,6 +742,29 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         for p in plots {
             md.push_str(&format!("![{case} {p}]({case}/{p})\n"));
         }
+    }
+    // the assist-as-needed trade-off over the forgetting time constant ι
+    let sweep_path = out_dir.join("ch6-patient").join("iota_sweep.md");
+    let ok = Command::new(shri)
+        .arg("aan-sweep")
+        .arg(root().join("scenarios").join("ch6-patient.toml"))
+        .arg("--out")
+        .arg(&sweep_path)
+        .stdout(std::process::Stdio::null())
+        .current_dir(root())
+        .status()
+        .map_err(|e| format!("aan-sweep: {e}"))?
+        .success();
+    md.push_str(
+        "\n### `ch6-patient` — the ι sweep (`shri aan-sweep scenarios/ch6-patient.toml`)\n\n\
+         Smaller ι forgets faster ((6.19): rate γ‖E‖/ι). The robot's share of the work falls and \
+         the error grows; the forgetting pulls f̂ toward 0, i.e. back to the nominal computed torque \
+         (which over-lifts: M₀ = 1.25·M), so the patient's PD works against that offset.\n\n",
+    );
+    if ok {
+        md.push_str(&std::fs::read_to_string(&sweep_path).unwrap_or_default());
+    } else {
+        md.push_str("**The sweep failed** (run the command above to see why).\n");
     }
     Ok(md)
 }

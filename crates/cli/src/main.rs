@@ -79,6 +79,20 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The assist-as-needed trade-off (chapter 6): run a `runner =
+    /// "assist-as-needed"` case file once per forgetting time constant ι
+    /// (`inf` = the plain law (6.14)) and print a markdown table of the
+    /// robot's share of the work against the tracking error.
+    AanSweep {
+        /// The case file (TOML).
+        file: PathBuf,
+        /// Comma-separated ι values, e.g. inf,100,1,0.3,0.1,0.03,0.01.
+        #[arg(long, default_value = "inf,100,1,0.3,0.1,0.03,0.01")]
+        iota: String,
+        /// Also write the table to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Riccati tools (chapter 5).
     Riccati {
         #[command(subcommand)]
@@ -225,6 +239,28 @@ fn run(cli: Cli) -> Result<(), CliError> {
             check,
             out,
         } => feasibility::run(&file, &solver, &check, out.as_deref()),
+        Command::AanSweep { file, iota, out } => {
+            let iotas = iota
+                .split(',')
+                .map(|v| match v.trim() {
+                    "inf" | "∞" => Ok(f64::INFINITY),
+                    v => v.parse::<f64>().ok().filter(|x| *x > 0.0).ok_or_else(|| {
+                        CliError(format!("--iota: '{v}' is not a positive number or inf"))
+                    }),
+                })
+                .collect::<Result<Vec<f64>, CliError>>()?;
+            let text = std::fs::read_to_string(&file)
+                .map_err(|e| CliError(format!("{}: {e}", file.display())))?;
+            let rows = shri::cases::ch6::iota_sweep(&text, &iotas)
+                .map_err(|e| CliError(format!("{}: {e}", file.display())))?;
+            let table = shri::cases::ch6::sweep_table(&rows);
+            print!("{table}");
+            if let Some(out) = out {
+                std::fs::write(&out, &table)
+                    .map_err(|e| CliError(format!("{}: {e}", out.display())))?;
+            }
+            Ok(())
+        }
         Command::Riccati {
             command: RiccatiCommand::Solve { problem, out },
         } => {

@@ -33,6 +33,7 @@ mod integrate;
 #[cfg(feature = "parallel")]
 pub mod monte_carlo;
 mod motor;
+pub mod patient;
 #[cfg(feature = "plot")]
 pub mod plot;
 mod saturation;

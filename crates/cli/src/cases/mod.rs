@@ -14,6 +14,7 @@ const FIGURE: (u32, u32) = (900, 450);
 
 pub mod ch4;
 pub mod ch5;
+pub mod ch6;
 pub mod sec_blf;
 pub mod tan_blf;
 
@@ -91,7 +92,7 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseEr
 
 /// Runs the case file at `path` if a runner here handles it: a file with
 /// its own schema (`runner = "impedance-adaptive"`: chapter 4,
-/// `"idre-position"`: chapter 5), or a scenario of
+/// `"idre-position"`: chapter 5, `"assist-as-needed"`: chapter 6), or a scenario of
 /// a controller kind of [`run`]. `Ok(None)` for shri-plant's own kinds.
 ///
 /// # Errors
@@ -105,6 +106,7 @@ pub fn run_file(path: &Path) -> Result<Option<CaseRun>, CaseError> {
     match runner.as_deref() {
         Some("idre-position") => return ch5::run(&text).map(Some),
         Some("impedance-adaptive") => return ch4::run(&text).map(Some),
+        Some("assist-as-needed") => return ch6::run(&text).map(Some),
         Some(other) => {
             return Err(CaseError(format!(
                 "{}: unknown runner '{other}'",
