@@ -337,7 +337,7 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
         "human.png",
         "weights.png",
     ];
-    let cases: [(&str, &str, Vec<Claim>, &[&str]); 12] = [
+    let cases: [(&str, &str, Vec<Claim>, &[&str]); 13] = [
         (
             "ch2-case1",
             "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs",
@@ -568,6 +568,45 @@ fn constrained_cases(shri: &Path, out_dir: &Path) -> Result<String> {
                 ),
             ],
             &["human_force.png", "model_following_error.png"],
+        ),
+        (
+            "workspace-limits",
+            "issue 7: the §2.4 arm and chapter-2 controller with joint intervals derived from a capsule workspace and a forbidden torso box (certified, shri_blf::workspace), ∩ (2.45) funnel",
+            vec![
+                claim(
+                    "the joint constraints are never violated: max |ξ| < 1",
+                    "max_abs_xi",
+                    Some(1.0),
+                ),
+                claim_above(
+                    "every tracked body stays inside the workspace by the margin: min signed clearance > 0.01 m",
+                    "min_allowed_clearance",
+                    0.01,
+                ),
+                claim_above(
+                    "… and out of the torso by the margin: min signed clearance > 0.01 m",
+                    "min_forbidden_clearance",
+                    0.01,
+                ),
+                claim(
+                    "narrowest derived interval along q_d (rad or m)",
+                    "min_interval_width",
+                    None,
+                ),
+                claim(
+                    "largest ratio of the two sides of a derived interval (asymmetry near the torso)",
+                    "max_asymmetry",
+                    None,
+                ),
+                claim("max |e₁| for t ≥ 2 s", "max_abs_e1_after_2s", None),
+            ],
+            &[
+                "path.png",
+                "clearances.png",
+                "position_1.png",
+                "position_2.png",
+                "position_3.png",
+            ],
         ),
         (
             "ch6",

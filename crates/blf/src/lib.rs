@@ -29,6 +29,8 @@ pub mod ch3;
 mod error;
 pub mod feasibility;
 mod memo;
+#[cfg(feature = "workspace-limits")]
+pub mod workspace;
 
 pub use barrier::{
     Asymmetric, AsymmetricValue, Barrier, BarrierValue, LogBarrier, QuadBarrier, SecBarrier,

@@ -529,39 +529,12 @@ impl Scenario {
         })
     }
 
-    /// Builds the closed loop for `model` with any controller and its
-    /// initial state `xi0`: the plant, disturbances, reference, mode and
-    /// signal names from the file.
+    /// The `[[reference]]` channels as an [`Analytic`] reference.
     ///
     /// # Errors
-    /// As [`Scenario::build`], for everything but the controller.
-    pub fn build_with<C: Controller>(
-        &self,
-        model: &Model,
-        controller: C,
-        xi0: Vec<f64>,
-    ) -> Result<Simulation<AnyPlant, C, Analytic>, SimError> {
-        let n = model.n_joints();
-        sized("initial.q", &self.initial.q, n)?;
-        sized("initial.qd", &self.initial.qd, n)?;
-        for (i, (q, j)) in self.initial.q.iter().zip(model.joints()).enumerate() {
-            if *q < j.limits.lower || *q > j.limits.upper {
-                return Err(field(
-                    format!("initial.q[{i}]"),
-                    format!(
-                        "{q} is outside the limits [{}, {}] of joint '{}'",
-                        j.limits.lower, j.limits.upper, j.name
-                    ),
-                ));
-            }
-        }
-        if self.reference.len() != n {
-            return Err(field(
-                "reference",
-                format!("{} channels for {n} joints", self.reference.len()),
-            ));
-        }
-        let mut channels = Vec::with_capacity(n);
+    /// An unknown term function or a non-finite coefficient, naming the field.
+    pub fn analytic_reference(&self) -> Result<Analytic, SimError> {
+        let mut channels = Vec::with_capacity(self.reference.len());
         for (i, ch) in self.reference.iter().enumerate() {
             let mut terms = Vec::with_capacity(ch.terms.len());
             for (k, t) in ch.terms.iter().enumerate() {
@@ -598,7 +571,42 @@ impl Scenario {
             }
             channels.push((ch.constant, terms));
         }
-        let reference = Analytic { channels };
+        Ok(Analytic { channels })
+    }
+
+    /// Builds the closed loop for `model` with any controller and its
+    /// initial state `xi0`: the plant, disturbances, reference, mode and
+    /// signal names from the file.
+    ///
+    /// # Errors
+    /// As [`Scenario::build`], for everything but the controller.
+    pub fn build_with<C: Controller>(
+        &self,
+        model: &Model,
+        controller: C,
+        xi0: Vec<f64>,
+    ) -> Result<Simulation<AnyPlant, C, Analytic>, SimError> {
+        let n = model.n_joints();
+        sized("initial.q", &self.initial.q, n)?;
+        sized("initial.qd", &self.initial.qd, n)?;
+        for (i, (q, j)) in self.initial.q.iter().zip(model.joints()).enumerate() {
+            if *q < j.limits.lower || *q > j.limits.upper {
+                return Err(field(
+                    format!("initial.q[{i}]"),
+                    format!(
+                        "{q} is outside the limits [{}, {}] of joint '{}'",
+                        j.limits.lower, j.limits.upper, j.name
+                    ),
+                ));
+            }
+        }
+        if self.reference.len() != n {
+            return Err(field(
+                "reference",
+                format!("{} channels for {n} joints", self.reference.len()),
+            ));
+        }
+        let reference = self.analytic_reference()?;
         let (plant, x0) = match &self.motors {
             None => {
                 let mut x0 = self.initial.q.clone();

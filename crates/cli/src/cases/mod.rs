@@ -17,6 +17,7 @@ pub mod ch5;
 pub mod ch6;
 pub mod sec_blf;
 pub mod tan_blf;
+pub mod workspace;
 
 /// Why a case could not be run or written.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -76,7 +77,8 @@ pub fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, C
     Model::from_urdf_str(&text).map_err(|e| CaseError(format!("{}: {e}", p.display())))
 }
 
-/// Runs a scenario whose controller kind is handled here (`tan-blf`,
+/// Runs a scenario whose controller kind is handled here (`tan-blf`, with
+/// workspace-derived intervals when it has a `[case.workspace]` table;
 /// `sec-blf`);
 /// `Ok(None)` for the kinds shri-plant builds itself.
 ///
@@ -84,6 +86,9 @@ pub fn robot_model(scenario: &Scenario, scenario_path: &Path) -> Result<Model, C
 /// An invalid scenario (naming the field).
 pub fn run(scenario: &Scenario, model: &Model) -> Result<Option<CaseRun>, CaseError> {
     match scenario.controller_kind() {
+        Some("tan-blf") if workspace::is_workspace(scenario) => {
+            workspace::run(scenario, model).map(Some)
+        }
         Some("tan-blf") => tan_blf::run(scenario, model).map(Some),
         Some("sec-blf") => sec_blf::run(scenario, model).map(Some),
         _ => Ok(None),

@@ -41,9 +41,26 @@ const COLS: usize = 12;
 /// An invalid controller or constraints table, or a plant/controller size
 /// mismatch, naming the field.
 pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
+    let spec: ConstraintsSpec = scenario.constraints_as().map_err(|e| err(scenario, e))?;
+    let bounds = Bounds::new(spec.laws.clone(), spec.centre).map_err(|e| err(scenario, e))?;
+    run_with(scenario, model, bounds, &spec.laws)
+}
+
+/// Runs the scenario's chapter-2 closed loop with the given joint
+/// intervals (e.g. [`shri_blf::workspace::WorkspaceBounds`]); `laws` (one
+/// per joint, or empty) only name each joint's `a_o` for the settle-time
+/// metrics.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with<B: BoundSource + Clone + Send + 'static>(
+    scenario: &Scenario,
+    model: &Model,
+    bounds: B,
+    laws: &[BoundLaw],
+) -> Result<CaseRun, CaseError> {
     let n = model.n_joints();
     let cfg: TanBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
-    let spec: ConstraintsSpec = scenario.constraints_as().map_err(|e| err(scenario, e))?;
     if cfg.n_joints() != n {
         return Err(err(
             scenario,
@@ -59,7 +76,6 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
             "the tan-blf controller drives DC motors: [[motors]] is required",
         ));
     }
-    let bounds = Bounds::new(spec.laws.clone(), spec.centre).map_err(|e| err(scenario, e))?;
     let controller =
         TanBlfController::new(cfg.clone(), bounds.clone()).map_err(|e| err(scenario, e))?;
     let xi0 = controller.initial_state();
@@ -144,7 +160,7 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
     let mut sim = sim.with_probe(columns, probe);
     let outcome = sim.run();
     let trace = sim.trace().clone();
-    let metrics = metrics(&trace, model, &spec, &outcome);
+    let metrics = metrics(&trace, model, laws, &outcome);
     let figures = figures(scenario, model);
     Ok(CaseRun {
         name: scenario.name.clone(),
@@ -163,7 +179,7 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
 fn metrics(
     trace: &shri_plant::Trace,
     model: &Model,
-    spec: &ConstraintsSpec,
+    laws: &[BoundLaw],
     outcome: &Result<shri_plant::RunStats, shri_plant::SimError>,
 ) -> Metrics {
     let mut m = Metrics::default();
@@ -190,7 +206,7 @@ fn metrics(
         let e = max_abs_from(trace, &format!("e1[{name}]"), 2.0);
         m.insert(format!("max_abs_e1_after_2s_{j}"), e);
         e_all = e_all.max(e);
-        if let Some(BoundLaw::Relaxed { a_o, .. }) = spec.laws.get(j) {
+        if let Some(BoundLaw::Relaxed { a_o, .. }) = laws.get(j) {
             // the last time |e₁| ≥ a_o (0 if never)
             let e1 = column(trace, &format!("e1[{name}]"));
             let settle = e1
