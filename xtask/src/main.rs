@@ -28,6 +28,7 @@ const CRATES: &[&str] = &[
     "shri-impedance",
     "shri-aan",
     "shri-plant",
+    "shri-bridge-zenoh",
 ];
 /// Crates with optional features, also tested with all of them.
 const FEATURED: &[&str] = &[

@@ -8,12 +8,17 @@
 //! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
 //! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] --out IN.json
 //! shri dynamics info  --urdf R.urdf
+//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ]
+//! shri control SCENARIO.toml [--connect EP] [--user U --password P] [--out DIR]
+//! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
+//! shri bridge bench [--samples N] [--realtime-seconds S] [--json]
 //! ```
 //!
 //! Exit status: 0 on success, 1 on any error (printed on stderr as
 //! `error: …`, naming the file and the element at fault).
 
 mod bench;
+mod bridge;
 mod check;
 mod eval;
 mod feasibility;
@@ -98,10 +103,101 @@ enum Command {
         #[command(subcommand)]
         command: RiccatiCommand,
     },
+    /// The plant node of a case across zenoh (shri-bridge-zenoh).
+    Plant {
+        #[command(subcommand)]
+        command: PlantCommand,
+    },
+    /// The controller node of a case across zenoh: connects to a plant
+    /// node, runs the case's controller sampled at --rate.
+    Control {
+        /// The case file (TOML).
+        scenario: PathBuf,
+        /// The plant's endpoint.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        /// User name for zenoh's user/password authentication.
+        #[arg(long)]
+        user: Option<String>,
+        /// Password (with --user).
+        #[arg(long)]
+        password: Option<String>,
+        /// Write trace.csv and metrics.json here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Drop this fraction of the commands at random (fault injection).
+        #[arg(long, default_value_t = 0.0)]
+        drop_rate: f64,
+        #[command(flatten)]
+        bridge: bridge::BridgeArgs,
+    },
+    /// Bridge tools: a one-process demo, benchmarks.
+    Bridge {
+        #[command(subcommand)]
+        command: BridgeCommand,
+    },
     /// Rigid-body dynamics of a URDF robot.
     Dynamics {
         #[command(subcommand)]
         command: DynamicsCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum PlantCommand {
+    /// Serve a case's simulated plant: publish its state, apply commands,
+    /// watchdog and safe action; prints the final status as JSON.
+    Serve {
+        /// The case file (TOML).
+        scenario: PathBuf,
+        /// Endpoint to listen on.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        /// `user:password` lines: the peers allowed to connect.
+        #[arg(long)]
+        dictionary: Option<PathBuf>,
+        /// Users allowed to command (repeatable; needs --dictionary).
+        #[arg(long)]
+        allow: Vec<String>,
+        #[command(flatten)]
+        bridge: bridge::BridgeArgs,
+    },
+}
+
+#[derive(Subcommand)]
+enum BridgeCommand {
+    /// Plant and controller nodes in one process over loopback TCP, then
+    /// the local sampled run for comparison; writes DIR/trace.csv and
+    /// DIR/metrics.json (with max_abs_diff_vs_local in lockstep).
+    Demo {
+        /// The case file (TOML).
+        scenario: PathBuf,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Drop this fraction of the commands at random (fault injection).
+        #[arg(long, default_value_t = 0.0)]
+        drop_rate: f64,
+        #[command(flatten)]
+        bridge: bridge::BridgeArgs,
+    },
+    /// State→command round trip beside raw zenoh ping-pong, and a real-time run.
+    Bench {
+        /// Round trips of each kind.
+        #[arg(long, default_value_t = 100_000)]
+        samples: usize,
+        /// Length of the real-time run (s; 0 to skip).
+        #[arg(long, default_value_t = 60.0)]
+        realtime_seconds: f64,
+        /// Rate of the real-time run (Hz).
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        /// Channels (a state carries 2N outputs and 2N telemetry, a command N).
+        #[arg(long, default_value_t = 3)]
+        channels: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -270,6 +366,54 @@ fn run(cli: Cli) -> Result<(), CliError> {
                 .map_err(|e| CliError(format!("{}: {e}", problem.display())))?;
             std::fs::write(&out, solution).map_err(|e| CliError(format!("{}: {e}", out.display())))
         }
+        Command::Plant {
+            command:
+                PlantCommand::Serve {
+                    scenario,
+                    listen,
+                    dictionary,
+                    allow,
+                    bridge,
+                },
+        } => bridge::serve(&scenario, &bridge, &listen, dictionary, allow),
+        Command::Control {
+            scenario,
+            connect,
+            user,
+            password,
+            out,
+            drop_rate,
+            bridge,
+        } => {
+            let credentials = match (user, password) {
+                (Some(u), Some(p)) => Some((u, p)),
+                (None, None) => None,
+                _ => return Err(CliError("--user and --password go together".into())),
+            };
+            bridge::control(
+                &scenario,
+                &bridge,
+                &connect,
+                credentials,
+                out.as_deref(),
+                drop_rate,
+            )
+        }
+        Command::Bridge { command } => match command {
+            BridgeCommand::Demo {
+                scenario,
+                out,
+                drop_rate,
+                bridge,
+            } => bridge::demo(&scenario, &bridge, &out, drop_rate),
+            BridgeCommand::Bench {
+                samples,
+                realtime_seconds,
+                rate,
+                channels,
+                json,
+            } => bridge::bench(samples, realtime_seconds, rate, channels, json),
+        },
         Command::Dynamics { command } => match command {
             DynamicsCommand::Eval { urdf, inputs, out } => eval::run(&urdf, &inputs, &out),
             DynamicsCommand::Bench {

@@ -1,0 +1,539 @@
+//! The controller side: any [`shri_core::Controller`] in sampled form.
+//!
+//! On each state `y_k` at `t_k`: `u_k = g(t_k, ξ_k, y_k, r(t_k))` is sent
+//! at once, then `ξ_{k+1} = ξ_k + Δ φ(t_k, ξ_k, y_k, r(t_k))` with
+//! `Δ = (k_next − k) T` (one period unless states were skipped) — the
+//! arithmetic of `shri_plant::Simulation`'s sampled mode. A state of a
+//! step already answered (the plant published it again, e.g. after a
+//! re-arm) gets the same command again, without touching `ξ`. Older
+//! states queued behind a newer one are skipped (counted).
+//!
+//! [`ControllerCore`] is the transport-free part; [`run_controller`]
+//! serves it over zenoh and stops with [`Error::PlantLost`] when no state
+//! comes within its timeout (plant killed or frozen), or with
+//! [`Error::Control`] when the law refuses (after telling the plant with
+//! [`FLAG_REFUSE`]). A step allocates nothing.
+
+use std::time::{Duration, Instant};
+
+use shri_core::{Controller, Reference, ReferenceSource};
+use zenoh::Wait;
+use zenoh::qos::{CongestionControl, Priority};
+
+use crate::config::Keys;
+use crate::error::{Error, zerr};
+use crate::msg::{self, FLAG_FINAL, FLAG_REFUSE, Header, Kind, MAX_MESSAGE, MsgError};
+
+/// One controller step as seen by a recorder.
+#[derive(Debug)]
+pub struct Row<'a> {
+    /// Plant time `t_k` (s).
+    pub t: f64,
+    /// Period index `k`.
+    pub step: u64,
+    /// The plant's telemetry (a simulated plant's full state; empty for hardware).
+    pub telemetry: &'a [f64],
+    /// The measurement `y_k`.
+    pub y: &'a [f64],
+    /// The controller state `ξ_k` (before this step's update).
+    pub xi: &'a [f64],
+    /// The command `u_k`.
+    pub u: &'a [f64],
+    /// The reference at `t_k`.
+    pub r: &'a Reference,
+}
+
+/// Counters of the controller node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ControllerCounters {
+    /// States received.
+    pub states_received: u64,
+    /// Commands sent (repeats included).
+    pub commands_sent: u64,
+    /// Repeated commands for a step already answered.
+    pub repeats: u64,
+    /// States rejected by decoding (corrupt, size, non-finite, version).
+    pub rejected: u64,
+    /// States with a `seq` not above the last one (out of order).
+    pub out_of_order: u64,
+    /// States skipped because a newer one was already queued.
+    pub skipped: u64,
+}
+
+/// What [`ControllerCore::on_state`] produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateOutcome {
+    /// A command of `len` bytes is in [`ControllerCore::command_bytes`].
+    Command {
+        /// Encoded length.
+        len: usize,
+        /// The state was the last of a lockstep run.
+        last: bool,
+        /// A repeat for a step already answered.
+        repeat: bool,
+    },
+    /// The state was rejected (counted).
+    Rejected,
+}
+
+/// The controller node without its transport.
+#[derive(Debug)]
+pub struct ControllerCore<C: Controller, R: ReferenceSource> {
+    controller: C,
+    reference: R,
+    period: f64,
+    xi: Vec<f64>,
+    dxi: Vec<f64>,
+    y: Vec<f64>,
+    telemetry: Vec<f64>,
+    u: Vec<f64>,
+    r: Reference,
+    seq: u64,
+    last_state_seq: Option<u64>,
+    /// The step whose update is pending (derivative not yet applied).
+    pending: Option<u64>,
+    last_step: Option<u64>,
+    last_t: f64,
+    counters: ControllerCounters,
+    refusal_len: usize,
+    buf: Box<[u8; MAX_MESSAGE]>,
+}
+
+impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
+    /// A controller from state `xi0` at `period`, for a plant with
+    /// `n_outputs` measurements and `n_telemetry` telemetry entries.
+    ///
+    /// # Errors
+    /// [`Error::Size`] / [`Error::Config`] for mismatched sizes, a
+    /// non-positive period or a non-finite `xi0`.
+    pub fn new(
+        controller: C,
+        reference: R,
+        xi0: Vec<f64>,
+        period: f64,
+        n_outputs: usize,
+        n_telemetry: usize,
+    ) -> Result<Self, Error> {
+        if xi0.len() != controller.n_states() {
+            return Err(Error::Size {
+                what: "xi0",
+                expected: controller.n_states(),
+                found: xi0.len(),
+            });
+        }
+        if let Some(i) = xi0.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Config {
+                field: format!("xi0[{i}]"),
+                reason: "not finite".into(),
+            });
+        }
+        if !(period.is_finite() && period > 0.0) {
+            return Err(Error::Config {
+                field: "period".into(),
+                reason: format!("{period} must be positive and finite"),
+            });
+        }
+        let nu = controller.n_outputs();
+        for (what, n) in [("y", n_outputs), ("u", nu), ("telemetry", n_telemetry)] {
+            if n > msg::MAX_SIGNALS {
+                return Err(Error::Config {
+                    field: what.into(),
+                    reason: format!("{n} entries exceed the message limit {}", msg::MAX_SIGNALS),
+                });
+            }
+        }
+        let nr = reference.n_channels();
+        Ok(Self {
+            dxi: vec![0.0; xi0.len()],
+            xi: xi0,
+            y: vec![0.0; n_outputs],
+            telemetry: vec![0.0; n_telemetry],
+            u: vec![0.0; nu],
+            r: Reference::new(nr),
+            controller,
+            reference,
+            period,
+            seq: 0,
+            last_state_seq: None,
+            pending: None,
+            last_step: None,
+            last_t: 0.0,
+            counters: ControllerCounters::default(),
+            refusal_len: 0,
+            buf: Box::new([0u8; MAX_MESSAGE]),
+        })
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+    /// The controller state `ξ` (after the last completed update).
+    pub fn state(&self) -> &[f64] {
+        &self.xi
+    }
+    /// The counters.
+    pub fn counters(&self) -> &ControllerCounters {
+        &self.counters
+    }
+    /// The last step answered and its plant time.
+    pub fn last_step(&self) -> Option<(u64, f64)> {
+        self.last_step.map(|k| (k, self.last_t))
+    }
+    /// The encoded command of the last [`StateOutcome::Command`].
+    pub fn command_bytes(&self, len: usize) -> &[u8] {
+        &self.buf[..len]
+    }
+
+    /// Counts a state that was skipped for a newer one.
+    pub fn count_skipped(&mut self) {
+        self.counters.skipped += 1;
+        self.counters.states_received += 1;
+    }
+
+    /// Applies the pending controller-state update (forward Euler over
+    /// `(k_next − k) T`); call before the next step's output, or let
+    /// [`on_state`](Self::on_state) do it.
+    fn settle(&mut self, next_step: u64) -> Result<(), Error> {
+        if let Some(k) = self.pending.take() {
+            let dt = if next_step == k + 1 {
+                self.period
+            } else {
+                (next_step.saturating_sub(k)) as f64 * self.period
+            };
+            self.controller
+                .derivative(self.last_t, &self.xi, &self.y, &self.r, &mut self.dxi);
+            for (xi, d) in self.xi.iter_mut().zip(&self.dxi) {
+                *xi += dt * d;
+            }
+            if let Some(i) = self.xi.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Control {
+                    t: self.last_t,
+                    source: shri_core::ControlError::NonFiniteInput {
+                        signal: "xi",
+                        index: i,
+                        value: self.xi[i],
+                        t: self.last_t + dt,
+                    },
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Handles a state message: decodes it, computes and encodes the
+    /// command, calls `record` with the step. The controller-state update
+    /// of this step is applied lazily when the next step arrives (so the
+    /// command goes out first), or by [`finish_step`](Self::finish_step).
+    ///
+    /// # Errors
+    /// [`Error::Control`] when the law refuses; a refusal command is then
+    /// in the buffer ([`refusal`](Self::refusal)).
+    pub fn on_state(
+        &mut self,
+        bytes: &[u8],
+        record: &mut dyn FnMut(&Row<'_>),
+    ) -> Result<StateOutcome, Error> {
+        self.counters.states_received += 1;
+        // decode into scratch first: the pending update needs the old y
+        let h = match peek_state(bytes) {
+            Ok(h) => h,
+            Err(_) => {
+                self.counters.rejected += 1;
+                return Ok(StateOutcome::Rejected);
+            }
+        };
+        if self.last_state_seq.is_some_and(|s| h.seq <= s) {
+            self.counters.out_of_order += 1;
+            return Ok(StateOutcome::Rejected);
+        }
+        let last = h.flags & FLAG_FINAL != 0;
+        if self.last_step == Some(h.step) {
+            // the plant published this step again (same sample): the same
+            // command, answering the new seq
+            self.last_state_seq = Some(h.seq);
+            let len = self.encode(h.seq, h.step, h.t, 0)?;
+            self.counters.repeats += 1;
+            return Ok(StateOutcome::Command {
+                len,
+                last,
+                repeat: true,
+            });
+        }
+        if self.last_step.is_some_and(|k| h.step < k) {
+            self.counters.out_of_order += 1;
+            return Ok(StateOutcome::Rejected);
+        }
+        self.settle(h.step)?;
+        if msg::decode_state(bytes, &mut self.y, &mut self.telemetry).is_err() {
+            self.counters.rejected += 1;
+            return Ok(StateOutcome::Rejected);
+        }
+        self.last_state_seq = Some(h.seq);
+        let t = h.t;
+        self.reference.eval(t, &mut self.r);
+        if let Err(source) = self
+            .controller
+            .output(t, &self.xi, &self.y, &self.r, &mut self.u)
+        {
+            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
+            return Err(Error::Control { t, source });
+        }
+        if let Some(i) = self.u.iter().position(|v| !v.is_finite()) {
+            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
+            return Err(Error::Control {
+                t,
+                source: shri_core::ControlError::NonFiniteOutput {
+                    channel: i,
+                    value: self.u[i],
+                    t,
+                },
+            });
+        }
+        let len = self.encode(h.seq, h.step, t, 0)?;
+        record(&Row {
+            t,
+            step: h.step,
+            telemetry: &self.telemetry,
+            y: &self.y,
+            xi: &self.xi,
+            u: &self.u,
+            r: &self.r,
+        });
+        self.last_step = Some(h.step);
+        self.last_t = t;
+        if !last {
+            self.pending = Some(h.step);
+        }
+        Ok(StateOutcome::Command {
+            len,
+            last,
+            repeat: false,
+        })
+    }
+
+    /// Applies the pending controller-state update now, as if the next
+    /// state were one period later (e.g. while waiting idle).
+    ///
+    /// # Errors
+    /// A non-finite controller state.
+    pub fn finish_step(&mut self) -> Result<(), Error> {
+        match self.pending {
+            Some(k) => self.settle(k + 1),
+            None => Ok(()),
+        }
+    }
+
+    /// The length of the refusal command encoded by a failed
+    /// [`on_state`](Self::on_state).
+    pub fn refusal(&self) -> usize {
+        self.refusal_len
+    }
+
+    fn encode(&mut self, answers: u64, step: u64, t: f64, flags: u8) -> Result<usize, Error> {
+        self.seq += 1;
+        let h = Header::new(Kind::Command, self.seq, step, answers, t, flags);
+        let n = msg::encode_command(&h, &self.u, &mut self.buf[..])?;
+        self.counters.commands_sent += 1;
+        if flags & FLAG_REFUSE != 0 {
+            self.refusal_len = n;
+        }
+        Ok(n)
+    }
+}
+
+fn peek_state(bytes: &[u8]) -> Result<Header, MsgError> {
+    let h = msg::peek_header(bytes)?;
+    if h.kind != Kind::State {
+        return Err(MsgError::WrongKind {
+            found: h.kind,
+            expected: Kind::State,
+        });
+    }
+    Ok(h)
+}
+
+/// Waits until some peer holds the liveliness token `key`.
+///
+/// # Errors
+/// [`Error::NotConnected`] after `timeout`.
+pub fn wait_for_token(session: &zenoh::Session, key: &str, timeout: Duration) -> Result<(), Error> {
+    let start = Instant::now();
+    loop {
+        let left = timeout.saturating_sub(start.elapsed());
+        if left.is_zero() {
+            return Err(Error::NotConnected {
+                key: key.into(),
+                waited: timeout,
+            });
+        }
+        let replies = session
+            .liveliness()
+            .get(key)
+            .timeout(left.min(Duration::from_millis(500)))
+            .wait()
+            .map_err(zerr("liveliness get"))?;
+        while let Ok(reply) = replies.recv() {
+            if reply.result().is_ok() {
+                return Ok(());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20).min(left));
+    }
+}
+
+/// How a controller node's run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerReport {
+    /// The counters.
+    pub counters: ControllerCounters,
+    /// The last step answered and its time.
+    pub last_step: Option<(u64, f64)>,
+    /// Whether the plant signalled the end of a lockstep run.
+    pub finished: bool,
+}
+
+/// Options of [`run_controller`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerOptions {
+    /// How long to wait for the plant's liveliness token at start.
+    pub connect_timeout: Duration,
+    /// No state for this long: the plant is lost.
+    pub plant_timeout: Duration,
+    /// Lockstep: take every state in order (never skip to the newest).
+    pub lockstep: bool,
+}
+
+impl Default for ControllerOptions {
+    fn default() -> Self {
+        Self {
+            connect_timeout: Duration::from_secs(10),
+            plant_timeout: Duration::from_secs(2),
+            lockstep: true,
+        }
+    }
+}
+
+/// Runs `core` over `session` until the plant ends the run, the plant is
+/// lost, the law refuses, or `stop` is set. `record` sees every step.
+/// `drop_command` (tests, fault injection) is asked before each send
+/// whether to drop that command instead.
+///
+/// # Errors
+/// [`Error::NotConnected`] when the plant's token does not appear (not
+/// connected, not authenticated), [`Error::PlantLost`], [`Error::Control`],
+/// zenoh failures.
+pub fn run_controller<C: Controller, R: ReferenceSource>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: &mut ControllerCore<C, R>,
+    opts: ControllerOptions,
+    stop: Option<crate::StopFlag>,
+    record: &mut dyn FnMut(&Row<'_>),
+    drop_command: &mut dyn FnMut(u64) -> bool,
+) -> Result<ControllerReport, Error> {
+    let sub_state = session
+        .declare_subscriber(keys.state())
+        .wait()
+        .map_err(zerr("declare state subscriber"))?;
+    let pub_cmd = session
+        .declare_publisher(keys.command())
+        .congestion_control(if opts.lockstep {
+            CongestionControl::Block
+        } else {
+            CongestionControl::Drop
+        })
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(zerr("declare command publisher"))?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_controller())
+        .wait()
+        .map_err(zerr("declare liveliness token"))?;
+    wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
+    let mut last_rx: Option<Instant> = None;
+    let mut waiting_since = Instant::now();
+    loop {
+        if stop
+            .as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            break;
+        }
+        let sample = match sub_state.recv_timeout(Duration::from_millis(20)) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                let since = last_rx.unwrap_or(waiting_since);
+                if since.elapsed() >= opts.plant_timeout {
+                    return Err(Error::PlantLost {
+                        last_step: core.last_step().map(|(k, _)| k),
+                        waited: opts.plant_timeout,
+                    });
+                }
+                continue;
+            }
+            Err(e) => {
+                return Err(Error::Zenoh {
+                    what: "receive state",
+                    reason: e.to_string(),
+                });
+            }
+        };
+        let mut sample = sample;
+        if !opts.lockstep {
+            // real time: act on the newest state only
+            while let Ok(Some(newer)) = sub_state.try_recv() {
+                core.count_skipped();
+                sample = newer;
+            }
+        }
+        last_rx = Some(Instant::now());
+        waiting_since = Instant::now();
+        let bytes = sample.payload().to_bytes();
+        match core.on_state(&bytes, record) {
+            Ok(StateOutcome::Command { len, last, .. }) => {
+                let seq = core.seq;
+                if !drop_command(seq) {
+                    pub_cmd
+                        .put(core.command_bytes(len))
+                        .wait()
+                        .map_err(zerr("put command"))?;
+                }
+                if last {
+                    return Ok(ControllerReport {
+                        counters: core.counters,
+                        last_step: core.last_step(),
+                        finished: true,
+                    });
+                }
+            }
+            Ok(StateOutcome::Rejected) => {}
+            Err(e @ Error::Control { .. }) => {
+                let len = core.refusal();
+                let _ = pub_cmd.put(core.command_bytes(len)).wait();
+                return Err(e);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(ControllerReport {
+        counters: core.counters,
+        last_step: core.last_step(),
+        finished: false,
+    })
+}
+
+/// Sends a re-arm request to the plant of `keys`.
+///
+/// # Errors
+/// zenoh failures.
+pub fn send_arm(session: &zenoh::Session, keys: &Keys, seq: u64) -> Result<(), Error> {
+    let mut buf = [0u8; 64];
+    let n = msg::encode_arm(&Header::new(Kind::Arm, seq, 0, 0, 0.0, 0), &mut buf)?;
+    session
+        .put(keys.arm(), &buf[..n])
+        .wait()
+        .map_err(zerr("put arm"))
+}

@@ -1,0 +1,205 @@
+//! Bad bytes are rejected and counted, never applied, never a panic.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Instant;
+
+use shri_bridge_zenoh::bench::UnitMasses;
+use shri_bridge_zenoh::msg::{self, Header, Kind, MAX_MESSAGE, MsgError};
+use shri_bridge_zenoh::{CommandOutcome, LoopMode, PlantConfig, PlantCore, Rejection, Simulated};
+use shri_core::rng::SplitMix64;
+
+fn core(mode: LoopMode) -> PlantCore<Simulated<UnitMasses>> {
+    let plant = UnitMasses {
+        n: 3,
+        stiffness: 1.0,
+    };
+    PlantCore::new(
+        Simulated::new(plant, vec![0.0; 6], 2).unwrap(),
+        PlantConfig::new(mode, 1e-3, 2),
+    )
+    .unwrap()
+}
+
+fn command(seq: u64, answers: u64, u: &[f64]) -> Vec<u8> {
+    let mut buf = [0u8; MAX_MESSAGE];
+    let h = Header::new(Kind::Command, seq, 0, answers, 0.0, 0);
+    let n = msg::encode_command(&h, u, &mut buf).unwrap();
+    buf[..n].to_vec()
+}
+
+#[test]
+fn fuzzed_bytes_are_rejected_and_none_applied() {
+    let mut c = core(LoopMode::Lockstep);
+    let _ = c.state_message().unwrap();
+    let answers = c.last_state_seq();
+    let good = command(1, answers, &[1.0, 2.0, 3.0]);
+    let mut rng = SplitMix64::new(42);
+    let trials = 20_000;
+    let mut buf = Vec::with_capacity(MAX_MESSAGE + 16);
+    let mut unchanged = 0u64;
+    for i in 0..trials {
+        buf.clear();
+        match i % 4 {
+            // random bytes of random length (up to beyond the limit)
+            0 => {
+                let len = (rng.next_u64() % (MAX_MESSAGE as u64 + 16)) as usize;
+                buf.extend((0..len).map(|_| rng.next_u64() as u8));
+            }
+            // a valid command with 1–4 flipped bits
+            1 => {
+                buf.extend_from_slice(&good);
+                for _ in 0..1 + rng.next_u64() % 4 {
+                    let bit = (rng.next_u64() % (8 * buf.len() as u64)) as usize;
+                    buf[bit / 8] ^= 1 << (bit % 8);
+                }
+            }
+            // truncated
+            2 => {
+                let len = (rng.next_u64() % good.len() as u64) as usize;
+                buf.extend_from_slice(&good[..len]);
+            }
+            // a random byte overwritten, or bytes appended
+            _ => {
+                buf.extend_from_slice(&good);
+                if rng.next_u64().is_multiple_of(2) {
+                    let at = (rng.next_u64() % buf.len() as u64) as usize;
+                    let old = buf[at];
+                    buf[at] = old.wrapping_add(1 + (rng.next_u64() % 255) as u8);
+                } else {
+                    buf.extend((0..1 + rng.next_u64() % 8).map(|_| rng.next_u64() as u8));
+                }
+            }
+        }
+        // flips that cancel out give back the valid message: not a fuzz case
+        if buf == good {
+            unchanged += 1;
+            continue;
+        }
+        let out = c.on_command(&buf, Instant::now());
+        assert!(
+            matches!(out, CommandOutcome::Rejected(Rejection::Message(_))),
+            "trial {i}: {out:?}"
+        );
+    }
+    let k = *c.counters();
+    assert_eq!(k.commands_applied, 0);
+    assert_eq!(k.commands_received, trials - unchanged);
+    assert_eq!(k.rejected(), trials - unchanged);
+    assert!(unchanged < 100);
+    eprintln!(
+        "fuzz: {trials} messages, corrupt {} size {} non-finite {}, applied 0",
+        k.rejected_corrupt, k.rejected_size, k.rejected_non_finite
+    );
+    // the good one still passes
+    assert_eq!(c.on_command(&good, Instant::now()), CommandOutcome::Applied);
+}
+
+#[test]
+fn each_rejection_is_named_and_counted() {
+    let mut c = core(LoopMode::Lockstep);
+    let _ = c.state_message().unwrap();
+    let cur = c.last_state_seq();
+    let now = Instant::now();
+    // wrong size
+    assert!(matches!(
+        c.on_command(&command(1, cur, &[1.0, 2.0]), now),
+        CommandOutcome::Rejected(Rejection::Message(MsgError::Size {
+            field: "u",
+            found: 2,
+            expected: 3
+        }))
+    ));
+    // non-finite
+    assert!(matches!(
+        c.on_command(&command(2, cur, &[1.0, f64::NAN, 0.0]), now),
+        CommandOutcome::Rejected(Rejection::Message(MsgError::NonFinite {
+            field: "u",
+            index: 1,
+            ..
+        }))
+    ));
+    // oversized
+    let big = vec![0u8; MAX_MESSAGE + 1];
+    assert!(matches!(
+        c.on_command(&big, now),
+        CommandOutcome::Rejected(Rejection::Message(MsgError::Oversized { .. }))
+    ));
+    // another schema version (with a valid CRC)
+    let mut h = Header::new(Kind::Command, 3, 0, cur, 0.0, 0);
+    h.version = 99;
+    let mut buf = [0u8; MAX_MESSAGE];
+    let n = msg::encode_command(&h, &[0.0; 3], &mut buf).unwrap();
+    assert!(matches!(
+        c.on_command(&buf[..n], now),
+        CommandOutcome::Rejected(Rejection::Message(MsgError::Version { found: 99, .. }))
+    ));
+    // a state where a command is due
+    let s = c.state_message().unwrap().to_vec();
+    assert!(matches!(
+        c.on_command(&s, now),
+        CommandOutcome::Rejected(Rejection::Message(MsgError::WrongKind { .. }))
+    ));
+    let cur = c.last_state_seq();
+    // stale (answers an older state) in lockstep
+    assert!(matches!(
+        c.on_command(&command(4, cur - 1, &[0.0; 3]), now),
+        CommandOutcome::Rejected(Rejection::Stale { .. })
+    ));
+    // valid
+    assert_eq!(
+        c.on_command(&command(5, cur, &[0.5; 3]), now),
+        CommandOutcome::Applied
+    );
+    // replayed / out of order
+    assert!(matches!(
+        c.on_command(&command(5, cur, &[0.5; 3]), now),
+        CommandOutcome::Rejected(Rejection::OutOfOrder { seq: 5, last: 5 })
+    ));
+    let k = c.counters();
+    assert_eq!(
+        (
+            k.rejected_size,
+            k.rejected_non_finite,
+            k.rejected_corrupt,
+            k.rejected_stale,
+            k.rejected_out_of_order
+        ),
+        (1, 1, 3, 1, 1)
+    );
+    assert_eq!(k.commands_applied, 1);
+}
+
+#[test]
+fn real_time_staleness_allows_max_age_periods() {
+    let mut c = core(LoopMode::RealTime);
+    for _ in 0..5 {
+        let _ = c.state_message().unwrap();
+    }
+    let cur = c.last_state_seq();
+    let now = Instant::now();
+    assert_eq!(
+        c.on_command(&command(1, cur - 2, &[0.0; 3]), now),
+        CommandOutcome::Applied
+    );
+    assert!(matches!(
+        c.on_command(&command(2, cur - 3, &[0.0; 3]), now),
+        CommandOutcome::Rejected(Rejection::Stale { .. })
+    ));
+    // answering a state not yet published
+    assert!(matches!(
+        c.on_command(&command(3, cur + 1, &[0.0; 3]), now),
+        CommandOutcome::Rejected(Rejection::Stale { .. })
+    ));
+}
+
+#[test]
+fn status_round_trips() {
+    let mut c = core(LoopMode::RealTime);
+    let bytes = c.status_message().unwrap().to_vec();
+    let (h, s) = msg::decode_status(&bytes).unwrap();
+    assert_eq!(h.kind, Kind::Status);
+    assert_eq!(s, c.status());
+    let mut bad = bytes.clone();
+    bad[3] ^= 0x10;
+    assert!(msg::decode_status(&bad).is_err());
+}

@@ -1,0 +1,282 @@
+//! End to end across zenoh with the `shri` binary: lockstep identity of the
+//! case studies, process faults (controller killed or frozen, plant
+//! killed) and access control. Loopback only; every process is bounded in
+//! time and killed at the end.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// One test at a time: the real-time ones measure deadlines.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn shri() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shri"))
+}
+
+fn scenario(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(format!("{name}.toml"))
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shri-bridge-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn metrics(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Kills the child when dropped (so a failing test leaves nothing running).
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-CONT", &self.0.id().to_string()])
+            .status();
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Guard {
+    /// Waits for exit within `limit`; output on stdout and stderr.
+    fn wait(&mut self, limit: Duration) -> (bool, String, String) {
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(status)) = self.0.try_wait() {
+                let (mut o, mut e) = (String::new(), String::new());
+                if let Some(s) = self.0.stdout.as_mut() {
+                    let _ = s.read_to_string(&mut o);
+                }
+                if let Some(s) = self.0.stderr.as_mut() {
+                    let _ = s.read_to_string(&mut e);
+                }
+                return (status.success(), o, e);
+            }
+            assert!(
+                start.elapsed() < limit,
+                "process still running after {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .args([sig, &self.0.id().to_string()])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill {sig}");
+    }
+}
+
+fn spawn(cmd: &mut Command) -> Guard {
+    Guard(
+        cmd.stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
+    let out = out_dir(&format!("{name}-{rate}"));
+    let mut c = shri();
+    c.args(["bridge", "demo"])
+        .arg(scenario(name))
+        .args(["--rate", rate, "--out"])
+        .arg(&out)
+        .args(extra);
+    let mut g = spawn(&mut c);
+    let (ok, _, err) = g.wait(Duration::from_secs(300));
+    assert!(ok, "{err}");
+    eprintln!("{}", err.trim());
+    let m = metrics(&out);
+    let _ = std::fs::remove_dir_all(&out);
+    m
+}
+
+/// §2.4.1 at 5 kHz (the slowest of 1, 2, 5 kHz at which its sampled run
+/// keeps the constraint), remote lockstep vs local sampled: identical.
+#[test]
+fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
+    let _serial = serial();
+    let m = demo("ch2-case1", "5000", &[]);
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["local_completed"], 1.0);
+    assert_eq!(m["rows"], 50001.0);
+    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
+    assert!(d <= 1e-12, "{d}");
+}
+
+/// §6.6 at 1 kHz: identical too.
+#[test]
+fn ch6_lockstep_at_1khz_is_identical_to_the_local_sampled_run() {
+    let _serial = serial();
+    let m = demo("ch6", "1000", &[]);
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["rows"], 20001.0);
+    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
+    assert!(d <= 1e-12, "{d}");
+}
+
+/// 10 % of the commands lost at random: the plant publishes the state
+/// again, the run completes and is still identical to the local run (so
+/// the chapter-2 constraint still holds, as it does locally at 5 kHz).
+#[test]
+fn ch6_lockstep_with_ten_percent_lost_commands_completes_identically() {
+    let _serial = serial();
+    let m = demo("ch6", "1000", &["--drop-rate", "0.1"]);
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["plant_faults"], 0.0);
+    let repeats = m["controller_repeats"].as_f64().unwrap();
+    assert!(repeats > 1000.0, "{repeats}");
+    assert!(m["plant_retries"].as_f64().unwrap() >= repeats);
+    assert!(m["max_abs_diff_vs_local"].as_f64().unwrap() <= 1e-12);
+}
+
+fn plant_serve(port: u16, rig: &str, extra: &[&str]) -> Guard {
+    let mut c = shri();
+    c.args(["plant", "serve"])
+        .arg(scenario("ct-pd-two-link"))
+        .args(["--listen", &format!("tcp/127.0.0.1:{port}"), "--rig", rig])
+        .args(extra);
+    spawn(&mut c)
+}
+
+fn control(port: u16, rig: &str, extra: &[&str]) -> Guard {
+    let mut c = shri();
+    c.arg("control")
+        .arg(scenario("ct-pd-two-link"))
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}"), "--rig", rig])
+        .args(extra);
+    spawn(&mut c)
+}
+
+/// Real time at 50 Hz: a 40 ms deadline (two periods) stays clear of the
+/// scheduling delays of a loaded 2-core machine (at 250 Hz, 8 ms, the
+/// parallel case runs here caused spurious faults).
+const RT: [&str; 8] = [
+    "--mode",
+    "real-time",
+    "--rate",
+    "50",
+    "--duration",
+    "3",
+    "--safe",
+    "damping:5",
+];
+
+/// Freezes (SIGSTOP) or kills (SIGKILL) the controller process mid-run:
+/// the plant applies its safe action within the two-period deadline plus
+/// scheduling and reports the fault.
+fn controller_fault(sig: &str) {
+    let port = free_port();
+    let rig = format!("fault{port}");
+    let mut plant = plant_serve(port, &rig, &RT);
+    let ctl = control(port, &rig, &RT[..4]);
+    std::thread::sleep(Duration::from_millis(1200));
+    ctl.signal(sig);
+    let (ok, out, err) = plant.wait(Duration::from_secs(20));
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    eprintln!("controller {sig}: plant status {s}");
+    assert_eq!(s["fault"]["kind"], "Deadline");
+    let ms = s["fault"]["since_last_command_ms"].as_f64().unwrap();
+    // the fault follows the signal (not a spurious one before it)
+    assert!(s["fault"]["t"].as_f64().unwrap() >= 1.0, "{s}");
+    assert_eq!(s["faults"], 1);
+    // deadline 2 periods = 40 ms at 50 Hz; applied within two more periods
+    assert!((40.0..=80.0).contains(&ms), "{ms} ms");
+    assert!(s["commands_applied"].as_f64().unwrap() > 40.0);
+    drop(ctl);
+}
+
+#[test]
+fn frozen_controller_process_trips_the_plant_watchdog() {
+    let _serial = serial();
+    controller_fault("-STOP");
+}
+
+#[test]
+fn killed_controller_process_trips_the_plant_watchdog() {
+    let _serial = serial();
+    controller_fault("-KILL");
+}
+
+/// The plant process is killed: the controller stops and says why.
+#[test]
+fn killed_plant_stops_the_controller() {
+    let _serial = serial();
+    let port = free_port();
+    let rig = format!("plantkill{port}");
+    let plant = plant_serve(port, &rig, &RT[..6]);
+    let mut ctl = control(port, &rig, &RT[..4]);
+    std::thread::sleep(Duration::from_millis(1200));
+    plant.signal("-KILL");
+    let killed = Instant::now();
+    let (ok, _, err) = ctl.wait(Duration::from_secs(20));
+    eprintln!(
+        "plant killed: controller exited after {:?}: {}",
+        killed.elapsed(),
+        err.trim()
+    );
+    assert!(!ok);
+    assert!(err.contains("plant lost"), "{err}");
+    drop(plant);
+}
+
+/// A user who may connect but not command: 0 commands applied; the
+/// authorised user: applied.
+#[test]
+fn only_the_allowed_user_commands_through_the_cli() {
+    let _serial = serial();
+    let dir = out_dir("acl");
+    std::fs::create_dir_all(&dir).unwrap();
+    let dict = dir.join("users.txt");
+    std::fs::write(&dict, "ctl:s3cret\nobserver:peek\n").unwrap();
+    let dict_s = dict.to_string_lossy().to_string();
+    let run = |user: &str, pw: &str| {
+        let port = free_port();
+        let rig = format!("acl{port}");
+        let mut extra = RT[..6].to_vec();
+        extra.extend(["--dictionary", &dict_s, "--allow", "ctl"]);
+        let mut plant = plant_serve(port, &rig, &extra);
+        let mut c = RT[..4].to_vec();
+        c.extend(["--user", user, "--password", pw]);
+        let ctl = control(port, &rig, &c);
+        let (ok, out, err) = plant.wait(Duration::from_secs(20));
+        assert!(ok, "{err}");
+        drop(ctl);
+        let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        eprintln!("{user}: plant status {s}");
+        s
+    };
+    let obs = run("observer", "peek");
+    assert_eq!(obs["commands_received"], 0);
+    assert_eq!(obs["commands_applied"], 0);
+    let ok = run("ctl", "s3cret");
+    assert!(ok["commands_applied"].as_f64().unwrap() > 100.0);
+    assert_eq!(ok["faults"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
