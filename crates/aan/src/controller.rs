@@ -1,7 +1,9 @@
 //! [`AanController`]: the computed-torque neural controller (6.10) with the
 //! weight law (6.14) or (6.19), as a [`shri_core::Controller`].
 
-use shri_core::{ControlError, Controller, Reference, check_finite_output};
+use shri_core::{
+    ControlError, Controller, Reference, StepMemo, check_finite_output, check_step_inputs,
+};
 use shri_dynamics::{Data, Model, rnea};
 use shri_nn::{RbfNetwork, aan_learning_signal, assist_as_needed};
 
@@ -52,7 +54,7 @@ pub struct AanController {
     /// The arguments of the last successful [`AanController::prepare`]: the
     /// simulator (and a sampled loop) calls `output` and `derivative` with
     /// the same arguments, so the second reuses `z`, `h` and `f̂`.
-    memo: Memo,
+    memo: StepMemo,
     // scratch
     z: Vec<f64>,
     h: Vec<f64>,
@@ -91,13 +93,7 @@ impl AanController {
             p,
             lambda_max_p,
             lambda_min_q,
-            memo: Memo {
-                valid: false,
-                t: 0.0,
-                xi: vec![0.0; l * n],
-                y: vec![0.0; two_n],
-                r: vec![0.0; 3 * n],
-            },
+            memo: StepMemo::new(l * n, two_n, n),
             z: vec![0.0; two_n],
             h: vec![0.0; l],
             f_hat: vec![0.0; n],
@@ -197,26 +193,14 @@ impl AanController {
         if self.memo.hit(t, xi, y, r) {
             return Ok(());
         }
-        self.memo.valid = false;
-        size("y", 2 * n, y.len())?;
-        size("xi", self.network.n_nodes() * n, xi.len())?;
-        size("r", n, r.len())?;
-        for (signal, v) in [
-            ("y", y),
-            ("xi", xi),
-            ("r.pos", &r.pos[..]),
-            ("r.vel", &r.vel[..]),
-            ("r.acc", &r.acc[..]),
-        ] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-                return Err(ControlError::NonFiniteInput {
-                    signal,
-                    index,
-                    value: v[index],
-                    t,
-                });
-            }
-        }
+        self.memo.invalidate();
+        check_step_inputs(
+            t,
+            (xi, self.network.n_nodes() * n),
+            (y, 2 * n),
+            (r, n),
+            true,
+        )?;
         for i in 0..n {
             self.z[i] = y[i] - r.pos[i];
             self.z[n + i] = y[n + i] - r.vel[i];
@@ -225,46 +209,6 @@ impl AanController {
         self.network.output(xi, &self.h, &mut self.f_hat);
         self.memo.store(t, xi, y, r);
         Ok(())
-    }
-}
-
-/// The last evaluated arguments (exact equality is the key; NaN never
-/// matches, so a refused input is always re-checked).
-#[derive(Debug, Clone)]
-struct Memo {
-    valid: bool,
-    t: f64,
-    xi: Vec<f64>,
-    y: Vec<f64>,
-    /// `[pos; vel; acc]`.
-    r: Vec<f64>,
-}
-
-impl Memo {
-    #[inline]
-    fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
-        let n = r.pos.len();
-        self.valid
-            && t == self.t
-            && n * 3 == self.r.len()
-            && y == &self.y[..]
-            && r.pos[..] == self.r[..n]
-            && r.vel[..] == self.r[n..2 * n]
-            && r.acc[..] == self.r[2 * n..]
-            && xi == &self.xi[..]
-    }
-
-    /// Records the arguments (sizes already checked).
-    #[inline]
-    fn store(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference) {
-        let n = r.pos.len();
-        self.t = t;
-        self.xi.copy_from_slice(xi);
-        self.y.copy_from_slice(y);
-        self.r[..n].copy_from_slice(&r.pos);
-        self.r[n..2 * n].copy_from_slice(&r.vel);
-        self.r[2 * n..].copy_from_slice(&r.acc);
-        self.valid = true;
     }
 }
 

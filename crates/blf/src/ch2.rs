@@ -274,7 +274,7 @@ pub struct TanBlfController<B = Bounds> {
     nn1: Vec<f64>,
     nn2: Vec<f64>,
     sig: TanBlfSignals,
-    memo: crate::memo::Memo,
+    memo: shri_core::StepMemo,
 }
 
 impl<B: BoundSource> TanBlfController<B> {
@@ -315,7 +315,7 @@ impl<B: BoundSource> TanBlfController<B> {
                 t_d: v(),
                 e3: v(),
             },
-            memo: crate::memo::Memo::new(2 * l * n + 2 * n, 3 * n, n),
+            memo: shri_core::StepMemo::new(2 * l * n + 2 * n, 3 * n, n),
             cfg,
         })
     }
@@ -363,7 +363,7 @@ impl<B: BoundSource> TanBlfController<B> {
         }
         self.memo.invalidate();
         let n = self.cfg.n_joints();
-        crate::memo::check_step_inputs(t, (xi, self.n_states()), (y, 3 * n), (r, n), false)?;
+        shri_core::check_step_inputs(t, (xi, self.n_states()), (y, 3 * n), (r, n), false)?;
         let (o_w1, o_w2, o_dr, _o_da, _) = self.state_layout();
         let l = self.cfg.network.n_nodes;
         self.bounds.eval(t, r, &mut self.intervals);

@@ -262,7 +262,7 @@ pub struct SecBlfController<B = Bounds> {
     d_k: Vec<f64>,
     gain: f64,
     sig: SecBlfSignals,
-    memo: crate::memo::Memo,
+    memo: shri_core::StepMemo,
 }
 
 impl<B> std::fmt::Debug for SecBlfController<B> {
@@ -330,7 +330,7 @@ impl<B: BoundSource> SecBlfController<B> {
                 accel: v(),
                 weighted_ratio: 0.0,
             },
-            memo: crate::memo::Memo::new(l * n + 2 * n, 2 * n, n),
+            memo: shri_core::StepMemo::new(l * n + 2 * n, 2 * n, n),
             cfg,
         })
     }
@@ -381,7 +381,7 @@ impl<B: BoundSource> SecBlfController<B> {
         }
         self.memo.invalidate();
         let n = self.cfg.n_joints();
-        crate::memo::check_step_inputs(t, (xi, self.n_states()), (y, 2 * n), (r, n), true)?;
+        shri_core::check_step_inputs(t, (xi, self.n_states()), (y, 2 * n), (r, n), true)?;
         let (q, qd) = y.split_at(n);
         let (_, _, o_v, w) = self.state_layout();
         if let Some(b) = &self.bounds {

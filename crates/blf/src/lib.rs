@@ -28,7 +28,6 @@ pub mod ch2;
 pub mod ch3;
 mod error;
 pub mod feasibility;
-mod memo;
 #[cfg(feature = "workspace-limits")]
 pub mod workspace;
 

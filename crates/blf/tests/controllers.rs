@@ -1,32 +1,14 @@
 //! The chapter-2 and chapter-3 controllers as `Controller`s: a control step
 //! allocates nothing, bad inputs are typed errors, a state beyond the
 //! barrier is refused, and the commands are never non-finite.
-#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use shri_blf::*;
+use shri_core::testing::allocations;
 use shri_core::{ControlError, Controller, Reference};
 
-struct Counting;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 /// The §2.4.1 controller with its (2.45) bounds.
 pub fn ch2() -> TanBlfController {
@@ -85,12 +67,13 @@ fn a_control_step_allocates_nothing() {
     ];
     let mut u = [0.0; 3];
     c2.output(0.4, &xi, &y, &r, &mut u).unwrap();
-    let before = ALLOCS.with(Cell::get);
-    for _ in 0..100 {
-        c2.output(0.4, &xi, &y, &r, &mut u).unwrap();
-        c2.derivative(0.4, &xi, &y, &r, &mut dxi);
-    }
-    assert_eq!(ALLOCS.with(Cell::get) - before, 0, "chapter 2");
+    let n = allocations(|| {
+        for _ in 0..100 {
+            c2.output(0.4, &xi, &y, &r, &mut u).unwrap();
+            c2.derivative(0.4, &xi, &y, &r, &mut dxi);
+        }
+    });
+    assert_eq!(n, 0, "chapter 2");
     assert!(u.iter().chain(&dxi).all(|v| v.is_finite()));
     for acc in [
         Acceleration::Filtered {
@@ -105,12 +88,13 @@ fn a_control_step_allocates_nothing() {
         let y = [r.pos[0] + 0.2, r.pos[1] - 0.1, r.vel[0] + 0.1, r.vel[1]];
         let mut u = [0.0; 2];
         c3.output(0.4, &xi, &y, &r, &mut u).unwrap();
-        let before = ALLOCS.with(Cell::get);
-        for _ in 0..100 {
-            c3.output(0.4, &xi, &y, &r, &mut u).unwrap();
-            c3.derivative(0.4, &xi, &y, &r, &mut dxi);
-        }
-        assert_eq!(ALLOCS.with(Cell::get) - before, 0, "chapter 3, {acc:?}");
+        let n = allocations(|| {
+            for _ in 0..100 {
+                c3.output(0.4, &xi, &y, &r, &mut u).unwrap();
+                c3.derivative(0.4, &xi, &y, &r, &mut dxi);
+            }
+        });
+        assert_eq!(n, 0, "chapter 3, {acc:?}");
         assert!(u.iter().chain(&dxi).all(|v| v.is_finite()));
     }
 }

@@ -2,39 +2,18 @@
 //! by sampling the derived boxes of seeded random robots and regions, the
 //! errors, asymmetry, the trajectory table, and the allocation-free step.
 #![cfg(feature = "workspace-limits")]
-#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use shri_blf::workspace::parry3d_f64::math::{Pose, Rot3, Vector};
 use shri_blf::workspace::*;
 use shri_blf::{BoundLaw, BoundSource, Interval};
 use shri_core::rng::SplitMix64;
+use shri_core::testing::allocations;
 use shri_core::{Analytic, Reference, ReferenceSource, Term};
 use shri_dynamics::{Data, Model, forward_kinematics, frame_placement};
 
-struct Counting;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: AllocLayout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: AllocLayout) {
-        // SAFETY: the caller's contract.
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: AllocLayout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 /// A random serial robot: 3–7 joints, random placements and axes, some
 /// prismatic joints, a `tip` frame.
@@ -535,10 +514,4 @@ fn deriving_a_step_allocates_nothing() {
         }
     });
     assert_eq!(n, 0);
-}
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(Cell::get);
-    f();
-    ALLOCS.with(Cell::get) - before
 }

@@ -56,10 +56,14 @@
 mod error;
 mod reference;
 pub mod rng;
+mod step;
 mod system;
+#[cfg(feature = "testing")]
+pub mod testing;
 
 pub use error::{ControlError, check_finite_output};
 pub use reference::{Analytic, Reference, ReferenceSource, Term};
+pub use step::{StepMemo, check_step_inputs};
 pub use system::{Controller, Plant};
 
 #[cfg(doctest)]

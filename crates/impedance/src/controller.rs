@@ -2,7 +2,9 @@
 //! (4.12), the reference model (4.2) integrated in the controller's state,
 //! and the impedance law (Algorithm 4.1 or fixed).
 
-use shri_core::{ControlError, Controller, Reference, check_finite_output};
+use shri_core::{
+    ControlError, Controller, Reference, StepMemo, check_finite_output, check_step_inputs,
+};
 use shri_nn::{RbfNetwork, sigma_modification};
 
 use crate::config::{ImpedanceConfig, ImpedanceLaw};
@@ -119,40 +121,7 @@ pub struct ImpedanceController {
     h1: Vec<f64>,
     neg_es: Vec<f64>,
     s: ImpedanceSignals,
-    memo: Memo,
-}
-
-/// The arguments of the last successful evaluation: the simulator (and a
-/// sampled loop) calls `output` and `derivative` with the same arguments,
-/// so the second call reuses the first's signals.
-#[derive(Debug, Clone)]
-struct Memo {
-    valid: bool,
-    t: f64,
-    xi: Vec<f64>,
-    y: Vec<f64>,
-    r: [Vec<f64>; 3],
-}
-
-impl Memo {
-    fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
-        self.valid
-            && t == self.t
-            && y == &self.y[..]
-            && r.pos == self.r[0]
-            && r.vel == self.r[1]
-            && r.acc == self.r[2]
-            && xi == &self.xi[..]
-    }
-    fn store(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference) {
-        self.t = t;
-        self.xi.copy_from_slice(xi);
-        self.y.copy_from_slice(y);
-        self.r[0].copy_from_slice(&r.pos);
-        self.r[1].copy_from_slice(&r.vel);
-        self.r[2].copy_from_slice(&r.acc);
-        self.valid = true;
-    }
+    memo: StepMemo,
 }
 
 impl ImpedanceController {
@@ -178,13 +147,7 @@ impl ImpedanceController {
                 Law::Adaptive(a) => a.n_weights(),
                 Law::Fixed { .. } => 0,
             };
-        let memo = Memo {
-            valid: false,
-            t: 0.0,
-            xi: vec![0.0; n_xi],
-            y: vec![0.0; 3 * n],
-            r: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
-        };
+        let memo = StepMemo::new(n_xi, 3 * n, n);
         Ok(Self {
             memo,
             cfg,
@@ -274,37 +237,7 @@ impl ImpedanceController {
     }
 
     fn check(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> Result<(), ControlError> {
-        let n = self.n;
-        for (signal, len, want) in [
-            ("xi", xi.len(), self.n_states()),
-            ("y", y.len(), 3 * n),
-            ("r.pos", r.pos.len(), n),
-        ] {
-            if len != want {
-                return Err(ControlError::Size {
-                    signal,
-                    expected: want,
-                    actual: len,
-                });
-            }
-        }
-        for (signal, v) in [
-            ("y", y),
-            ("xi", xi),
-            ("r.pos", &r.pos[..]),
-            ("r.vel", &r.vel[..]),
-            ("r.acc", &r.acc[..]),
-        ] {
-            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
-                return Err(ControlError::NonFiniteInput {
-                    signal,
-                    index,
-                    value: v[index],
-                    t,
-                });
-            }
-        }
-        Ok(())
+        check_step_inputs(t, (xi, self.n_states()), (y, 3 * self.n), (r, self.n), true)
     }
 
     /// Evaluates every signal of the law at `(t, ξ, y, r)` into `self.s`
@@ -319,7 +252,7 @@ impl ImpedanceController {
         if self.memo.hit(t, xi, y, r) {
             return Ok(());
         }
-        self.memo.valid = false;
+        self.memo.invalidate();
         self.evaluate_fresh(t, xi, y, r)?;
         self.memo.store(t, xi, y, r);
         Ok(())

@@ -1,41 +1,14 @@
 //! The chapter-4 controller on small plants whose closed loop is known, its
 //! error handling, and its allocation-free control path.
-#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::alloc::{GlobalAlloc, Layout as AllocLayout, System};
-use std::cell::Cell;
-
+use shri_core::testing::allocations;
 use shri_core::{Analytic, ControlError, Controller, Plant, Reference, Term};
 use shri_impedance::*;
 use shri_plant::{DormandPrinceConfig, Integrator, Mode, SimConfig, Simulation};
 
-struct Counting;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: AllocLayout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: AllocLayout) {
-        // SAFETY: the caller's contract.
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: AllocLayout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(Cell::get);
-    f();
-    ALLOCS.with(Cell::get) - before
-}
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 /// `n` unit masses with gravity `g` on each, `ẍ = τ + f_H − g`, and a
 /// constant measured human force `f_H` (the sensor reads what acts).

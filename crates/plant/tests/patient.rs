@@ -1,42 +1,15 @@
 //! The chapter-6 human models: the §6.6 interaction torque, the saturated
 //! lagged PD patient and the arm that carries it.
-#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use shri_core::testing::allocations;
 use shri_core::{Analytic, ControlError, Controller, Plant, Reference, Term};
 use shri_dynamics::{Data, Model, aba, gravity, robots};
 use shri_plant::patient::{ErrorNormTorque, Patient, PatientArm, PatientError};
 use shri_plant::*;
 
-struct Counting;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        // SAFETY: the caller's contract.
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCS.with(Cell::get);
-    f();
-    ALLOCS.with(Cell::get) - before
-}
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 fn sines() -> Analytic {
     let s = Term {

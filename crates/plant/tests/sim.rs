@@ -1,34 +1,13 @@
 //! Acceptance tests of the simulation core.
-#![allow(clippy::unwrap_used, clippy::expect_used, unsafe_code)]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
+use shri_core::testing::{allocations, allocations_with};
 use shri_core::{ControlError, Controller, Reference, ReferenceSource};
 use shri_dynamics::{Data, Model, kinetic_energy, potential_energy, robots};
 use shri_plant::*;
 
-struct Counting;
-thread_local! { static ALLOCS: Cell<usize> = const { Cell::new(0) }; }
-// SAFETY: forwards to the system allocator; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        // SAFETY: the caller's contract.
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        // SAFETY: the caller's contract.
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 /// `q_d,i(t) = a_i + b_i sin(w t)`, with exact derivatives.
 struct Sines {
@@ -386,9 +365,7 @@ fn a_run_allocates_nothing_after_setup() {
             w: 1.0,
         };
         let mut sim = Simulation::new(plant, ctrl, reference, cfg).unwrap();
-        let before = ALLOCS.with(Cell::get);
-        let stats = sim.run().unwrap();
-        let n = ALLOCS.with(Cell::get) - before;
+        let (n, stats) = allocations_with(|| sim.run().unwrap());
         assert_eq!(n, 0, "{mode:?}: {n} allocations in run()");
         assert!(stats.rows > 10);
     }
@@ -412,8 +389,8 @@ fn a_run_allocates_nothing_after_setup() {
         cfg,
     )
     .unwrap();
-    let before = ALLOCS.with(Cell::get);
-    sim.run().unwrap();
-    let n = ALLOCS.with(Cell::get) - before;
+    let n = allocations(|| {
+        sim.run().unwrap();
+    });
     assert_eq!(n, 0, "environment: {n} allocations in run()");
 }

@@ -1,12 +1,15 @@
-//! Reuse of a control step's evaluation between `output` and `derivative`:
-//! the simulator (and a sampled loop) calls both with the same arguments,
-//! so the second call skips the bases, networks and barriers.
+//! Helpers every controller's step shares: the input checks it starts with
+//! ([`check_step_inputs`]), and the reuse of a step's evaluation between
+//! `output` and `derivative` ([`StepMemo`]): the simulator (and a sampled
+//! loop) calls both with the same arguments, so the second call can skip
+//! the bases, networks and barriers.
 
-use shri_core::{ControlError, Reference};
+use crate::{ControlError, Reference};
 
-/// The arguments of the last successful evaluation.
+/// The arguments of the last successful evaluation (exact equality is the
+/// key; a NaN never matches, so a refused input is always re-checked).
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Memo {
+pub struct StepMemo {
     valid: bool,
     t: f64,
     xi: Vec<f64>,
@@ -16,8 +19,10 @@ pub(crate) struct Memo {
     acc: Vec<f64>,
 }
 
-impl Memo {
-    pub(crate) fn new(n_xi: usize, n_y: usize, n_r: usize) -> Self {
+impl StepMemo {
+    /// Buffers for `n_xi` controller states, `n_y` measurements and `n_r`
+    /// reference channels; nothing stored yet.
+    pub fn new(n_xi: usize, n_y: usize, n_r: usize) -> Self {
         Self {
             valid: false,
             t: 0.0,
@@ -32,7 +37,7 @@ impl Memo {
     /// Whether the scratch buffers hold the evaluation at these arguments
     /// (exact equality; NaN never matches).
     #[inline]
-    pub(crate) fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
+    pub fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
         self.valid
             && t == self.t
             && y == &self.y[..]
@@ -43,9 +48,9 @@ impl Memo {
     }
 
     /// Records the arguments of a successful evaluation (sizes already
-    /// checked by the caller).
+    /// checked by the caller, e.g. with [`check_step_inputs`]).
     #[inline]
-    pub(crate) fn store(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference) {
+    pub fn store(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference) {
         self.t = t;
         self.xi.copy_from_slice(xi);
         self.y.copy_from_slice(y);
@@ -57,7 +62,7 @@ impl Memo {
 
     /// Forgets the last evaluation.
     #[inline]
-    pub(crate) fn invalidate(&mut self) {
+    pub fn invalidate(&mut self) {
         self.valid = false;
     }
 }
@@ -65,7 +70,7 @@ impl Memo {
 /// The input checks every control step starts with: lengths of `y`, `ξ`,
 /// `r`, and finiteness of `y`, `ξ`, `r.pos`, `r.vel` (and `r.acc` when the
 /// law reads it).
-pub(crate) fn check_step_inputs(
+pub fn check_step_inputs(
     t: f64,
     (xi, n_xi): (&[f64], usize),
     (y, n_y): (&[f64], usize),
