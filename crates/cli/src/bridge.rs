@@ -25,7 +25,7 @@ use shri_bridge_zenoh::{
     ControllerCore, ControllerOptions, Credentials, Keys, LoopMode, PlantConfig, PlantCore,
     SafeAction, SessionConfig, Simulated, open_session, run_controller, run_plant,
 };
-use shri_core::{Analytic, ControlError, Controller, Plant, Reference, Term};
+use shri_core::{Analytic, Controller, Plant, Term};
 use shri_dynamics::Model;
 use shri_plant::patient::ErrorNormTorque;
 use shri_plant::scenario::{ModeSpec, Scenario};
@@ -33,51 +33,11 @@ use shri_plant::{Metrics, Mode, RigidArm, SimConfig, Simulation, Trace};
 
 use crate::CliError;
 
-/// A boxed plant as a [`Plant`].
-pub struct DynPlant(Box<dyn Plant>);
+/// A plant chosen at run time (shri-core implements `Plant` for boxes).
+pub type DynPlant = Box<dyn Plant>;
 
-impl Plant for DynPlant {
-    fn n_states(&self) -> usize {
-        self.0.n_states()
-    }
-    fn n_inputs(&self) -> usize {
-        self.0.n_inputs()
-    }
-    fn n_outputs(&self) -> usize {
-        self.0.n_outputs()
-    }
-    fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        self.0.derivative(t, x, u, dx)
-    }
-    fn output(&mut self, t: f64, x: &[f64], y: &mut [f64]) {
-        self.0.output(t, x, y)
-    }
-}
-
-/// A boxed controller as a [`Controller`].
-pub struct DynController(Box<dyn Controller>);
-
-impl Controller for DynController {
-    fn n_states(&self) -> usize {
-        self.0.n_states()
-    }
-    fn n_outputs(&self) -> usize {
-        self.0.n_outputs()
-    }
-    fn output(
-        &mut self,
-        t: f64,
-        xi: &[f64],
-        y: &[f64],
-        r: &Reference,
-        u: &mut [f64],
-    ) -> Result<(), ControlError> {
-        self.0.output(t, xi, y, r, u)
-    }
-    fn derivative(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference, dxi: &mut [f64]) {
-        self.0.derivative(t, xi, y, r, dxi)
-    }
-}
+/// A controller chosen at run time.
+pub type DynController = Box<dyn Controller>;
 
 /// A case's closed loop in pieces.
 pub struct Parts {
@@ -243,8 +203,8 @@ fn scenario_parts(s: &Scenario, model: &Model) -> Result<Parts, CliError> {
     Ok(Parts {
         state_names: names_of(&trace, 1, nx),
         input_names: names_of(&trace, 1 + nx, nu),
-        plant: DynPlant(Box::new(plant)),
-        controller: DynController(controller),
+        plant: Box::new(plant),
+        controller,
         reference,
         x0,
         xi0,
@@ -316,8 +276,8 @@ fn ch6_parts(sc: &cases::ch6::Ch6Scenario) -> Result<Parts, CliError> {
     let ctrl = AanController::new(nominal, cfg).map_err(|x| e(&x))?;
     let xi0 = ctrl.initial_state();
     Ok(Parts {
-        plant: DynPlant(Box::new(plant)),
-        controller: DynController(Box::new(ctrl)),
+        plant: Box::new(plant),
+        controller: Box::new(ctrl),
         reference,
         x0: [sc.q0.clone(), sc.qd0.clone()].concat(),
         xi0,

@@ -61,3 +61,45 @@ pub trait Controller {
     /// The controller-state derivative `ξ̇ = φ(t, ξ, y, r)`.
     fn derivative(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference, dxi: &mut [f64]);
 }
+
+/// A boxed plant (e.g. `Box<dyn Plant>`, chosen at run time) is a plant.
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    fn n_states(&self) -> usize {
+        (**self).n_states()
+    }
+    fn n_inputs(&self) -> usize {
+        (**self).n_inputs()
+    }
+    fn n_outputs(&self) -> usize {
+        (**self).n_outputs()
+    }
+    fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        (**self).derivative(t, x, u, dx)
+    }
+    fn output(&mut self, t: f64, x: &[f64], y: &mut [f64]) {
+        (**self).output(t, x, y)
+    }
+}
+
+/// A boxed controller (e.g. `Box<dyn Controller>`) is a controller.
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn n_states(&self) -> usize {
+        (**self).n_states()
+    }
+    fn n_outputs(&self) -> usize {
+        (**self).n_outputs()
+    }
+    fn output(
+        &mut self,
+        t: f64,
+        xi: &[f64],
+        y: &[f64],
+        r: &Reference,
+        u: &mut [f64],
+    ) -> Result<(), ControlError> {
+        (**self).output(t, xi, y, r, u)
+    }
+    fn derivative(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference, dxi: &mut [f64]) {
+        (**self).derivative(t, xi, y, r, dxi)
+    }
+}

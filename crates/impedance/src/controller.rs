@@ -363,6 +363,13 @@ impl Controller for ImpedanceController {
         r: &Reference,
         u: &mut [f64],
     ) -> Result<(), ControlError> {
+        if u.len() != self.n {
+            return Err(ControlError::Size {
+                signal: "u",
+                expected: self.n,
+                actual: u.len(),
+            });
+        }
         self.evaluate(t, xi, y, r)?;
         u.copy_from_slice(&self.s.tau);
         Ok(())
