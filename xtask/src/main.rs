@@ -2,9 +2,9 @@
 //! processes (no dependency on the project's crates).
 //!
 //! ```text
-//! cargo xtask ci       fmt check, clippy -D warnings, all tests, docs -D warnings,
-//!                      every crate built and tested on its own
-//! cargo xtask test     all tests of the workspace (unit, integration, doc)
+//! cargo xtask ci       fmt check, clippy -D warnings, `test`, docs -D warnings
+//! cargo xtask test     the workspace's tests with all features (unit, integration,
+//!                      doc), then every crate built and tested on its own
 //! cargo xtask bench    criterion benches of shri-dynamics + `shri dynamics bench` summaries
 //! cargo xtask repro    the main job: runs the reproduction and writes out/repro/
 //! cargo xtask conformance [ROBOTS_DIR]
@@ -17,28 +17,22 @@ use std::process::{Command, ExitCode};
 
 type Result<T> = std::result::Result<T, String>;
 
-/// Workspace members, each built and tested on its own by `ci`.
-/// The library crates, each tested on its own (the `shri` binary crate's
-/// tests run once, in the workspace pass: alone it has the same features).
+/// Every member but xtask: each is built and tested on its own by `test`
+/// (with its default features, and with `--no-default-features` when its
+/// defaults are not empty).
 const CRATES: &[&str] = &[
     "shri-core",
     "shri-dynamics",
     "shri-nn",
     "shri-blf",
+    "shri-riccati",
     "shri-impedance",
     "shri-aan",
     "shri-plant",
     "shri-bridge-zenoh",
+    "shri",
 ];
-/// Crates with optional features, also tested with all of them.
-const FEATURED: &[&str] = &[
-    "shri-plant",
-    "shri-blf",
-    "shri-riccati",
-    "shri-impedance",
-    "shri-aan",
-];
-/// Crates with criterion benches.
+/// Crates with criterion benches (`cargo xtask bench`).
 const BENCHED: &[&str] = &[
     "shri-dynamics",
     "shri-nn",
@@ -98,49 +92,70 @@ fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
 
-fn test() -> Result<()> {
-    run(cargo().args(["test", "--workspace", "--all-targets"]))?;
-    run(cargo().args(["test", "--workspace", "--doc"]))
+/// The member's folder (`shri` is `crates/cli`).
+fn crate_dir(krate: &str) -> PathBuf {
+    let short = match krate {
+        "shri" => "cli",
+        k => k.strip_prefix("shri-").unwrap_or(k),
+    };
+    root().join("crates").join(short)
 }
 
+/// Whether the crate's manifest declares a non-empty `default` feature set.
+fn has_default_features(krate: &str) -> Result<bool> {
+    let path = crate_dir(krate).join("Cargo.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut in_features = false;
+    for line in text.lines().map(str::trim) {
+        if line.starts_with('[') {
+            in_features = line == "[features]";
+        } else if in_features {
+            if let Some(v) = line.strip_prefix("default") {
+                let v = v.trim_start();
+                if let Some(v) = v.strip_prefix('=') {
+                    let v = v.trim();
+                    return Ok(!(v.starts_with('[') && v[1..].trim_start().starts_with(']')));
+                }
+            }
+        }
+    }
+    Ok(false)
+}
+
+/// All tests: the workspace with every feature of every crate (unit,
+/// integration, bench targets in test mode, doctests), then each crate
+/// alone, as a user who depends on it gets it: its default features (and
+/// no default features when those differ), its own dependency features.
+fn test() -> Result<()> {
+    run(cargo().args(["test", "--workspace", "--all-targets", "--all-features"]))?;
+    run(cargo().args(["test", "--workspace", "--doc", "--all-features"]))?;
+    for krate in CRATES {
+        run(cargo().args(["test", "-p", krate]))?;
+        if has_default_features(krate)? {
+            run(cargo().args(["test", "-p", krate, "--no-default-features"]))?;
+        } else {
+            eprintln!(
+                "xtask: {krate} has no default features: the run above is also its --no-default-features run"
+            );
+        }
+    }
+    Ok(())
+}
+
+/// What CI runs (`.ci/run`): fmt, clippy `-D warnings` (default and all
+/// features), every test of [`test`], docs with `-D warnings`.
 fn ci() -> Result<()> {
     run(cargo().args(["fmt", "--all", "--", "--check"]))?;
-    run(cargo().args([
-        "clippy",
-        "--workspace",
-        "--all-targets",
-        "--",
-        "-D",
-        "warnings",
-    ]))?;
+    for features in [None, Some("--all-features")] {
+        let mut clippy = cargo();
+        clippy.args(["clippy", "--workspace", "--all-targets"]);
+        clippy.args(features);
+        run(clippy.args(["--", "-D", "warnings"]))?;
+    }
     test()?;
     run(cargo()
-        .args(["doc", "--workspace", "--no-deps"])
+        .args(["doc", "--workspace", "--no-deps", "--all-features"])
         .env("RUSTDOCFLAGS", "-D warnings"))?;
-    for krate in CRATES {
-        // each crate alone: its own feature set, its own dependencies
-        run(cargo().args(["test", "-p", krate]))?;
-    }
-    // optional features of single crates
-    for krate in FEATURED {
-        run(cargo().args(["test", "-p", krate, "--all-features"]))?;
-        run(cargo().args([
-            "clippy",
-            "-p",
-            krate,
-            "--all-targets",
-            "--all-features",
-            "--",
-            "-D",
-            "warnings",
-        ]))?;
-    }
-    let mut bench = cargo();
-    bench.arg("bench");
-    for krate in BENCHED {
-        bench.args(["-p", krate]);
-    }
-    run(bench.arg("--no-run"))?;
     Ok(())
 }
 
