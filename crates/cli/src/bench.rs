@@ -68,6 +68,55 @@ pub fn run(
     as_json: bool,
 ) -> Result<(), CliError> {
     let model = load_model(urdf)?;
+    let (ee_name, results) = measure(&model, calls, ee, seed)?;
+    if as_json {
+        println!("{}", to_json(&model, calls, seed, &ee_name, &results));
+    } else {
+        println!(
+            "{} ({} DoF), {calls} calls each, Jacobian of '{ee_name}':",
+            model.name(),
+            model.nv()
+        );
+        for (name, ns) in &results {
+            println!("  {name:<10} {ns:>10.1} ns/call");
+        }
+    }
+    Ok(())
+}
+
+/// The JSON object `shri dynamics bench --json` prints.
+pub fn to_json(
+    model: &Model,
+    calls: usize,
+    seed: u64,
+    ee_name: &str,
+    results: &[(&'static str, f64)],
+) -> serde_json::Value {
+    let mut obj = json!({
+        "robot": model.name(),
+        "nv": model.nv(),
+        "calls": calls,
+        "seed": seed,
+        "ee_link": ee_name,
+        "unit": "ns per call (mean)",
+    });
+    for (name, ns) in results {
+        obj[*name] = json!((ns * 10.0).round() / 10.0);
+    }
+    obj
+}
+
+/// Mean ns per call, by algorithm.
+pub type Timings = Vec<(&'static str, f64)>;
+
+/// Mean ns per call of each algorithm, and the end-effector link used for
+/// the Jacobian.
+pub fn measure(
+    model: &Model,
+    calls: usize,
+    ee: Option<&str>,
+    seed: u64,
+) -> Result<(String, Timings), CliError> {
     if calls == 0 {
         return Err(CliError("--calls must be at least 1".into()));
     }
@@ -77,12 +126,12 @@ pub fn run(
             .deepest_leaf()
             .ok_or_else(|| CliError("the robot has no leaf link".into()))?,
     };
-    let s = states(&model, seed);
-    let mut d = Data::new(&model);
+    let s = states(model, seed);
+    let mut d = Data::new(model);
     // every call is checked once up front, so the timed loops can ignore results
-    rnea(&model, &mut d, &s.q[0], &s.qd[0], &s.qdd[0])?;
-    aba(&model, &mut d, &s.q[0], &s.qd[0], &s.tau[0])?;
-    let m = &model;
+    rnea(model, &mut d, &s.q[0], &s.qd[0], &s.qdd[0])?;
+    aba(model, &mut d, &s.q[0], &s.qd[0], &s.tau[0])?;
+    let m = model;
     let fk = time(calls, |k| {
         let _ = black_box(forward_kinematics(m, &mut d, &s.q[k]));
     });
@@ -110,7 +159,7 @@ pub fn run(
     let t_aba = time(calls, |k| {
         let _ = black_box(aba(m, &mut d, &s.q[k], &s.qd[k], &s.tau[k]));
     });
-    let results = [
+    let results = vec![
         ("fk", fk),
         ("jacobian", jac),
         ("rnea", t_rnea),
@@ -119,29 +168,5 @@ pub fn run(
         ("gravity", t_grav),
         ("aba", t_aba),
     ];
-    let ee_name = &model.frames()[frame.0].name;
-    if as_json {
-        let mut obj = json!({
-            "robot": model.name(),
-            "nv": model.nv(),
-            "calls": calls,
-            "seed": seed,
-            "ee_link": ee_name,
-            "unit": "ns per call (mean)",
-        });
-        for (name, ns) in &results {
-            obj[*name] = json!((ns * 10.0).round() / 10.0);
-        }
-        println!("{obj}");
-    } else {
-        println!(
-            "{} ({} DoF), {calls} calls each, Jacobian of '{ee_name}':",
-            model.name(),
-            model.nv()
-        );
-        for (name, ns) in &results {
-            println!("  {name:<10} {ns:>10.1} ns/call");
-        }
-    }
-    Ok(())
+    Ok((model.frames()[frame.0].name.clone(), results))
 }

@@ -16,8 +16,8 @@ use nalgebra::DMatrix;
 use serde_json::json;
 use shri_core::rng::SplitMix64;
 use shri_dynamics::{
-    Data, aba, coriolis_matrix, crba, kinetic_energy, linalg::cholesky_in_place, potential_energy,
-    rnea,
+    Data, Model, aba, coriolis_matrix, crba, kinetic_energy, linalg::cholesky_in_place,
+    potential_energy, rnea,
 };
 
 use crate::{CliError, load_model};
@@ -25,17 +25,28 @@ use crate::{CliError, load_model};
 /// Runs the command.
 pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), CliError> {
     let model = load_model(urdf)?;
+    let report = report(&model, samples, seed)
+        .map_err(|e| CliError(format!("{}: {}", urdf.display(), e.0)))?;
+    if as_json {
+        println!("{report}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    }
+    Ok(())
+}
+
+/// The checks on `samples` seeded states, as the JSON object `run` prints.
+pub fn report(model: &Model, samples: usize, seed: u64) -> Result<serde_json::Value, CliError> {
     let n = model.nv();
     if n == 0 {
-        return Err(CliError(format!(
-            "{}: the robot has no moving joints: nothing to check",
-            urdf.display()
-        )));
+        return Err(CliError(
+            "the robot has no moving joints: nothing to check".into(),
+        ));
     }
     if samples == 0 {
         return Err(CliError("--samples must be at least 1".into()));
     }
-    let mut d = Data::new(&model);
+    let mut d = Data::new(model);
     let mut rng = SplitMix64::new(seed);
     let (mut min_ratio, mut rnea_aba, mut skew, mut power) =
         (f64::INFINITY, 0.0f64, 0.0f64, 0.0f64);
@@ -44,7 +55,7 @@ pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), 
         let q = model.sample_configuration(|lo, hi| rng.range(lo, hi));
         let qd: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
         let tau: Vec<f64> = (0..n).map(|_| rng.range(-1.0, 1.0)).collect();
-        let m = crba(&model, &mut d, &q)?.clone();
+        let m = crba(model, &mut d, &q)?.clone();
         let eig = m.clone().symmetric_eigenvalues();
         min_ratio = min_ratio.min(eig.min() / eig.max());
         let mut chol = m.clone();
@@ -53,8 +64,8 @@ pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), 
                 "M(q) is not positive definite (pivot {k}) at q = {q:?}"
             )));
         }
-        let qdd = aba(&model, &mut d, &q, &qd, &tau)?.to_vec();
-        let back = rnea(&model, &mut d, &q, &qd, &qdd)?;
+        let qdd = aba(model, &mut d, &q, &qd, &tau)?.to_vec();
+        let back = rnea(model, &mut d, &q, &qd, &qdd)?;
         let scale = tau.iter().fold(1.0f64, |a, t| a.max(t.abs()));
         rnea_aba = rnea_aba.max(
             back.iter()
@@ -63,28 +74,28 @@ pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), 
                 .fold(0.0, f64::max)
                 / scale,
         );
-        let c = coriolis_matrix(&model, &mut d, &q, &qd)?.clone();
+        let c = coriolis_matrix(model, &mut d, &q, &qd)?.clone();
         let shifted = |s: f64| {
             q.iter()
                 .zip(&qd)
                 .map(|(a, b)| a + s * h * b)
                 .collect::<Vec<f64>>()
         };
-        let mp = crba(&model, &mut d, &shifted(1.0))?.clone();
-        let mm = crba(&model, &mut d, &shifted(-1.0))?.clone();
+        let mp = crba(model, &mut d, &shifted(1.0))?.clone();
+        let mm = crba(model, &mut d, &shifted(-1.0))?.clone();
         let mdot: DMatrix<f64> = (mp - mm) / (2.0 * h);
         let k = &mdot - &c * 2.0;
         skew = skew.max((&k + k.transpose()).amax() / mdot.amax().max(1.0));
         let mut energy = |s: f64| -> Result<f64, CliError> {
             let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * h * b).collect();
             let vs: Vec<f64> = qd.iter().zip(&qdd).map(|(a, b)| a + s * h * b).collect();
-            Ok(kinetic_energy(&model, &mut d, &qs, &vs)? + potential_energy(&model, &mut d, &qs)?)
+            Ok(kinetic_energy(model, &mut d, &qs, &vs)? + potential_energy(model, &mut d, &qs)?)
         };
         let de = (energy(1.0)? - energy(-1.0)?) / (2.0 * h);
         let p: f64 = qd.iter().zip(&tau).map(|(a, b)| a * b).sum();
         power = power.max((de - p).abs() / p.abs().max(1.0));
     }
-    let report = json!({
+    Ok(json!({
         "robot": model.name(),
         "nv": n,
         "samples": samples,
@@ -93,11 +104,5 @@ pub fn run(urdf: &Path, samples: usize, seed: u64, as_json: bool) -> Result<(), 
         "max_rnea_aba_rel": rnea_aba,
         "max_skew_rel": skew,
         "max_power_rel": power,
-    });
-    if as_json {
-        println!("{report}");
-    } else {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    }
-    Ok(())
+    }))
 }

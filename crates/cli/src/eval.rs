@@ -80,6 +80,14 @@ pub fn run(urdf: &Path, inputs: &Path, out: &Path) -> Result<(), CliError> {
 /// `ee_links` are the leaf links.
 pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CliError> {
     let model = load_model(urdf)?;
+    let doc = sample_doc(&model, &urdf.to_string_lossy(), n, seed);
+    std::fs::write(out, serde_json::to_string_pretty(&doc)? + "\n")
+        .map_err(|e| err(format!("{}: {e}", out.display())))?;
+    Ok(())
+}
+
+/// The input document of [`sample`]; `urdf` is recorded as given.
+pub fn sample_doc(model: &Model, urdf: &str, n: usize, seed: u64) -> Value {
     let mut rng = shri_core::rng::SplitMix64::new(seed);
     let nv = model.nv();
     let samples: Vec<Value> = (0..n)
@@ -94,20 +102,17 @@ pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CliErr
         .iter()
         .map(|f| model.frames()[f.0].name.as_str())
         .collect();
-    let doc = json!({
+    json!({
         "schema_version": 1,
         "robot": model.name(),
-        "urdf": urdf.to_string_lossy(),
+        "urdf": urdf,
         "gravity": [0.0, 0.0, -9.81],
         "joint_names": model.joint_names(),
         "ee_links": leaves,
         "n_samples": n,
         "generator": {"program": "shri dynamics sample", "seed": seed},
         "samples": samples,
-    });
-    std::fs::write(out, serde_json::to_string_pretty(&doc)? + "\n")
-        .map_err(|e| err(format!("{}: {e}", out.display())))?;
-    Ok(())
+    })
 }
 
 /// The output document for an input document.

@@ -4,6 +4,8 @@
 //! A run of a scenario file gives a [`cases::CaseRun`]: the trace (with the
 //! controller's internal signals as extra columns), the scalar metrics, the
 //! figures to draw and how the run ended. [`cases::write`] writes
-//! `trace.csv`, `metrics.json` and the PNGs.
+//! `trace.csv`, `metrics.json` and the PNGs. [`report`] holds what
+//! `shri repro --all` checks each case against: the thesis's claims.
 
 pub mod cases;
+pub mod report;

@@ -2,7 +2,8 @@
 //!
 //! ```text
 //! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S]
-//! shri repro --case NAME --out DIR [--scenarios DIR]
+//! shri repro --all [--out DIR] [--jobs N] [--scenarios DIR]
+//! shri repro --case NAME [--out DIR] [--scenarios DIR]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] --json
 //! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
@@ -22,6 +23,7 @@ mod bridge;
 mod check;
 mod eval;
 mod feasibility;
+mod repro;
 mod sim;
 
 use std::path::PathBuf;
@@ -56,17 +58,26 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
-    /// Run the scenario of a named case study (scenarios/NAME.toml).
+    /// The thesis's case studies: `--all` runs every one (in parallel) and
+    /// writes DIR/REPORT.md with the claims against the measured values;
+    /// `--case NAME` runs one (scenarios/NAME.toml; `bridge-NAME` through
+    /// the zenoh bridge) and prints its claims.
     Repro {
-        /// Case name.
+        /// One case.
+        #[arg(long, conflicts_with = "all", required_unless_present = "all")]
+        case: Option<String>,
+        /// Every case; the report.
         #[arg(long)]
-        case: String,
-        /// Output folder.
+        all: bool,
+        /// Output folder (default: out/repro with --all, out/NAME with --case).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
         /// Folder of scenario files (default: ./scenarios, then the repository's).
         #[arg(long)]
         scenarios: Option<PathBuf>,
+        /// Worker threads for --all (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// The §3.4 design feasibility check on a file's [feasibility] table:
     /// the optimal design and every constraint's margin.
@@ -317,7 +328,7 @@ fn run(cli: Cli) -> Result<(), CliError> {
             out,
             monte_carlo: None,
             ..
-        } => sim::run(&scenario, &out),
+        } => sim::run(&scenario, &out).map(|line| println!("{line}")),
         Command::Sim {
             scenario,
             out,
@@ -325,10 +336,24 @@ fn run(cli: Cli) -> Result<(), CliError> {
             seed,
         } => sim::run_monte_carlo(&scenario, &out, n, seed),
         Command::Repro {
-            case,
+            case: Some(case),
             out,
             scenarios,
-        } => sim::run(&sim::case_path(&case, scenarios.as_deref())?, &out),
+            ..
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case));
+            repro::run_one(&case, scenarios.as_deref(), &out)
+        }
+        Command::Repro {
+            case: None,
+            out,
+            scenarios,
+            jobs,
+            ..
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out/repro"));
+            repro::run_all(scenarios.as_deref(), &out, jobs)
+        }
         Command::Feasibility {
             file,
             solver,

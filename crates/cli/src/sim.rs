@@ -9,21 +9,19 @@ use shri_plant::scenario::{Scenario, tracking_metrics};
 
 use crate::CliError;
 
-/// Runs the scenario at `path`, writing into `out`.
-pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
+/// Runs the scenario at `path`, writing into `out`; a line saying what was
+/// written.
+pub fn run(path: &Path, out: &Path) -> Result<String, CliError> {
     if let Some(case) = shri::cases::run_file(path).map_err(|e| CliError(e.0))? {
         let files = shri::cases::write(&case, out).map_err(|e| CliError(e.0))?;
         return match &case.outcome {
-            Ok(stats) => {
-                println!(
-                    "{}: {} rows -> {} ({} files)",
-                    case.name,
-                    stats.rows,
-                    out.display(),
-                    files.len()
-                );
-                Ok(())
-            }
+            Ok(stats) => Ok(format!(
+                "{}: {} rows -> {} ({} files)",
+                case.name,
+                stats.rows,
+                out.display(),
+                files.len()
+            )),
             Err(e) => Err(CliError(format!(
                 "{}: the run stopped: {e} (trace, metrics and plots up to then are in {})",
                 case.name,
@@ -96,31 +94,36 @@ pub fn run(path: &Path, out: &Path) -> Result<(), CliError> {
     for (file, spec) in ["positions.png", "inputs.png"].iter().zip(&figures) {
         plot_png(sim.trace(), spec, &out.join(file)).map_err(|e| CliError(e.to_string()))?;
     }
-    println!(
+    Ok(format!(
         "{}: {} rows -> {} (trace.csv, metrics.json, positions.png, inputs.png)",
         scenario.name,
         stats.rows,
         out.display()
-    );
-    Ok(())
+    ))
 }
 
-/// The scenario file of a named case study.
-pub fn case_path(name: &str, dir: Option<&Path>) -> Result<PathBuf, CliError> {
-    let candidates: Vec<PathBuf> = match dir {
+/// Where scenario files are looked for: `dir` if given, else `./scenarios`,
+/// then the repository's.
+pub fn scenario_dirs(dir: Option<&Path>) -> Vec<PathBuf> {
+    match dir {
         Some(d) => vec![d.to_path_buf()],
         None => vec![
             PathBuf::from("scenarios"),
             Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"),
         ],
-    };
+    }
+}
+
+/// The scenario file of a named case study.
+pub fn case_path(name: &str, dir: Option<&Path>) -> Result<PathBuf, CliError> {
+    let candidates = scenario_dirs(dir);
     for d in &candidates {
         let p = d.join(format!("{name}.toml"));
         if p.exists() {
             return Ok(p);
         }
     }
-    let known: Vec<String> = candidates
+    let mut known: Vec<String> = candidates
         .iter()
         .filter_map(|d| std::fs::read_dir(d).ok())
         .flatten()
@@ -131,6 +134,9 @@ pub fn case_path(name: &str, dir: Option<&Path>) -> Result<PathBuf, CliError> {
                 .map(|s| s.to_string_lossy().into_owned())
         })
         .collect();
+    // the two candidate folders are often the same one
+    known.sort_unstable();
+    known.dedup();
     Err(CliError(format!(
         "no case study '{name}' (known: {})",
         known.join(", ")

@@ -555,3 +555,58 @@ fn monte_carlo_sweeps_are_reproducible_and_write_one_row_per_run() {
         .collect();
     assert!(first.windows(2).any(|w| w[0] != w[1]));
 }
+
+#[test]
+fn repro_all_reports_every_case_with_its_claims_and_plots() {
+    let out = tmp("repro-all");
+    let o = shri(&[
+        "repro",
+        "--all",
+        "--out",
+        out.to_str().unwrap(),
+        "--scenarios",
+        scenarios_dir().to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    assert!(!report.contains("**Problems**"), "{report}");
+    assert!(!report.contains("| missing |"), "{report}");
+    for spec in shri::report::case_specs() {
+        let head = format!("\n### `{}` — ", spec.name);
+        let start = report
+            .find(&head)
+            .unwrap_or_else(|| panic!("no section for {}", spec.name));
+        let section = &report[start + head.len()..];
+        let section = &section[..section.find("\n### ").unwrap_or(section.len())];
+        for c in &spec.claims {
+            assert!(
+                section.contains(&format!("`{}`", c.metric)),
+                "{}: no row for {}",
+                spec.name,
+                c.metric
+            );
+        }
+        assert!(section.contains("!["), "{}: no plot", spec.name);
+        assert!(out.join(spec.name).join("trace.csv").exists());
+    }
+    // every embedded plot is a PNG next to the report
+    let mut plots = 0;
+    for link in report.split("](").skip(1) {
+        let path = &link[..link.find(')').unwrap()];
+        if path.ends_with(".png") {
+            let bytes = std::fs::read(out.join(path)).unwrap();
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{path}");
+            plots += 1;
+        }
+    }
+    assert!(
+        plots >= 2 * shri::report::case_specs().len(),
+        "{plots} plots"
+    );
+    // the ι sweep: its table in the report and beside the case
+    let sweep = std::fs::read_to_string(out.join("ch6-patient/iota_sweep.md")).unwrap();
+    assert!(sweep.starts_with("| ι | robot work share |"), "{sweep}");
+    assert!(report.contains(&sweep));
+}

@@ -1,0 +1,586 @@
+//! What `shri repro --all` reports for each case: the thesis's claims, read
+//! through ERRATA, as checks on the metrics a run writes.
+//!
+//! A [`Claim`] names a metric of the case's `metrics.json` and, when the
+//! thesis states a property, the threshold it must clear ([`Check`]);
+//! claims without a threshold are reported values. [`claims_table`] turns a
+//! case's claims and metrics into the markdown table of `REPORT.md` and
+//! counts what held.
+
+use std::collections::BTreeMap;
+
+/// How a claim is checked against its metric.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Check {
+    /// Holds when the metric is strictly below the value.
+    Below(f64),
+    /// Holds when the metric is strictly above the value.
+    Above(f64),
+    /// A reported value (the thesis states no threshold, or the value is
+    /// context for another claim).
+    Reported,
+}
+
+/// One claim of the thesis, checked on one metric.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    /// What the thesis says (with the ERRATA correction where one applies).
+    pub text: &'static str,
+    /// The metric of `metrics.json`.
+    pub metric: &'static str,
+    /// How it is checked.
+    pub check: Check,
+}
+
+/// What a case is and what it is checked against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CaseSpec {
+    /// The case name (`scenarios/<name>.toml`, or `bridge-<name>` for a run
+    /// of `<name>` through the zenoh bridge).
+    pub name: &'static str,
+    /// One line: the thesis section and what runs.
+    pub title: &'static str,
+    /// The ERRATA corrections (and our choices) the run depends on.
+    pub errata: &'static str,
+    /// The claims.
+    pub claims: Vec<Claim>,
+    /// For a `bridge-` case: the controller rate (Hz) of the lockstep run.
+    pub bridge_rate_hz: Option<f64>,
+}
+
+/// How a case's claims came out.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Checked claims that hold.
+    pub held: usize,
+    /// Checked claims that do not (their texts).
+    pub failed: Vec<String>,
+    /// Claims whose metric the run did not write (their metric names).
+    pub missing: Vec<String>,
+    /// Reported values.
+    pub reported: usize,
+}
+
+fn claim(text: &'static str, metric: &'static str, check: Check) -> Claim {
+    Claim {
+        text,
+        metric,
+        check,
+    }
+}
+
+fn below(text: &'static str, metric: &'static str, v: f64) -> Claim {
+    claim(text, metric, Check::Below(v))
+}
+
+fn above(text: &'static str, metric: &'static str, v: f64) -> Claim {
+    claim(text, metric, Check::Above(v))
+}
+
+fn reported(text: &'static str, metric: &'static str) -> Claim {
+    claim(text, metric, Check::Reported)
+}
+
+/// A measured value as the report prints it.
+pub fn format_value(v: f64) -> String {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:.3e}")
+    } else if v.fract() == 0.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.6}")
+    }
+}
+
+/// The markdown table of a case's claims against its metrics, and the tally.
+pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (String, Tally) {
+    let mut md = String::from("| claim | metric | measured | holds |\n|---|---|---|---|\n");
+    let mut tally = Tally::default();
+    for c in claims {
+        let v = metrics.get(c.metric).copied();
+        let holds = match (v, c.check) {
+            (None, _) => {
+                tally.missing.push(c.metric.to_string());
+                "missing"
+            }
+            (Some(_), Check::Reported) => {
+                tally.reported += 1;
+                "reported"
+            }
+            (Some(v), Check::Below(b)) if v < b => "✓",
+            (Some(v), Check::Above(a)) if v > a => "✓",
+            (Some(_), _) => "✗",
+        };
+        match holds {
+            "✓" => tally.held += 1,
+            "✗" => tally.failed.push(c.text.to_string()),
+            _ => {}
+        }
+        md.push_str(&format!(
+            "| {} | `{}` | {} | {holds} |\n",
+            c.text.replace('|', "\\|"),
+            c.metric,
+            v.map(format_value).unwrap_or_else(|| "—".into())
+        ));
+    }
+    (md, tally)
+}
+
+/// Every case of the reproduction, in report order.
+pub fn case_specs() -> Vec<CaseSpec> {
+    vec![
+        CaseSpec {
+            name: "ct-pd-two-link",
+            title: "baseline: computed-torque PD on the chapter-4 two-link arm (no constraint, exact model)",
+            errata: "none (a baseline of the simulation core; the controller is sampled at 1 kHz)",
+            claims: vec![
+                reported(
+                    "max |e| of joint 1 over the last 20 % (rad)",
+                    "max_abs_e_last_20pct_0",
+                ),
+                reported(
+                    "max |e| of joint 2 over the last 20 % (rad)",
+                    "max_abs_e_last_20pct_1",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ct-pd-rrp-motors",
+            title: "baseline: computed-torque PD on the §2.4 RRP arm driven through DC motors",
+            errata: "ERRATA ch. 2 robot: two revolute joints in a vertical plane, a prismatic joint along link 2 (0.2 m rod), I = mL²/12",
+            claims: vec![
+                reported(
+                    "max |e| of joint 1 over the last 20 % (rad)",
+                    "max_abs_e_last_20pct_0",
+                ),
+                reported(
+                    "max |e| of joint 3 over the last 20 % (m)",
+                    "max_abs_e_last_20pct_2",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch2-case1",
+            title: "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs (continuous time)",
+            errata: "two positive distances k_hi = k̄_o − x_d, k_lo = x_d − k̲_o (Asm 2.3); removable (2.10) with sinc; τ_d, T_d, τ_M as current references; Ŵ ∈ ℝ^{l×n}, Z₁ ∈ ℝ³ⁿ, Z₂ ∈ ℝ⁵ⁿ; L Ṫ_d in (2.19); Λᵢ = 1; diagonal NN centres in [−3, 3]",
+            claims: vec![
+                below("q never leaves (k̲_o, k̄_o): max |ξ| < 1", "max_abs_xi", 1.0),
+                below(
+                    "errors converge to near zero within 2 s: max |e₁| for t ≥ 2 s ≤ 0.05 rad (ERRATA's independent run: 0.030)",
+                    "max_abs_e1_after_2s",
+                    0.05,
+                ),
+                reported("NN weights bounded: max ‖Ŵ‖", "max_weight_norm"),
+                reported("estimates bounded: max D̂_r", "max_dr_hat"),
+                reported(
+                    "peak commanded voltage |u| (V; the plant limits it to u_M; ERRATA ≈ 261 V)",
+                    "peak_input",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch2-case2",
+            title: "§2.4.2: tight constraints a_o = [0.005, 0.01, 0.008], no saturation, 25 s",
+            errata: "as ch2-case1; |e₁| < a_o cannot hold at t = 0 (|e₁(0)| = 0.1, admitted by the decaying term of (2.45)): reported as the time after which it holds",
+            claims: vec![
+                below(
+                    "errors never violate the constraints: max |ξ| < 1 (ERRATA ≈ 0.9968)",
+                    "max_abs_xi",
+                    1.0,
+                ),
+                reported(
+                    "joint 1: |e₁| < a_o for good after (s; ERRATA ≈ 8.6)",
+                    "settle_time_0",
+                ),
+                reported(
+                    "joint 2: |e₁| < a_o for good after (s; ERRATA ≈ 0.5)",
+                    "settle_time_1",
+                ),
+                reported(
+                    "joint 3: |e₁| < a_o for good after (s; ERRATA ≈ 4.8)",
+                    "settle_time_2",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch3-case1",
+            title: "§3.6.1: two-link arm, |q̇| < k_v = 3 rad/s, c₁, k_c from the corrected feasibility check",
+            errata: "component-wise (3.20); f̂ estimates the bound f_M; §3.4 re-solved (Ω₀ the interval of initial errors): c₁ ≈ 1.075, k_c ≈ 0.925 instead of the printed optimum that violates k_v > c₁ + x̄_d1 + k_c; acceleration option (a), the previous sample",
+            claims: vec![
+                below(
+                    "velocity never violates the constraint: max |q̇|/k_v < 1",
+                    "max_velocity_ratio",
+                    1.0,
+                ),
+                below(
+                    "z stays inside ±k_c: max |z|/k_c < 1",
+                    "max_abs_z_ratio",
+                    1.0,
+                ),
+                reported(
+                    "tracking error over the last 2 s (rad)",
+                    "max_abs_e_last_20pct",
+                ),
+                reported("NN weights bounded: max ‖ω̂‖", "max_weight_norm"),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch3-case2",
+            title: "§3.6.2: asymmetric time-varying velocity bounds (3.34), control (3.33)",
+            errata: "k_w switched on sign(z), the constraint on z: k̄_z = a_u e^{−t} + a_o, k̲_z = −(a_l e^{−t} + a_o)",
+            claims: vec![below(
+                "q̇ stays inside [k̲_v, k̄_v]: max |z|/k_w < 1",
+                "max_velocity_ratio",
+                1.0,
+            )],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch3-case3",
+            title: "§3.6.3: secant vs log barrier, k_c = 2.5, c₁ = 2",
+            errata: "k_v = 3 is incompatible with k_c = 2.5 for any c₁ > 0; \"sBLF needs less effort\" holds only while |z| < 0.486 k_c (D): the ratio is reported with that condition",
+            claims: vec![
+                below(
+                    "sBLF needs less control than the log-BLF: peak barrier-term ratio sBLF/log < 1 (ERRATA: holds only while |z| < 0.486 k_c)",
+                    "barrier_term_peak_ratio",
+                    1.0,
+                ),
+                below(
+                    "max |z|/k_c of the sBLF run (the ERRATA condition)",
+                    "max_abs_z_ratio",
+                    0.486,
+                ),
+                below(
+                    "both runs keep |q̇| < k_v: sBLF max |q̇|/k_v",
+                    "max_velocity_ratio",
+                    1.0,
+                ),
+                below("log-BLF max |q̇|/k_v", "cmp_max_velocity_ratio", 1.0),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch4",
+            title: "§4.4: neural adaptive impedance (Theorem 4.2, Algorithm 4.1 with B̂ ≥ B_min), human limb (4.4) with relative damping, against a fixed impedance",
+            errata: "(4.1) M = J⁻ᵀM̄J⁻¹ (symmetric); (4.4) damping on ẋ − ẋ_d; ½e_sᵀ(2K_s − I)e_s; B̂ projected ≥ B_min = 0.5 in (4.29)–(4.30); κ_e = 0.8 > ‖e₁(0)‖ = 0.566",
+            claims: vec![
+                below(
+                    "‖e₁(t)‖ < κ_e throughout: max ‖e₁‖/κ_e < 1 (the maximum is ‖e₁(0)‖ = 0.566 m)",
+                    "max_e1_over_kappa",
+                    1.0,
+                ),
+                reported(
+                    "e₁ ultimately bounded: max ‖e₁‖ over the last quarter (m)",
+                    "max_e1_norm_last_quarter",
+                ),
+                reported("NN weights bounded: max ‖Ŵ₁‖", "max_w1_norm"),
+                above(
+                    "impedance stays positive: min B̂_r > 0 (N s/m; floor B_min = 0.5)",
+                    "min_damping",
+                    0.0,
+                ),
+                reported("max B̂_r (N s/m)", "max_damping"),
+                reported(
+                    "human force RMS, first quarter (N; K_in ramps it up from 0)",
+                    "human_force_rms_first_quarter",
+                ),
+                reported(
+                    "human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter",
+                ),
+                below(
+                    "the human's force falls over the run: last/first quarter RMS < 1",
+                    "human_force_rms_last_over_first_quarter",
+                    1.0,
+                ),
+                reported(
+                    "fixed impedance B̂_r(0), K̂_r(0): human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter_fixed",
+                ),
+                below(
+                    "adapting the impedance lowers the human's force: adaptive/fixed last-quarter RMS < 1",
+                    "human_force_rms_last_quarter_adaptive_over_fixed",
+                    1.0,
+                ),
+                reported(
+                    "max |x − x_d| over the last quarter (m)",
+                    "max_tracking_error_last_quarter",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch4-fixed-impedance",
+            title: "baseline the thesis lacks: §4.4 with the same inner loop and B_r, K_r fixed at the adaptive law's initial values",
+            errata: "as ch4",
+            claims: vec![
+                below(
+                    "‖e₁(t)‖ < κ_e throughout: max ‖e₁‖/κ_e < 1",
+                    "max_e1_over_kappa",
+                    1.0,
+                ),
+                reported("B_r (N s/m)", "min_damping"),
+                reported("K_r (N/m)", "min_stiffness"),
+                reported(
+                    "human force RMS, last quarter (N)",
+                    "human_force_rms_last_quarter",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch5",
+            title: "§5.5: iDRE plan on the environment (5.33), IK, position control (5.28)",
+            errata: "(5.24) A = [[0, I], [−M_e⁻¹G_e, −M_e⁻¹C_e]], B = [0; −M_e⁻¹]; (5.20) integrated backward from Ξ(t_f) = 0, Ψ(t_f) = X_f, λ(t₀) = Ξ(t₀)⁻¹(X₀ − Ψ(t₀)); (5.28) −Jᵀf_e with q̈_y = q̈_d + μė; Alg. 5.1 by inverse kinematics; start at the IK of X₀",
+            claims: vec![
+                reported("λ(t₀)₁ (ERRATA: −8.80217)", "lambda0_0"),
+                reported("λ(t₀)₂ (ERRATA: −139.40772)", "lambda0_1"),
+                reported("λ(t₀)₃ (ERRATA: −1.30107)", "lambda0_2"),
+                reported("λ(t₀)₄ (ERRATA: −50.85129)", "lambda0_3"),
+                reported("cost (5.25) (ERRATA: ≈ 252.0)", "cost"),
+                reported("largest |f_e| component (ERRATA: ≈ 3.81 N)", "max_fe"),
+                below(
+                    "the plan reaches X_f: ‖X(t_f) − X_f‖ < 1e-8",
+                    "endpoint_error",
+                    1e-8,
+                ),
+                below(
+                    "tracking error → 0: max |e| over the last 1 s < 1e-6 rad",
+                    "max_abs_tracking_error_last_1s",
+                    1e-6,
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch6",
+            title: "§6.6 as printed (f_h = 2 + 4‖e‖ + 3‖ė‖, ι = 100), AAN law (6.19) corrected, against the plain law (6.14)",
+            errata: "robot: M₀ of the classic two-link arm (v = 13.33, q01 = 8.98, q02 = 8.75), true plant with ΔM = 0.2 M₀; M₀ ≥ m₀I; Γ = [0; −I]; (6.19) ω̂̇ = γhEᵀPΓ − (γ/ι)‖E‖Ωω̂ with Ωω̂ = h(hᵀω̂)/(hᵀh), plus σ-modification",
+            claims: vec![
+                below(
+                    "the tracking error enters the 0.01 rad bound and stays: exits after entry = 0",
+                    "error_bound_exits_after_entry",
+                    0.5,
+                ),
+                reported("entered the bound at (s)", "error_bound_entered_at"),
+                reported(
+                    "max |e| over the last 5 s (rad; ERRATA's independent run ≈ 1e-3)",
+                    "max_abs_e_last_5s",
+                ),
+                reported(
+                    "‖E‖ over the last 5 s inside Theorem 6.1's residual radius ζ‖ε*‖: max ‖E‖ (rad, rad/s)",
+                    "max_norm_E_last_5s",
+                ),
+                reported(
+                    "Theorem 6.1's radius ζ‖ε*‖ with ε* measured over the last 5 s",
+                    "theory_radius_last_5s",
+                ),
+                reported(
+                    "estimated uncertainty f̂ tracks the true f of (6.8): correlation over the last 5 s (ERRATA ≈ 0.9998)",
+                    "uncertainty_correlation_last_5s",
+                ),
+                reported("robot's share of the work, AAN", "robot_work_share"),
+                reported(
+                    "robot's share of the work, plain law (6.14)",
+                    "robot_work_share_no_aan",
+                ),
+                reported(
+                    "change of the robot's share due to the AAN term (ERRATA: +2e-7, no effect)",
+                    "robot_work_share_change",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch6-no-aan",
+            title: "baseline the thesis lacks: §6.6 with the plain law (6.14) (+σ), no AAN term",
+            errata: "as ch6",
+            claims: vec![
+                reported("max |e| over the last 5 s (rad)", "max_abs_e_last_5s"),
+                reported("robot's share of the work", "robot_work_share"),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch6-patient",
+            title: "§6.6's robot and controller with a simulated patient (saturated, lagged PD toward q_d; our model), AAN with ι = 0.1, against the plain law",
+            errata: "as ch6; the patient is ours (the thesis's f_h leaves nothing to take over)",
+            claims: vec![
+                below(
+                    "the AAN term lowers the robot's share of the work: share(AAN) − share(plain) < 0",
+                    "robot_work_share_change",
+                    0.0,
+                ),
+                above(
+                    "at the cost of a larger error: max |e| last 5 s, AAN − plain > 0 (rad)",
+                    "max_abs_e_last_5s_change",
+                    0.0,
+                ),
+                reported("robot's share of the work, AAN", "robot_work_share"),
+                reported(
+                    "robot's share of the work, plain law",
+                    "robot_work_share_no_aan",
+                ),
+                reported(
+                    "change of the robot's own work W_r (J; the share falls mostly because the patient works more)",
+                    "robot_work_change",
+                ),
+                reported("change of the patient's work W_h (J)", "human_work_change"),
+                reported("max |e| over the last 5 s, AAN (rad)", "max_abs_e_last_5s"),
+                reported(
+                    "fraction of the run the patient's torque is at its limit",
+                    "patient_near_limit_fraction",
+                ),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "ch6-patient-no-aan",
+            title: "the simulated patient with the plain law (6.14): the robot does almost everything",
+            errata: "as ch6-patient",
+            claims: vec![
+                reported("max |e| over the last 5 s (rad)", "max_abs_e_last_5s"),
+                reported("robot's share of the work", "robot_work_share"),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "workspace-limits",
+            title: "the §2.4 arm and chapter-2 controller with joint intervals derived from a capsule workspace and a forbidden torso box (certified, shri_blf::workspace), ∩ (2.45) funnel",
+            errata: "as ch2-case1; the intervals are ours (issue 7), sound by construction",
+            claims: vec![
+                below(
+                    "the joint constraints are never violated: max |ξ| < 1",
+                    "max_abs_xi",
+                    1.0,
+                ),
+                above(
+                    "every tracked body stays inside the workspace by the margin: min signed clearance > 0.01 m",
+                    "min_allowed_clearance",
+                    0.01,
+                ),
+                above(
+                    "… and out of the torso by the margin: min signed clearance > 0.01 m",
+                    "min_forbidden_clearance",
+                    0.01,
+                ),
+                reported(
+                    "narrowest derived interval along q_d (rad or m)",
+                    "min_interval_width",
+                ),
+                reported(
+                    "largest ratio of the two sides of a derived interval (asymmetry near the torso)",
+                    "max_asymmetry",
+                ),
+                reported("max |e₁| for t ≥ 2 s", "max_abs_e1_after_2s"),
+            ],
+            bridge_rate_hz: None,
+        },
+        CaseSpec {
+            name: "bridge-ch2-case1",
+            title: "ch2-case1 through the zenoh bridge: plant and controller nodes on loopback TCP, lockstep at 5 kHz (the slowest rate at which the local sampled run keeps the constraint)",
+            errata: "as ch2-case1; sampled at 1 or 2 kHz the thesis's gains cross the constraint (ERRATA), so the remote run is at 5 kHz",
+            claims: vec![
+                below(
+                    "the remote lockstep trace equals the local sampled run: max |diff| < 1e-12",
+                    "max_abs_diff_vs_local",
+                    1e-12,
+                ),
+                above(
+                    "the run completes (the controller stops if q leaves its constraint)",
+                    "completed",
+                    0.5,
+                ),
+                below("no watchdog fault on the plant", "plant_faults", 0.5),
+                reported(
+                    "commands the plant dropped as duplicates (the controller re-answers a state the plant re-sent after a retry)",
+                    "plant_rejected",
+                ),
+                reported(
+                    "max |e| of joint 1 over the last 20 % (rad)",
+                    "max_abs_e_last_20pct_0",
+                ),
+                reported("wall time of the remote run (s)", "wall_time_s"),
+            ],
+            bridge_rate_hz: Some(5000.0),
+        },
+        CaseSpec {
+            name: "bridge-ch6",
+            title: "ch6 through the zenoh bridge: lockstep at 1 kHz on loopback TCP",
+            errata: "as ch6",
+            claims: vec![
+                below(
+                    "the remote lockstep trace equals the local sampled run: max |diff| < 1e-12",
+                    "max_abs_diff_vs_local",
+                    1e-12,
+                ),
+                above("the run completes", "completed", 0.5),
+                below("no watchdog fault on the plant", "plant_faults", 0.5),
+                reported(
+                    "commands the plant dropped as duplicates (the controller re-answers a state the plant re-sent after a retry)",
+                    "plant_rejected",
+                ),
+                reported(
+                    "max |e| of joint 1 over the last 20 % (rad)",
+                    "max_abs_e_last_20pct_0",
+                ),
+                reported("wall time of the remote run (s)", "wall_time_s"),
+            ],
+            bridge_rate_hz: Some(1000.0),
+        },
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics(pairs: &[(&str, f64)]) -> BTreeMap<String, f64> {
+        pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+    }
+
+    #[test]
+    fn claims_are_checked_strictly_and_missing_metrics_are_named() {
+        let claims = [
+            below("a below 1", "a", 1.0),
+            below("b below 1", "b", 1.0),
+            above("c above 0", "c", 0.0),
+            reported("d", "d"),
+            below("e below 1", "e", 1.0),
+        ];
+        let (md, tally) = claims_table(
+            &claims,
+            &metrics(&[("a", 0.5), ("b", 1.0), ("c", 2.0), ("d", 3.0)]),
+        );
+        assert_eq!(tally.held, 2);
+        assert_eq!(tally.failed, vec!["b below 1".to_string()]);
+        assert_eq!(tally.missing, vec!["e".to_string()]);
+        assert_eq!(tally.reported, 1);
+        assert!(md.contains("| b below 1 | `b` | 1 | ✗ |"), "{md}");
+        assert!(md.contains("| e below 1 | `e` | — | missing |"), "{md}");
+    }
+
+    #[test]
+    fn every_case_has_a_scenario_file_and_unique_name() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let specs = case_specs();
+        for s in &specs {
+            let file = s.name.strip_prefix("bridge-").unwrap_or(s.name);
+            assert!(
+                dir.join(format!("{file}.toml")).exists(),
+                "{}: no scenario file",
+                s.name
+            );
+            assert!(!s.claims.is_empty(), "{}: no claims", s.name);
+        }
+        let mut names: Vec<&str> = specs.iter().map(|s| s.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), specs.len());
+    }
+}
