@@ -313,21 +313,61 @@ fn bench(args: &[String]) -> Result<()> {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| root().join("target"));
-    let medians = criterion_medians(&root().join(target).join("criterion"), started)?;
+    let mut medians = criterion_medians(&root().join(target).join("criterion"), started)?;
     if medians.is_empty() {
         return Err("no criterion results were written".into());
     }
+    let n_criterion = medians.len();
+    // the bridge's round trip is a latency distribution over loopback, not a
+    // criterion bench: `shri bridge bench` measures it beside raw zenoh
+    let shri = shri_release()?;
+    let samples = if o.quick { "5000" } else { "20000" };
+    let mut cmd = Command::new(&shri);
+    cmd.args([
+        "bridge",
+        "bench",
+        "--json",
+        "--realtime-seconds",
+        "0",
+        "--samples",
+        samples,
+    ])
+    .current_dir(root());
+    eprintln!("$ {}", render(&cmd));
+    let out = cmd
+        .output()
+        .map_err(|e| format!("{}: {e}", shri.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "shri bridge bench failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let doc: serde_json::Value =
+        serde_json::from_slice(&out.stdout).map_err(|e| format!("shri bridge bench: {e}"))?;
+    for (side, name) in [
+        ("bridge", "bridge round trip"),
+        ("raw", "raw zenoh ping-pong"),
+    ] {
+        for stat in ["median", "p99"] {
+            let us = doc["round_trip"][side][format!("{stat}_us")]
+                .as_f64()
+                .ok_or_else(|| format!("shri bridge bench: no round_trip.{side}.{stat}_us"))?;
+            medians.push((format!("zenoh/{name} ({stat})"), us * 1e3));
+        }
+    }
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
     let mut md = format!(
-        "# shri benchmarks\n\nMachine: {machine}. `cargo xtask bench{}` (criterion {}; seeded inputs; \
-         the median of criterion's samples). {} benches.\n\n",
+        "# shri benchmarks\n\nMachine: {machine}. `cargo xtask bench{}`: {n_criterion} criterion benches \
+         ({}; seeded inputs; the median of criterion's samples), and the zenoh bridge's state→command \
+         round trip over loopback TCP beside a raw zenoh ping-pong of the same payload (`shri bridge \
+         bench`, {samples} samples; median and p99).\n\n",
         if o.quick { " --quick" } else { "" },
         if o.quick {
-            "with --warm-up-time 0.5 --measurement-time 1"
+            "--warm-up-time 0.5 --measurement-time 1"
         } else {
-            "with each bench's own settings"
+            "each bench's own settings"
         },
-        medians.len()
     );
     let mut regressions = Vec::new();
     match &baseline {

@@ -9,3 +9,8 @@
 
 pub mod cases;
 pub mod report;
+
+/// The repository README's examples (one per crate), run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct RootReadme;

@@ -46,6 +46,9 @@ pub struct CaseSpec {
     pub claims: Vec<Claim>,
     /// For a `bridge-` case: the controller rate (Hz) of the lockstep run.
     pub bridge_rate_hz: Option<f64>,
+    /// Why a claim is known not to hold, or how to read the results
+    /// (empty: nothing to add).
+    pub notes: &'static str,
 }
 
 /// How a case's claims came out.
@@ -144,6 +147,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ct-pd-rrp-motors",
@@ -160,6 +164,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch2-case1",
@@ -180,6 +185,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch2-case2",
@@ -205,6 +211,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch3-case1",
@@ -228,6 +235,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("NN weights bounded: max ‖ω̂‖", "max_weight_norm"),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch3-case2",
@@ -239,6 +247,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 1.0,
             )],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch3-case3",
@@ -263,6 +272,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 below("log-BLF max |q̇|/k_v", "cmp_max_velocity_ratio", 1.0),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch4",
@@ -313,6 +323,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "The human's force does not fall over the run: (4.4)'s human stiffness K_in ramps up from 0 over the first quarter, so the first quarter's force is small by construction, and a vertical force remains because with the printed Γ = 1, ρ₁ = 1 the inner loop's NN learns little of the gravity, so the arm sags and the human holds it up (ARCHITECTURE.md, chapter 4). Against the fixed impedance with the same inner loop the adapted impedance does lower the human's force. The barrier κ_e is never approached: the maximum of ‖e₁‖ is at t = 0.",
         },
         CaseSpec {
             name: "ch4-fixed-impedance",
@@ -332,6 +343,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch5",
@@ -356,6 +368,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch6",
@@ -395,6 +408,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "With the thesis's human torque, a fixed function of the error, there is nothing for the patient to take over: the AAN term changes the robot's share by a negligible amount (the forgetting rate (1/ι)‖E‖ is tiny once tracking is good). The ch6-patient cases show the trade-off.",
         },
         CaseSpec {
             name: "ch6-no-aan",
@@ -405,6 +419,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("robot's share of the work", "robot_work_share"),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "ch6-patient",
@@ -438,6 +453,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
+            notes: "The robot's share falls mostly because the patient works more, not because the robot works less: (6.19)'s forgetting pulls f̂ toward 0, back to the nominal computed torque, which over-lifts (M₀ = 1.25·M), and the patient's PD works against that offset.",
         },
         CaseSpec {
             name: "ch6-patient-no-aan",
@@ -448,6 +464,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("robot's share of the work", "robot_work_share"),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "workspace-limits",
@@ -480,6 +497,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("max |e₁| for t ≥ 2 s", "max_abs_e1_after_2s"),
             ],
             bridge_rate_hz: None,
+            notes: "",
         },
         CaseSpec {
             name: "bridge-ch2-case1",
@@ -508,6 +526,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("wall time of the remote run (s)", "wall_time_s"),
             ],
             bridge_rate_hz: Some(5000.0),
+            notes: "",
         },
         CaseSpec {
             name: "bridge-ch6",
@@ -532,6 +551,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 reported("wall time of the remote run (s)", "wall_time_s"),
             ],
             bridge_rate_hz: Some(1000.0),
+            notes: "",
         },
     ]
 }

@@ -319,6 +319,9 @@ fn case_section(spec: &CaseSpec, done: &Done) -> (String, Option<Tally>) {
     }
     let (table, tally) = claims_table(&spec.claims, &out.metrics);
     md.push_str(&table);
+    if !spec.notes.is_empty() {
+        md.push_str(&format!("\n*Notes:* {}\n", spec.notes));
+    }
     md.push_str(&format!(
         "\nOutputs: `{0}/trace.csv`, `{0}/metrics.json` ({1} metrics); wall time {2:.1} s.\n\n",
         spec.name,
