@@ -703,6 +703,23 @@ fn demo_figures(name: &str, trace: &Trace, n: usize, out: &Path) -> Result<(), C
         u.dedup();
         u.join(", ")
     };
+    // the joint of column `c` (`q[joint1]` → `joint1`), to name the
+    // references `r[j]` (which are indexed from 0) after the same joints
+    let joint = |c: usize| -> String {
+        let s = names[c].as_str();
+        match (s.find('['), s.rfind(']')) {
+            (Some(a), Some(b)) if b > a => s[a + 1..b].to_owned(),
+            _ => s.to_owned(),
+        }
+    };
+    let refs: Vec<(String, String)> = (0..n)
+        .map(|j| {
+            (
+                names[1 + n_states + n + j].clone(),
+                format!("q_d[{}]", joint(1 + j)),
+            )
+        })
+        .collect();
     let figures = [
         (
             "positions.png",
@@ -710,9 +727,10 @@ fn demo_figures(name: &str, trace: &Trace, n: usize, out: &Path) -> Result<(), C
                 title: format!("{name} (over zenoh): positions (solid) and references (dashed)"),
                 y_label: format!("q ({})", unit(1)),
                 series: cols(1),
-                dashed: cols(1 + n_states + n),
+                dashed: refs,
                 size: (900, 500),
                 x_axis: None,
+                hlines: vec![],
             },
         ),
         (
@@ -724,6 +742,7 @@ fn demo_figures(name: &str, trace: &Trace, n: usize, out: &Path) -> Result<(), C
                 dashed: vec![],
                 size: (900, 500),
                 x_axis: None,
+                hlines: vec![],
             },
         ),
     ];

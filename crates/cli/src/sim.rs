@@ -74,21 +74,37 @@ pub fn run(path: &Path, out: &Path) -> Result<String, CliError> {
                 .collect(),
             size: (900, 500),
             x_axis: None,
+            hlines: vec![],
         },
         PlotSpec {
             title: format!("{}: control inputs", scenario.name),
             y_label: if scenario.motors.is_some() {
                 "u (V)".into()
-            } else {
+            } else if any_prismatic && (0..names.len()).all(|j| unit(j) == "m") {
+                "f (N)".into()
+            } else if any_prismatic {
                 "τ (N m, N)".into()
+            } else {
+                "τ (N m)".into()
             },
             series: names
                 .iter()
-                .map(|n| (format!("u[{n}]"), format!("u {n}")))
+                .enumerate()
+                .map(|(j, n)| {
+                    let sym = if scenario.motors.is_some() {
+                        "u"
+                    } else if unit(j) == "m" {
+                        "f"
+                    } else {
+                        "τ"
+                    };
+                    (format!("u[{n}]"), format!("{sym} {n}"))
+                })
                 .collect(),
             dashed: vec![],
             size: (900, 500),
             x_axis: None,
+            hlines: vec![],
         },
     ];
     for (file, spec) in ["positions.png", "inputs.png"].iter().zip(&figures) {

@@ -1,12 +1,29 @@
 //! PNG plots of a [`Trace`] (feature `plot`), in the style of the thesis's
-//! figures: signals against time, optional bound curves (dashed), a title,
-//! axis labels with units and a legend. Text uses DejaVu Sans embedded in
-//! the binary (the `dejavu` crate), so no system font library is needed.
+//! figures: signals against time, optional bound curves (dashed), constant
+//! reference lines, a title, axis labels with units and a legend. Text uses
+//! DejaVu Sans embedded in the binary (the `dejavu` crate), so no system
+//! font library is needed.
+//!
+//! Drawing rules applied to every figure:
+//! - the legend goes where it hides the fewest drawn samples (a corner of a
+//!   panel), or beside the plot when every corner would hide data;
+//! - a time plot whose values after the first 5 % of the run span less than
+//!   a fifth of the full range (a start-up spike) gets a second panel below,
+//!   zoomed to that range and saying so; the top panel keeps the full range;
+//! - a solid series that coincides with an earlier one is drawn dashed on
+//!   top of it (the earlier one wider), so neither hides the other;
+//! - tick labels take their precision from the tick step (scientific
+//!   notation for tiny or huge steps), never "-0";
+//! - dashed curves are dashed in the legend too; dashes follow the drawn
+//!   length, so densely sampled curves are dashed evenly.
 
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::Trace;
 
@@ -21,11 +38,47 @@ pub struct PlotSpec {
     pub series: Vec<(String, String)>,
     /// Trace columns drawn dashed (references, constraint bounds).
     pub dashed: Vec<(String, String)>,
-    /// Size in pixels.
+    /// Size in pixels (a figure with a zoom panel is drawn taller).
     pub size: (u32, u32),
     /// The horizontal axis: time (`None`) or trace columns, for a path plot
     /// such as an end-effector trajectory in the plane.
     pub x_axis: Option<XAxis>,
+    /// Constant horizontal reference lines (value, legend label), drawn thin
+    /// and dashed: limits such as `±u_M`. Lines sharing a label share one
+    /// legend entry and colour; an empty label gives no legend entry.
+    pub hlines: Vec<(f64, String)>,
+}
+
+impl Default for PlotSpec {
+    fn default() -> Self {
+        PlotSpec {
+            title: String::new(),
+            y_label: String::new(),
+            series: Vec::new(),
+            dashed: Vec::new(),
+            size: (900, 450),
+            x_axis: None,
+            hlines: Vec::new(),
+        }
+    }
+}
+
+impl PlotSpec {
+    /// `±value` as two reference lines sharing `label`.
+    #[must_use]
+    pub fn with_limit(mut self, value: f64, label: impl Into<String>) -> Self {
+        let label = label.into();
+        self.hlines.push((value, label.clone()));
+        self.hlines.push((-value, label));
+        self
+    }
+
+    /// One reference line at `value`.
+    #[must_use]
+    pub fn with_hline(mut self, value: f64, label: impl Into<String>) -> Self {
+        self.hlines.push((value, label.into()));
+        self
+    }
 }
 
 /// The horizontal axis of a path plot: its label (with unit) and the
@@ -82,14 +135,445 @@ fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; 6] = [
+const COLORS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(23, 190, 207),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
 ];
+
+/// Colours of the reference-line groups.
+const HLINE_COLORS: [RGBColor; 4] = [
+    RGBColor(60, 60, 60),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+];
+
+/// Dash pattern (on, off) in pixels of dashed series, of solid series drawn
+/// over an identical earlier one, and of reference lines.
+const DASH: (f64, f64) = (8.0, 5.0);
+const DASH_OVER: (f64, f64) = (10.0, 7.0);
+const DASH_HLINE: (f64, f64) = (4.0, 4.0);
+
+type Chart<'a> = ChartContext<'a, BitMapBackend<'a>, Cartesian2d<TickAxis, TickAxis>>;
+
+/// A linear axis with its own tick values (bold grid lines and labels) and
+/// light sub-ticks.
+struct TickAxis {
+    lo: f64,
+    hi: f64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl Ranged for TickAxis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        let f = (value - self.lo) / (self.hi - self.lo);
+        (f64::from(limit.0) + f * f64::from(limit.1 - limit.0)).round() as i32
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+/// A curve to draw, in data coordinates.
+struct Curve {
+    pts: Vec<(f64, f64)>,
+    label: String,
+    color: RGBColor,
+    width: u32,
+    dash: Option<(f64, f64)>,
+    start_marker: bool,
+}
+
+/// One group of reference lines (same label).
+struct HGroup {
+    values: Vec<f64>,
+    label: String,
+    color: RGBColor,
+}
+
+/// One panel: its y range, ticks and optional caption.
+struct Panel {
+    y: (f64, f64),
+    caption: Option<String>,
+    x_desc: bool,
+}
+
+/// The pixel rectangle of a panel's plotting area, `(x0, y0, x1, y1)`.
+type Rect = (f64, f64, f64, f64);
+
+/// Nice ticks covering `[lo, hi]`: the values, the light sub-ticks and the
+/// step.
+fn nice_ticks(lo: f64, hi: f64, target: usize) -> (Vec<f64>, Vec<f64>, f64) {
+    let span = (hi - lo).max(f64::MIN_POSITIVE);
+    let raw = span / target.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let (mult, sub) = match raw / mag {
+        r if r <= 1.0 => (1.0, 5),
+        r if r <= 2.0 => (2.0, 4),
+        r if r <= 5.0 => (5.0, 5),
+        _ => (10.0, 5),
+    };
+    let step = mult * mag;
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    let ticks: Vec<f64> = (first..=last).map(|k| k as f64 * step).collect();
+    let sstep = step / f64::from(sub);
+    let light: Vec<f64> = ((lo / sstep).ceil() as i64..=(hi / sstep).floor() as i64)
+        .map(|k| k as f64 * sstep)
+        .collect();
+    (ticks, light, step)
+}
+
+/// How the tick labels of an axis are written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum TickFormat {
+    /// Fixed point with this many decimals.
+    Fixed(usize),
+    /// `m.mmme±x`: mantissa decimals and the shared exponent.
+    Sci(usize, i32),
+}
+
+/// The fewest decimals that write multiples of `step` exactly.
+fn decimals(step: f64) -> usize {
+    (0..12)
+        .find(|&d| {
+            let s = step * 10f64.powi(d as i32);
+            (s - s.round()).abs() < 1e-6 * s.max(1.0)
+        })
+        .unwrap_or(12)
+}
+
+fn tick_format(ticks: &[f64], step: f64) -> TickFormat {
+    let max = ticks.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(step);
+    if step < 1e-3 || max >= 1e5 {
+        let e = max.log10().floor() as i32;
+        TickFormat::Sci(decimals(step / 10f64.powi(e)), e)
+    } else {
+        TickFormat::Fixed(decimals(step))
+    }
+}
+
+fn format_tick(v: f64, step: f64, f: TickFormat) -> String {
+    if v.abs() < step * 1e-6 {
+        return "0".into();
+    }
+    match f {
+        TickFormat::Fixed(d) => format!("{v:.d$}"),
+        TickFormat::Sci(d, e) => format!("{:.d$}e{e}", v / 10f64.powi(e)),
+    }
+}
+
+/// A number for a caption: three significant digits.
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.2e}");
+    }
+    let d = (2 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.d$}");
+    if s.starts_with("-0") && s.trim_start_matches(['-', '0', '.']).is_empty() {
+        s[1..].to_owned()
+    } else {
+        s
+    }
+}
+
+/// `[lo, hi]` widened by the reference lines near it (within 1.5 spans);
+/// the lines further away are reported as off scale.
+fn with_hlines(lo: f64, hi: f64, groups: &[HGroup]) -> (f64, f64) {
+    let span = (hi - lo).max(lo.abs().max(hi.abs()) * 1e-3).max(1e-12);
+    let (mut a, mut b) = (lo, hi);
+    for v in groups.iter().flat_map(|g| &g.values) {
+        if *v >= lo - 1.5 * span && *v <= hi + 1.5 * span {
+            a = a.min(*v);
+            b = b.max(*v);
+        }
+    }
+    (a, b)
+}
+
+/// `[lo, hi]` padded by `frac` of the span (or around a constant).
+fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    if hi > lo {
+        let p = frac * (hi - lo);
+        (lo - p, hi + p)
+    } else {
+        let p = lo.abs().max(1.0) * frac;
+        (lo - p, hi + p)
+    }
+}
+
+/// Clips the segment `a`–`b` to `r` (Liang–Barsky).
+fn clip(a: (f64, f64), b: (f64, f64), r: Rect) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - r.0),
+        (dx, r.2 - a.0),
+        (-dy, a.1 - r.1),
+        (dy, r.3 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    (t0 <= t1).then_some((
+        (a.0 + t0 * dx, a.1 + t0 * dy),
+        (a.0 + t1 * dx, a.1 + t1 * dy),
+    ))
+}
+
+/// The visible runs of a pixel polyline inside `r`.
+fn clip_runs(pts: &[(f64, f64)], r: Rect) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    if pts.len() == 1 {
+        let p = pts[0];
+        if p.0 >= r.0 && p.0 <= r.2 && p.1 >= r.1 && p.1 <= r.3 {
+            runs.push(vec![p]);
+        }
+        return runs;
+    }
+    for w in pts.windows(2) {
+        match clip(w[0], w[1], r) {
+            Some((a, b)) => {
+                let joined = cur
+                    .last()
+                    .is_some_and(|l| (l.0 - a.0).abs() < 1e-9 && (l.1 - a.1).abs() < 1e-9);
+                if !joined {
+                    if cur.len() >= 2 {
+                        runs.push(std::mem::take(&mut cur));
+                    }
+                    cur.clear();
+                    cur.push(a);
+                }
+                cur.push(b);
+            }
+            None => {
+                if cur.len() >= 2 {
+                    runs.push(std::mem::take(&mut cur));
+                }
+                cur.clear();
+            }
+        }
+    }
+    if cur.len() >= 2 {
+        runs.push(cur);
+    }
+    runs
+}
+
+/// The "on" pieces of `run` under the dash pattern `(on, off)` (pixels,
+/// measured along the drawn length).
+fn dash_run(run: &[(f64, f64)], (on, off): (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let period = on + off;
+    let mut out = Vec::new();
+    let Some(&first) = run.first() else {
+        return out;
+    };
+    let mut cur = vec![first];
+    let mut s = 0.0f64;
+    for w in run.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+        let mut u = 0.0f64;
+        while u < len - 1e-12 {
+            let in_on = s < on;
+            let to_boundary = if in_on { on - s } else { period - s };
+            let step = to_boundary.min(len - u);
+            u += step;
+            s += step;
+            let f = u / len;
+            let p = (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+            if in_on {
+                cur.push(p);
+                if s >= on - 1e-9 {
+                    out.push(std::mem::take(&mut cur));
+                }
+            } else if s >= period - 1e-9 {
+                s = 0.0;
+                cur = vec![p];
+            }
+        }
+    }
+    if cur.len() >= 2 {
+        out.push(cur);
+    }
+    out
+}
+
+/// Maps data to pixels in a panel.
+#[derive(Debug, Clone, Copy)]
+struct Mapping {
+    rect: Rect,
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Mapping {
+    fn of(chart: &Chart<'_>, x: (f64, f64), y: (f64, f64)) -> Mapping {
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        Mapping {
+            rect: (
+                f64::from(xr.start),
+                f64::from(yr.start),
+                f64::from(xr.end - 1),
+                f64::from(yr.end - 1),
+            ),
+            x,
+            y,
+        }
+    }
+
+    fn px(&self, (x, y): (f64, f64)) -> (f64, f64) {
+        let r = self.rect;
+        (
+            r.0 + (x - self.x.0) / (self.x.1 - self.x.0) * (r.2 - r.0),
+            r.3 - (y - self.y.0) / (self.y.1 - self.y.0) * (r.3 - r.1),
+        )
+    }
+}
+
+/// Pixel samples (every ≤ 3 px) of the visible part of a curve, for
+/// scoring legend positions.
+fn samples(m: &Mapping, pts: &[(f64, f64)], out: &mut Vec<(f64, f64)>) {
+    let px: Vec<(f64, f64)> = pts.iter().map(|p| m.px(*p)).collect();
+    for run in clip_runs(&px, m.rect) {
+        out.push(run[0]);
+        for w in run.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
+            let k = (len / 3.0).ceil().max(1.0) as usize;
+            for i in 1..=k {
+                let f = i as f64 / k as f64;
+                out.push((a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1)));
+            }
+        }
+    }
+}
+
+fn to_i32(pts: &[(f64, f64)]) -> Vec<(i32, i32)> {
+    pts.iter()
+        .map(|p| (p.0.round() as i32, p.1.round() as i32))
+        .collect()
+}
+
+/// Draws a pixel polyline clipped to `rect`, solid or dashed.
+fn stroke(
+    root: &DrawingArea<BitMapBackend<'_>, Shift>,
+    px: &[(f64, f64)],
+    rect: Rect,
+    style: ShapeStyle,
+    dash: Option<(f64, f64)>,
+) -> Result<(), String> {
+    for run in clip_runs(px, rect) {
+        let pieces = match dash {
+            Some(d) if run.len() >= 2 => dash_run(&run, d),
+            _ => vec![run],
+        };
+        for p in pieces {
+            if p.len() >= 2 {
+                root.draw(&PathElement::new(to_i32(&p), style))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One legend entry: its label and sample.
+enum Sample {
+    Line(RGBColor, u32, Option<(f64, f64)>),
+    Marker,
+}
+
+const LEGEND_FONT: u32 = 14;
+const LEGEND_ROW: i32 = 19;
+const LEGEND_SAMPLE: i32 = 28;
+
+/// Splits `area` into the panels and builds their charts (nothing drawn);
+/// each with the area of its caption, if any.
+#[allow(clippy::type_complexity)]
+fn build_charts<'a>(
+    area: &DrawingArea<BitMapBackend<'a>, Shift>,
+    panels: &[Panel],
+    x: (f64, f64),
+    x_ticks: &(Vec<f64>, Vec<f64>, f64),
+    y_ticks: &[(Vec<f64>, Vec<f64>, f64)],
+    y_area: u32,
+) -> Result<Vec<(Chart<'a>, Option<DrawingArea<BitMapBackend<'a>, Shift>>)>, String> {
+    let areas = if panels.len() == 2 {
+        let h = area.dim_in_pixel().1;
+        let (a, b) = area.split_vertically((f64::from(h) * 0.42) as i32);
+        vec![a, b]
+    } else {
+        vec![area.clone()]
+    };
+    let mut out = Vec::new();
+    for ((p, a), yt) in panels.iter().zip(areas).zip(y_ticks) {
+        let (cap, rest) = if p.caption.is_some() {
+            let (c, r) = a.split_vertically(26);
+            (Some(c), r)
+        } else {
+            (None, a)
+        };
+        let chart = ChartBuilder::on(&rest)
+            .margin(10)
+            .margin_right(18)
+            .x_label_area_size(if p.x_desc { 44 } else { 26 })
+            .y_label_area_size(y_area)
+            .build_cartesian_2d(
+                TickAxis {
+                    lo: x.0,
+                    hi: x.1,
+                    bold: x_ticks.0.clone(),
+                    light: x_ticks.1.clone(),
+                },
+                TickAxis {
+                    lo: p.y.0,
+                    hi: p.y.1,
+                    bold: yt.0.clone(),
+                    light: yt.1.clone(),
+                },
+            )
+            .map_err(|e| e.to_string())?;
+        out.push((chart, cap));
+    }
+    Ok(out)
+}
 
 /// Draws `spec` from `trace` (x axis: the `t` column) into the PNG at `path`.
 ///
@@ -135,34 +619,6 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
         .iter()
         .map(|(c, l)| col(c).map(|i| (i, l.as_str())))
         .collect::<Result<_, _>>()?;
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &(c, _) in solid.iter().chain(&dashed) {
-        for v in trace.column(c).filter(|v| v.is_finite()) {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &c in &x_cols {
-        for v in trace.column(c).filter(|v| v.is_finite()) {
-            t0 = t0.min(v);
-            t1 = t1.max(v);
-        }
-    }
-    if !(lo.is_finite() && hi.is_finite() && t0.is_finite()) || t1 <= t0 {
-        return Err(PlotError::Empty { plot });
-    }
-    let pad = if hi > lo {
-        0.05 * (hi - lo)
-    } else {
-        lo.abs().max(1.0) * 0.05
-    };
-    if spec.x_axis.is_some() {
-        let xpad = 0.05 * (t1 - t0);
-        t0 -= xpad;
-        t1 += xpad;
-    }
-    let x_label = spec.x_axis.as_ref().map_or("t (s)", |a| a.label.as_str());
     let points = |k: usize, c: usize| -> Vec<(f64, f64)> {
         trace
             .column(x_cols[k])
@@ -170,62 +626,404 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
             .filter(|(x, v)| x.is_finite() && v.is_finite())
             .collect()
     };
-    let backend_err = |e: String| PlotError::Backend {
-        plot: plot.clone(),
-        message: e,
-    };
-    let root = BitMapBackend::new(path, spec.size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| backend_err(e.to_string()))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&spec.title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
-        .map_err(|e| backend_err(e.to_string()))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(spec.y_label.as_str())
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(|e| backend_err(e.to_string()))?;
+    let is_path = spec.x_axis.is_some();
+    let mut curves: Vec<Curve> = Vec::new();
     for (k, &(c, label)) in solid.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
-        let pts = points(k, c);
-        chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-            .map_err(|e| backend_err(e.to_string()))?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        curves.push(Curve {
+            pts: points(k, c),
+            label: label.to_owned(),
+            color: COLORS[k % COLORS.len()],
+            width: 2,
+            dash: None,
+            start_marker: is_path,
+        });
     }
-    // dashed curves that pair one-to-one with the solid ones (references)
-    // share their colours; other dashed curves (bounds) take the next ones
-    let offset = if dashed.len() == solid.len() {
+    // dashed curves that pair one-to-one with the solid ones (references of
+    // a time plot) share their colours; other dashed curves (bounds, and
+    // every curve of a path plot) take the next ones
+    let offset = if !is_path && dashed.len() == solid.len() {
         0
     } else {
         solid.len()
     };
     for (k, &(c, label)) in dashed.iter().enumerate() {
-        let color = COLORS[(k + offset) % COLORS.len()].mix(0.8);
-        let pts = points(solid.len() + k, c);
-        chart
-            .draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
-            .map_err(|e| backend_err(e.to_string()))?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1))
-            });
+        curves.push(Curve {
+            pts: points(solid.len() + k, c),
+            label: label.to_owned(),
+            color: COLORS[(k + offset) % COLORS.len()],
+            width: 2,
+            dash: Some(DASH),
+            start_marker: false,
+        });
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
+    let mut groups: Vec<HGroup> = Vec::new();
+    for (v, l) in spec.hlines.iter().filter(|(v, _)| v.is_finite()) {
+        if let Some(g) = groups.iter_mut().find(|g| g.label == *l) {
+            g.values.push(*v);
+        } else {
+            let color = HLINE_COLORS[groups.len() % HLINE_COLORS.len()];
+            groups.push(HGroup {
+                values: vec![*v],
+                label: l.clone(),
+                color,
+            });
+        }
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in curves.iter().flat_map(|c| &c.pts) {
+        lo = lo.min(p.1);
+        hi = hi.max(p.1);
+        t0 = t0.min(p.0);
+        t1 = t1.max(p.0);
+    }
+    if !(lo.is_finite() && hi.is_finite() && t0.is_finite()) || t1 <= t0 {
+        return Err(PlotError::Empty { plot });
+    }
+    if is_path {
+        let xpad = 0.05 * (t1 - t0);
+        t0 -= xpad;
+        t1 += xpad;
+    }
+    let (flo, fhi) = with_hlines(lo, hi, &groups);
+    let full = padded(flo, fhi, 0.05);
+    // a start-up spike: the values after the first 5 % of the run span
+    // less than a fifth of the full range
+    let zoom = if is_path || hi <= lo {
+        None
+    } else {
+        let cut = t0 + 0.05 * (t1 - t0);
+        let (mut rlo, mut rhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in curves.iter().flat_map(|c| &c.pts).filter(|p| p.0 >= cut) {
+            rlo = rlo.min(p.1);
+            rhi = rhi.max(p.1);
+        }
+        if rlo.is_finite() && rhi - rlo < 0.2 * (hi - lo) {
+            let (a, b) = with_hlines(rlo, rhi, &groups);
+            let z = padded(a, b, 0.08);
+            let t_out = curves
+                .iter()
+                .flat_map(|c| &c.pts)
+                .filter(|p| p.1 < z.0 || p.1 > z.1)
+                .fold(t0, |m, p| m.max(p.0));
+            (z.1 - z.0 < 0.5 * (full.1 - full.0)).then(|| {
+                (
+                    z,
+                    format!(
+                        "zoom: y clipped to [{}, {}]; the start-up spike (t ≤ {} s) is off scale here, full range above",
+                        short(z.0),
+                        short(z.1),
+                        short(t_out)
+                    ),
+                )
+            })
+        } else {
+            None
+        }
+    };
+    let mut panels = vec![Panel {
+        y: full,
+        caption: None,
+        x_desc: zoom.is_none(),
+    }];
+    let mut size = spec.size;
+    if let Some((z, caption)) = zoom {
+        panels.push(Panel {
+            y: z,
+            caption: Some(caption),
+            x_desc: true,
+        });
+        size.1 = (f64::from(size.1) * 1.6) as u32;
+    }
+    let x_label = spec.x_axis.as_ref().map_or("t (s)", |a| a.label.as_str());
+    let backend_err = |e: String| PlotError::Backend {
+        plot: plot.clone(),
+        message: e,
+    };
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| backend_err(e.to_string()))?;
+    // the title, shrunk to fit
+    let mut title_size = 22;
+    while title_size > 13
+        && root
+            .estimate_text_size(
+                &spec.title,
+                &("sans-serif", title_size).into_text_style(&root),
+            )
+            .map_or(0, |s| s.0)
+            + 24
+            > size.0
+    {
+        title_size -= 1;
+    }
+    let area = root
+        .titled(&spec.title, ("sans-serif", title_size))
         .map_err(|e| backend_err(e.to_string()))?;
+    // ticks
+    let x_ticks = nice_ticks(t0, t1, 10);
+    let x_fmt = tick_format(&x_ticks.0, x_ticks.2);
+    let panel_h = |p: &Panel| {
+        let total = f64::from(area.dim_in_pixel().1);
+        let h = if panels.len() == 2 {
+            if p.caption.is_some() {
+                total * 0.58 - 26.0
+            } else {
+                total * 0.42
+            }
+        } else {
+            total
+        };
+        h - if p.x_desc { 64.0 } else { 46.0 }
+    };
+    let y_ticks: Vec<(Vec<f64>, Vec<f64>, f64)> = panels
+        .iter()
+        .map(|p| nice_ticks(p.y.0, p.y.1, ((panel_h(p) / 42.0) as usize).clamp(3, 10)))
+        .collect();
+    let y_fmts: Vec<TickFormat> = y_ticks.iter().map(|t| tick_format(&t.0, t.2)).collect();
+    let tick_style = ("sans-serif", 14).into_text_style(&root);
+    let mut tick_w = 0;
+    for (t, f) in y_ticks.iter().zip(&y_fmts) {
+        for v in &t.0 {
+            let s = format_tick(*v, t.2, *f);
+            tick_w = tick_w.max(root.estimate_text_size(&s, &tick_style).map_or(0, |s| s.0));
+        }
+    }
+    let y_area = tick_w + 36;
+    // the legend's entries and size
+    let mut entries: Vec<(String, Sample)> = Vec::new();
+    for g in groups.iter().filter(|g| !g.label.is_empty()) {
+        let off = g.values.iter().all(|v| *v < full.0 || *v > full.1);
+        let label = if off {
+            format!("{} (off scale)", g.label)
+        } else {
+            g.label.clone()
+        };
+        entries.push((label, Sample::Line(g.color, 1, Some(DASH_HLINE))));
+    }
+    // coincident solid series: the later one dashed over the earlier one;
+    // "coincident" = within 1.5 px for half of the samples, at the finest
+    // panel's scale
+    {
+        let p = panels.last().map_or(full, |p| p.y);
+        let h = panel_h(panels.last().unwrap_or(&panels[0])).max(50.0);
+        let w = f64::from(size.0) - f64::from(y_area) - 30.0;
+        let (tx, ty) = (1.5 * (t1 - t0) / w, 1.5 * (p.1 - p.0) / h);
+        for k in 1..solid.len() {
+            for j in 0..k {
+                let (a, b) = (&curves[j].pts, &curves[k].pts);
+                if a.len() != b.len() || a.is_empty() || curves[j].dash.is_some() {
+                    continue;
+                }
+                let close = a
+                    .iter()
+                    .zip(b)
+                    .filter(|(p, q)| (p.0 - q.0).abs() <= tx && (p.1 - q.1).abs() <= ty)
+                    .count();
+                if 2 * close >= a.len() {
+                    let over = curves[j].label.clone();
+                    curves[j].width = 4;
+                    let c = &mut curves[k];
+                    c.dash = Some(DASH_OVER);
+                    if !c.label.is_empty() {
+                        c.label = format!("{} (dashed: overlaps {over})", c.label);
+                    }
+                    break;
+                }
+            }
+        }
+    }
+    let mut curve_entries: Vec<(String, Sample)> = curves
+        .iter()
+        .filter(|c| !c.label.is_empty())
+        .map(|c| {
+            (
+                c.label.clone(),
+                Sample::Line(c.color, c.width.min(3), c.dash),
+            )
+        })
+        .collect();
+    curve_entries.append(&mut entries);
+    let mut entries = curve_entries;
+    if is_path && !solid.is_empty() {
+        entries.push(("start of each path".into(), Sample::Marker));
+    }
+    let legend_style = ("sans-serif", LEGEND_FONT).into_text_style(&root);
+    let text_w = entries
+        .iter()
+        .map(|(l, _)| root.estimate_text_size(l, &legend_style).map_or(0, |s| s.0))
+        .max()
+        .unwrap_or(0);
+    let lw = 8.0 + f64::from(LEGEND_SAMPLE) + 8.0 + f64::from(text_w) + 10.0;
+    let lh = 8.0 + f64::from(LEGEND_ROW) * entries.len() as f64;
+    let mut charts =
+        build_charts(&area, &panels, (t0, t1), &x_ticks, &y_ticks, y_area).map_err(&backend_err)?;
+    let maps = |charts: &[(Chart<'_>, Option<DrawingArea<BitMapBackend<'_>, Shift>>)]| {
+        charts
+            .iter()
+            .zip(&panels)
+            .map(|((c, _), p)| Mapping::of(c, (t0, t1), p.y))
+            .collect::<Vec<_>>()
+    };
+    let mut mappings = maps(&charts);
+    // where the legend hides the fewest samples
+    let mut legend_at: Option<(f64, f64)> = None;
+    if !entries.is_empty() {
+        let mut best: Option<(usize, (f64, f64))> = None;
+        let mut total = 0;
+        for m in &mappings {
+            let mut s = Vec::new();
+            for c in &curves {
+                samples(m, &c.pts, &mut s);
+            }
+            // reference lines are constant: the legend may cover a piece
+            total += s.len();
+            let r = m.rect;
+            if lw > r.2 - r.0 - 12.0 || lh > r.3 - r.1 - 12.0 {
+                continue;
+            }
+            let mid = 0.5 * (r.0 + r.2 - lw);
+            for pos in [
+                (r.2 - lw - 6.0, r.1 + 6.0),
+                (r.0 + 6.0, r.1 + 6.0),
+                (r.2 - lw - 6.0, r.3 - lh - 6.0),
+                (r.0 + 6.0, r.3 - lh - 6.0),
+                (mid, r.1 + 6.0),
+                (mid, r.3 - lh - 6.0),
+                // the middle (the inside of a closed path)
+                (mid, 0.5 * (r.1 + r.3 - lh)),
+            ] {
+                let hidden = s
+                    .iter()
+                    .filter(|p| {
+                        p.0 >= pos.0 - 3.0
+                            && p.0 <= pos.0 + lw + 3.0
+                            && p.1 >= pos.1 - 3.0
+                            && p.1 <= pos.1 + lh + 3.0
+                    })
+                    .count();
+                if best.is_none_or(|(b, _)| hidden < b) {
+                    best = Some((hidden, pos));
+                }
+            }
+        }
+        match best {
+            Some((hidden, pos)) if hidden as f64 <= 0.004 * total as f64 => {
+                legend_at = Some(pos);
+            }
+            _ => {
+                // beside the plot: rebuild the panels narrower
+                let w = area.dim_in_pixel().0;
+                let keep = (f64::from(w) - lw - 14.0).max(f64::from(w) * 0.5);
+                let (left, _) = area.split_horizontally(keep as i32);
+                charts = build_charts(&left, &panels, (t0, t1), &x_ticks, &y_ticks, y_area)
+                    .map_err(&backend_err)?;
+                mappings = maps(&charts);
+                legend_at = Some((keep + 2.0, mappings[0].rect.1));
+            }
+        }
+    }
+    // axes, grid and captions
+    let fx = move |v: &f64| format_tick(*v, x_ticks.2, x_fmt);
+    for (((chart, cap), p), (yt, yf)) in charts
+        .iter_mut()
+        .zip(&panels)
+        .zip(y_ticks.iter().zip(&y_fmts))
+    {
+        let (step, f) = (yt.2, *yf);
+        let fy = move |v: &f64| format_tick(*v, step, f);
+        let mut mesh = chart.configure_mesh();
+        mesh.y_desc(spec.y_label.as_str())
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
+            .light_line_style(RGBColor(232, 232, 232))
+            .bold_line_style(RGBColor(200, 200, 200));
+        if p.x_desc {
+            mesh.x_desc(x_label);
+        }
+        mesh.draw().map_err(|e| backend_err(e.to_string()))?;
+        if let (Some(cap), Some(text)) = (cap, &p.caption) {
+            cap.titled(text, ("sans-serif", 15))
+                .map_err(|e| backend_err(e.to_string()))?;
+        }
+    }
+    // curves, then reference lines, then markers
+    for m in &mappings {
+        for c in &curves {
+            let px: Vec<(f64, f64)> = c.pts.iter().map(|p| m.px(*p)).collect();
+            stroke(&root, &px, m.rect, c.color.stroke_width(c.width), c.dash)
+                .map_err(&backend_err)?;
+        }
+        for g in &groups {
+            for v in &g.values {
+                let px = [m.px((t0, *v)), m.px((t1, *v))];
+                stroke(
+                    &root,
+                    &px,
+                    m.rect,
+                    g.color.stroke_width(1),
+                    Some(DASH_HLINE),
+                )
+                .map_err(&backend_err)?;
+            }
+        }
+        for c in curves.iter().filter(|c| c.start_marker) {
+            if let Some(p) = c.pts.first().map(|p| m.px(*p)) {
+                let q = (p.0.round() as i32, p.1.round() as i32);
+                root.draw(&Circle::new(q, 5, c.color.filled()))
+                    .map_err(|e| backend_err(e.to_string()))?;
+                root.draw(&Circle::new(q, 5, BLACK.stroke_width(1)))
+                    .map_err(|e| backend_err(e.to_string()))?;
+            }
+        }
+    }
+    // the legend
+    if let Some((x, y)) = legend_at {
+        let (xi, yi) = (x.round() as i32, y.round() as i32);
+        let (wi, hi) = (lw.round() as i32, lh.round() as i32);
+        root.draw(&Rectangle::new(
+            [(xi, yi), (xi + wi, yi + hi)],
+            WHITE.mix(0.9).filled(),
+        ))
+        .map_err(|e| backend_err(e.to_string()))?;
+        root.draw(&Rectangle::new(
+            [(xi, yi), (xi + wi, yi + hi)],
+            RGBColor(80, 80, 80).stroke_width(1),
+        ))
+        .map_err(|e| backend_err(e.to_string()))?;
+        let everywhere = (0.0, 0.0, f64::from(size.0), f64::from(size.1));
+        for (i, (label, sample)) in entries.iter().enumerate() {
+            let cy = yi + 4 + LEGEND_ROW * i as i32 + LEGEND_ROW / 2;
+            let sx = xi + 8;
+            match sample {
+                Sample::Line(color, w, dash) => {
+                    let px = [
+                        (f64::from(sx), f64::from(cy)),
+                        (f64::from(sx + LEGEND_SAMPLE), f64::from(cy)),
+                    ];
+                    stroke(&root, &px, everywhere, color.stroke_width(*w), *dash)
+                        .map_err(&backend_err)?;
+                }
+                Sample::Marker => {
+                    let q = (sx + LEGEND_SAMPLE / 2, cy);
+                    root.draw(&Circle::new(q, 5, RGBColor(150, 150, 150).filled()))
+                        .map_err(|e| backend_err(e.to_string()))?;
+                    root.draw(&Circle::new(q, 5, BLACK.stroke_width(1)))
+                        .map_err(|e| backend_err(e.to_string()))?;
+                }
+            }
+            root.draw(&Text::new(
+                label.clone(),
+                (sx + LEGEND_SAMPLE + 8, cy),
+                ("sans-serif", LEGEND_FONT)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(|e| backend_err(e.to_string()))?;
+        }
+    }
     root.present().map_err(|e| backend_err(e.to_string()))?;
     Ok(())
 }
@@ -252,7 +1050,7 @@ mod tests {
             series: vec![("q".into(), "q".into())],
             dashed: vec![],
             size: (400, 300),
-            x_axis: None,
+            ..PlotSpec::default()
         };
         plot_png(&tr, &spec, &dir.join("sine.png")).unwrap();
         assert!(std::fs::metadata(dir.join("sine.png")).unwrap().len() > 1000);
@@ -287,5 +1085,70 @@ mod tests {
             plot_png(&tr, &wrong, &dir.join("wrong.png")),
             Err(PlotError::Backend { .. })
         ));
+    }
+
+    #[test]
+    fn tick_labels_take_their_precision_from_the_step() {
+        let (t, _, step) = nice_ticks(-0.004, 0.006, 8);
+        let f = tick_format(&t, step);
+        let labels: Vec<String> = t.iter().map(|v| format_tick(*v, step, f)).collect();
+        assert!(labels.contains(&"0".to_string()), "{labels:?}");
+        assert!(
+            labels
+                .iter()
+                .all(|l| l != "-0" && l != "-0.0" && l != "0.0")
+        );
+        assert!(labels.contains(&"0.002".to_string()), "{labels:?}");
+        // a tiny range: scientific notation
+        let (t, _, step) = nice_ticks(-4e-9, 6e-9, 8);
+        let f = tick_format(&t, step);
+        assert!(matches!(f, TickFormat::Sci(_, -9)), "{f:?}");
+        assert_eq!(format_tick(2e-9, step, f), "2e-9");
+    }
+
+    #[test]
+    fn dashes_follow_the_drawn_length_and_clipping_keeps_the_inside() {
+        // a densely sampled line of length 26 px: dashes 8 on, 5 off
+        let run: Vec<(f64, f64)> = (0..=260).map(|k| (k as f64 * 0.1, 0.0)).collect();
+        let d = dash_run(&run, (8.0, 5.0));
+        assert_eq!(d.len(), 2);
+        assert!((d[0].last().unwrap().0 - 8.0).abs() < 1e-9);
+        assert!((d[1][0].0 - 13.0).abs() < 1e-9);
+        let r = clip_runs(
+            &[(-10.0, 5.0), (20.0, 5.0), (30.0, 50.0)],
+            (0.0, 0.0, 10.0, 10.0),
+        );
+        assert_eq!(r, vec![vec![(0.0, 5.0), (10.0, 5.0)]]);
+    }
+
+    #[test]
+    fn a_start_up_spike_gets_a_zoom_panel_and_reference_lines_draw() {
+        let mut tr = Trace::new(
+            vec![
+                ("t".into(), "s".into()),
+                ("u".into(), "V".into()),
+                ("v".into(), "V".into()),
+            ],
+            1000,
+        );
+        for k in 0..1000 {
+            let t = k as f64 * 0.01;
+            let u = 200.0 * (-20.0 * t).exp() + 0.5 * t.sin();
+            tr.push_row(&[t, u, u]);
+        }
+        let dir = std::env::temp_dir().join(format!("shri-plot-zoom-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let spec = PlotSpec {
+            title: "spike".into(),
+            y_label: "u (V)".into(),
+            series: vec![("u".into(), "u".into()), ("v".into(), "v".into())],
+            ..PlotSpec::default()
+        }
+        .with_limit(30.0, "±u_M");
+        plot_png(&tr, &spec, &dir.join("spike.png")).unwrap();
+        let png = std::fs::read(dir.join("spike.png")).unwrap();
+        // the PNG header's height: the zoom panel makes the figure taller
+        let h = u32::from_be_bytes([png[20], png[21], png[22], png[23]]);
+        assert_eq!(h, 720);
     }
 }

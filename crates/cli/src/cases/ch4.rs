@@ -656,13 +656,21 @@ pub fn run(text: &str) -> Result<CaseRun, CaseError> {
         (
             "nn.png".into(),
             figure(
-                format!("{name}: NN estimate Ŵ1ᵀh1 and its error against Mẍ_r + Cẋ_r + G"),
-                "N",
+                format!("{name}: NN estimate Ŵ1ᵀh1 of Mẍ_r + Cẋ_r + G"),
+                "force (N)",
                 vec![
                     ("fhat[1]".into(), "Ŵ1ᵀh1 (1)".into()),
                     ("fhat[2]".into(), "Ŵ1ᵀh1 (2)".into()),
-                    ("nn_target_err".into(), "‖error‖".into()),
                 ],
+                vec![],
+            ),
+        ),
+        (
+            "nn_error.png".into(),
+            figure(
+                format!("{name}: norm of the NN estimate's error against Mẍ_r + Cẋ_r + G"),
+                "force (N)",
+                vec![("nn_target_err".into(), "‖Ŵ1ᵀh1 − (Mẍ_r + Cẋ_r + G)‖".into())],
                 vec![],
             ),
         ),

@@ -71,7 +71,9 @@ use shri_plant::{
     Simulation, Trace,
 };
 
-use super::{CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint};
+use super::{
+    CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint, with_limits,
+};
 
 /// `scenarios/ch6*.toml`.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -776,7 +778,14 @@ fn run_metrics(s: &Setup, out: &RunOut) -> Metrics {
     m
 }
 
-fn figures(name: &str, n: usize) -> Vec<(String, shri_plant::plot::PlotSpec)> {
+/// The figures; `error_bound` is the bound the claims test on `|e|`,
+/// `patient_limit` the simulated patient's torque limit per joint.
+fn figures(
+    name: &str,
+    n: usize,
+    error_bound: f64,
+    patient_limit: Option<&[f64]>,
+) -> Vec<(String, shri_plant::plot::PlotSpec)> {
     let names: Vec<String> = (1..=n).map(|j| j.to_string()).collect();
     let desired: Vec<(String, String)> = (0..n)
         .map(|i| (format!("r[{i}]"), format!("q_d{}", i + 1)))
@@ -795,9 +804,9 @@ fn figures(name: &str, n: usize) -> Vec<(String, shri_plant::plot::PlotSpec)> {
             "velocities.png".into(),
             figure(
                 format!("{name}: desired (dashed) and real velocities (Fig. 6.2)"),
-                "qd (rad/s)",
-                per_joint(&names, "qd", "qd"),
-                per_joint(&names, "qd_d", "qd_d"),
+                "dq/dt (rad/s)",
+                velocity_labels(&names, "qd", ""),
+                velocity_labels(&names, "qd_d", "_d"),
             ),
         ),
         (
@@ -807,6 +816,10 @@ fn figures(name: &str, n: usize) -> Vec<(String, shri_plant::plot::PlotSpec)> {
                 "e (rad)",
                 per_joint(&names, "e", "e"),
                 vec![],
+            )
+            .with_limit(
+                error_bound,
+                format!("±{error_bound} rad (the claims' bound)"),
             ),
         ),
         (
@@ -840,26 +853,52 @@ fn figures(name: &str, n: usize) -> Vec<(String, shri_plant::plot::PlotSpec)> {
         ),
         (
             "human.png".into(),
-            figure(
-                format!("{name}: human torque f_h"),
-                "f_h (N m)",
-                per_joint(&names, "fh", "f_h"),
-                vec![],
+            with_limits(
+                figure(
+                    format!("{name}: human torque f_h"),
+                    "f_h (N m)",
+                    per_joint(&names, "fh", "f_h"),
+                    vec![],
+                ),
+                &patient_limit
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|v| Some(*v))
+                    .collect::<Vec<_>>(),
+                "patient's limit",
+                "N m",
+                "f_h",
             ),
         ),
         (
             "weights.png".into(),
             figure(
-                format!("{name}: weight norm |w_hat|_F and error norm |E| = |[e; e_dot]|"),
-                "-",
-                vec![
-                    ("norm_w".into(), "|w_hat|".into()),
-                    ("norm_E".into(), "|E|".into()),
-                ],
+                format!("{name}: Frobenius norm of the NN weights |w_hat|_F"),
+                "|w_hat|_F (-)",
+                vec![("norm_w".into(), "|w_hat|_F".into())],
+                vec![],
+            ),
+        ),
+        (
+            "error_norm.png".into(),
+            figure(
+                format!("{name}: tracking error norm |E| = |[e; e_dot]|"),
+                "|E| (rad, rad/s)",
+                vec![("norm_E".into(), "|E|".into())],
                 vec![],
             ),
         ),
     ]
+}
+
+/// `prefix[J]` of every joint, labelled `dqJ/dt` (`dq_dJ/dt` with
+/// `sub = "_d"`): "qd" would read as a desired position.
+fn velocity_labels(names: &[String], prefix: &str, sub: &str) -> Vec<(String, String)> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(j, n)| (format!("{prefix}[{n}]"), format!("dq{sub}{}/dt", j + 1)))
+        .collect()
 }
 
 /// Runs a chapter-6 case file's text: the case with its own law and, for
@@ -918,7 +957,12 @@ pub fn run(text: &str) -> Result<CaseRun, CaseError> {
     }
     Ok(CaseRun {
         name: s.sc.name.clone(),
-        figures: figures(&s.sc.name, s.n),
+        figures: figures(
+            &s.sc.name,
+            s.n,
+            s.sc.error_bound,
+            s.patient_limit.as_deref(),
+        ),
         trace: main.trace,
         metrics,
         outcome: main.outcome,

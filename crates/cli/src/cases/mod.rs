@@ -187,7 +187,7 @@ pub fn figure(
         series,
         dashed,
         size: FIGURE,
-        x_axis: None,
+        ..PlotSpec::default()
     }
 }
 
@@ -218,4 +218,45 @@ pub fn outcome_metrics(m: &mut Metrics, trace: &Trace, outcome: &Result<RunStats
         }
         Err(_) => {}
     }
+}
+
+/// `spec` with the reference lines `±limits[j]` of per-joint limits, one
+/// legend entry per distinct value: `"±sym = v unit"`, naming the series
+/// (`label1`, `label2`, …) it applies to when the values differ.
+pub fn with_limits(
+    mut spec: PlotSpec,
+    limits: &[Option<f64>],
+    sym: &str,
+    unit: &str,
+    label: &str,
+) -> PlotSpec {
+    let mut values: Vec<(f64, Vec<usize>)> = Vec::new();
+    for (j, l) in limits.iter().enumerate() {
+        let Some(v) = l.filter(|v| v.is_finite()) else {
+            continue;
+        };
+        match values.iter_mut().find(|(w, _)| *w == v) {
+            Some((_, js)) => js.push(j + 1),
+            None => values.push((v, vec![j + 1])),
+        }
+    }
+    let several =
+        values.len() > 1 || values.iter().map(|(_, js)| js.len()).sum::<usize>() < limits.len();
+    for (v, js) in values {
+        // four significant digits at most, no trailing zeros
+        let d = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+        let num = format!("{v:.d$}");
+        let num = if num.contains('.') {
+            num.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            num
+        };
+        let mut text = format!("±{sym} = {num} {unit}");
+        if several {
+            let names: Vec<String> = js.iter().map(|j| format!("{label}{j}")).collect();
+            text = format!("{text} ({})", names.join(", "));
+        }
+        spec = spec.with_limit(v, text);
+    }
+    spec
 }

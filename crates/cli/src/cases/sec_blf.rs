@@ -17,7 +17,9 @@ use shri_plant::plot::PlotSpec;
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, Probe};
 
-use super::{CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint};
+use super::{
+    CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint, with_limits,
+};
 
 /// The `[constraints]` table of a chapter-3 scenario.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -102,7 +104,12 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
         return Ok(main);
     };
     let cmp = run_one(scenario, model, Some(other))?;
-    compare(&mut main, &cmp, model);
+    let this: SecBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
+    let kv: Option<Vec<f64>> = scenario
+        .constraints_as::<Ch3Constraints>()
+        .ok()
+        .and_then(|c| c.velocity_limit);
+    compare(&mut main, &cmp, model, (this.barrier, other), kv.as_deref());
     Ok(main)
 }
 
@@ -113,7 +120,22 @@ pub fn sec_over_log_gain(xi: f64) -> f64 {
     std::f64::consts::PI * (1.0 - xi * xi) * u.tan() / u.cos()
 }
 
-fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
+/// The name of a barrier in the figures.
+fn barrier_name(b: shri_blf::VelocityBarrier) -> &'static str {
+    match b {
+        shri_blf::VelocityBarrier::Sec => "sBLF",
+        shri_blf::VelocityBarrier::Log => "log-BLF",
+    }
+}
+
+fn compare(
+    main: &mut CaseRun,
+    cmp: &CaseRun,
+    model: &Model,
+    barriers: (shri_blf::VelocityBarrier, shri_blf::VelocityBarrier),
+    kv: Option<&[f64]>,
+) {
+    let (this, other) = (barrier_name(barriers.0), barrier_name(barriers.1));
     let names = model.joint_names();
     for (k, v) in cmp.metrics.0.clone() {
         main.metrics.insert(format!("cmp_{k}"), v);
@@ -196,22 +218,28 @@ fn compare(main: &mut CaseRun, cmp: &CaseRun, model: &Model) {
                     format!("{}: barrier terms of the control, joint {k}", main.name),
                     "τ_b (N m)",
                     vec![
-                        (format!("barrier[{name}]"), "this run".into()),
-                        (format!("cmp_barrier[{name}]"), "comparison run".into()),
+                        (format!("barrier[{name}]"), this.into()),
+                        (format!("cmp_barrier[{name}]"), other.into()),
                     ],
                     vec![],
                 ),
             ));
             main.figures.push((
                 format!("compare_velocity_{k}.png"),
-                figure(
-                    format!("{}: joint velocity dq{k}/dt under both barriers", main.name),
-                    format!("dq{k}/dt (rad/s)"),
-                    vec![
-                        (format!("qd[{name}]"), "this run".into()),
-                        (format!("cmp_qd[{name}]"), "comparison run".into()),
-                    ],
-                    vec![],
+                with_limits(
+                    figure(
+                        format!("{}: joint velocity dq{k}/dt under both barriers", main.name),
+                        format!("dq{k}/dt (rad/s)"),
+                        vec![
+                            (format!("qd[{name}]"), this.into()),
+                            (format!("cmp_qd[{name}]"), other.into()),
+                        ],
+                        vec![],
+                    ),
+                    &[kv.and_then(|kv| kv.get(j).copied())],
+                    "k_v",
+                    "rad/s",
+                    "",
                 ),
             ));
         }
@@ -404,6 +432,10 @@ fn figures(scenario: &Scenario, model: &Model, velocity_bounds: bool) -> Vec<(St
     let names = model.joint_names();
     let s = &scenario.name;
     let mut f = Vec::new();
+    let tau_max: Vec<Option<f64>> = match &scenario.torque_limit {
+        Some(l) => l.iter().map(|v| Some(*v)).collect(),
+        None => vec![],
+    };
     for (j, name) in names.iter().enumerate() {
         let k = j + 1;
         f.push((
@@ -447,11 +479,21 @@ fn figures(scenario: &Scenario, model: &Model, velocity_bounds: bool) -> Vec<(St
     }
     f.push((
         "torques.png".into(),
-        figure(
-            format!("{s}: control input τ (before the actuator limit)"),
-            "τ (N m)",
-            per_joint(names, "u", "τ"),
-            vec![],
+        with_limits(
+            figure(
+                if tau_max.iter().any(Option::is_some) {
+                    format!("{s}: control input τ (before the actuator limit ±T_max)")
+                } else {
+                    format!("{s}: control input τ (no actuator limit in this case)")
+                },
+                "τ (N m)",
+                per_joint(names, "u", "τ"),
+                vec![],
+            ),
+            &tau_max,
+            "T_max",
+            "N m",
+            "τ",
         ),
     ));
     f.push((

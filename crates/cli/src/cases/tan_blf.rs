@@ -16,7 +16,9 @@ use shri_plant::plot::PlotSpec;
 use shri_plant::scenario::Scenario;
 use shri_plant::{Metrics, Probe};
 
-use super::{CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint};
+use super::{
+    CaseError, CaseRun, column, figure, max_abs_from, outcome_metrics, per_joint, with_limits,
+};
 
 /// The `[constraints]` table.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -161,7 +163,7 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
     let outcome = sim.run();
     let trace = sim.trace().clone();
     let metrics = metrics(&trace, model, laws, &outcome);
-    let figures = figures(scenario, model);
+    let figures = figures(scenario, model, &cfg);
     Ok(CaseRun {
         name: scenario.name.clone(),
         trace,
@@ -243,7 +245,7 @@ fn metrics(
 /// Figures like Figs. 2.4–2.11: per joint the position with its bounds and
 /// the error with its bounds; the commanded voltages; the joint torques;
 /// the weight norms; the disturbance-bound estimates.
-fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
+fn figures(scenario: &Scenario, model: &Model, cfg: &TanBlfConfig) -> Vec<(String, PlotSpec)> {
     let names = model.joint_names();
     let s = &scenario.name;
     let mut f = Vec::new();
@@ -280,32 +282,80 @@ fn figures(scenario: &Scenario, model: &Model) -> Vec<(String, PlotSpec)> {
         ));
     }
     f.push((
-        "voltages.png".into(),
+        "xi.png".into(),
         figure(
-            format!("{s}: armature voltages (commanded)"),
-            "u (V)",
-            per_joint(names, "u", "u"),
+            format!("{s}: normalised errors ξ = e1/k_b (k_b = k_hi or k_lo by the sign of e1)"),
+            "ξ (-)",
+            per_joint(names, "xi", "ξ"),
             vec![],
-        ),
+        )
+        .with_limit(1.0, "ξ = ±1 (the bounds)"),
     ));
-    let mut v = per_joint(names, "v_applied", "U(u)");
-    v.truncate(names.len());
+    let u_max: Vec<Option<f64>> = scenario
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| m.voltage_limit)
+        .collect();
+    let limited = u_max.iter().any(Option::is_some);
     f.push((
-        "voltages_applied.png".into(),
-        figure(
-            format!("{s}: armature voltages after the limiter U(u)"),
-            "U(u) (V)",
-            v,
-            vec![],
+        "voltages.png".into(),
+        with_limits(
+            figure(
+                format!("{s}: armature voltages (commanded)"),
+                "u (V)",
+                per_joint(names, "u", "u"),
+                vec![],
+            ),
+            &u_max,
+            "u_M",
+            "V",
+            "u",
         ),
     ));
+    // without a limiter the applied voltages are the commanded ones: no
+    // second figure
+    if limited {
+        let mut v = per_joint(names, "v_applied", "U(u)");
+        v.truncate(names.len());
+        f.push((
+            "voltages_applied.png".into(),
+            with_limits(
+                figure(
+                    format!("{s}: armature voltages after the limiter U(u) = u_M tanh(u/u_M)"),
+                    "U(u) (V)",
+                    v,
+                    vec![],
+                ),
+                &u_max,
+                "u_M",
+                "V",
+                "U(u)",
+            ),
+        ));
+    }
+    let tau_m: Vec<Option<f64>> = match &cfg.current_limit {
+        Some(l) => l.iter().map(|v| Some(*v)).collect(),
+        None => vec![],
+    };
+    let current_title = if tau_m.is_empty() {
+        format!("{s}: current reference τ_d (no saturation in this case: T_d = τ_d)")
+    } else {
+        format!("{s}: current reference τ_d before its saturation at ±τ_M")
+    };
     f.push((
         "current_reference.png".into(),
-        figure(
-            format!("{s}: current reference τ_d (before its saturation)"),
-            "τ_d (A)",
-            per_joint(names, "tau_d", "τ_d"),
-            vec![],
+        with_limits(
+            figure(
+                current_title,
+                "τ_d (A)",
+                per_joint(names, "tau_d", "τ_d"),
+                vec![],
+            ),
+            &tau_m,
+            "τ_M",
+            "A",
+            "τ_d",
         ),
     ));
     f.push((

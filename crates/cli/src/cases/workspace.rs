@@ -477,7 +477,9 @@ pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
                 ),
             ],
             vec![],
-        ),
+        )
+        .with_hline(spec.margin, format!("margin {} m", spec.margin))
+        .with_hline(0.0, "boundary (0)"),
     ));
     Ok(run)
 }
