@@ -129,6 +129,28 @@ pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (Strin
     (md, tally)
 }
 
+/// The claims of a case run through the zenoh bridge (lockstep).
+fn bridge_claims(completes: &'static str) -> Vec<Claim> {
+    vec![
+        below(
+            "the remote lockstep trace equals the local sampled run: max |diff| < 1e-12",
+            "max_abs_diff_vs_local",
+            1e-12,
+        ),
+        above(completes, "completed", 0.5),
+        below("no watchdog fault on the plant", "plant_faults", 0.5),
+        reported(
+            "commands the plant dropped as duplicates (the controller re-answers a state the plant re-sent after a retry)",
+            "plant_rejected",
+        ),
+        reported(
+            "max |e| of joint 1 over the last 20 % (rad)",
+            "max_abs_e_last_20pct_0",
+        ),
+        reported("wall time of the remote run (s)", "wall_time_s"),
+    ]
+}
+
 /// Every case of the reproduction, in report order.
 pub fn case_specs() -> Vec<CaseSpec> {
     vec![
@@ -503,28 +525,9 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "bridge-ch2-case1",
             title: "ch2-case1 through the zenoh bridge: plant and controller nodes on loopback TCP, lockstep at 5 kHz (the slowest rate at which the local sampled run keeps the constraint)",
             errata: "as ch2-case1; sampled at 1 or 2 kHz the thesis's gains cross the constraint (ERRATA), so the remote run is at 5 kHz",
-            claims: vec![
-                below(
-                    "the remote lockstep trace equals the local sampled run: max |diff| < 1e-12",
-                    "max_abs_diff_vs_local",
-                    1e-12,
-                ),
-                above(
-                    "the run completes (the controller stops if q leaves its constraint)",
-                    "completed",
-                    0.5,
-                ),
-                below("no watchdog fault on the plant", "plant_faults", 0.5),
-                reported(
-                    "commands the plant dropped as duplicates (the controller re-answers a state the plant re-sent after a retry)",
-                    "plant_rejected",
-                ),
-                reported(
-                    "max |e| of joint 1 over the last 20 % (rad)",
-                    "max_abs_e_last_20pct_0",
-                ),
-                reported("wall time of the remote run (s)", "wall_time_s"),
-            ],
+            claims: bridge_claims(
+                "the run completes (the controller stops if q leaves its constraint)",
+            ),
             bridge_rate_hz: Some(5000.0),
             notes: "",
         },
@@ -532,24 +535,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "bridge-ch6",
             title: "ch6 through the zenoh bridge: lockstep at 1 kHz on loopback TCP",
             errata: "as ch6",
-            claims: vec![
-                below(
-                    "the remote lockstep trace equals the local sampled run: max |diff| < 1e-12",
-                    "max_abs_diff_vs_local",
-                    1e-12,
-                ),
-                above("the run completes", "completed", 0.5),
-                below("no watchdog fault on the plant", "plant_faults", 0.5),
-                reported(
-                    "commands the plant dropped as duplicates (the controller re-answers a state the plant re-sent after a retry)",
-                    "plant_rejected",
-                ),
-                reported(
-                    "max |e| of joint 1 over the last 20 % (rad)",
-                    "max_abs_e_last_20pct_0",
-                ),
-                reported("wall time of the remote run (s)", "wall_time_s"),
-            ],
+            claims: bridge_claims("the run completes"),
             bridge_rate_hz: Some(1000.0),
             notes: "",
         },

@@ -173,16 +173,23 @@ fn control(port: u16, rig: &str, extra: &[&str]) -> Guard {
     spawn(&mut c)
 }
 
-/// Real time at 50 Hz: a 40 ms deadline (two periods) stays clear of the
-/// scheduling delays of a loaded 2-core machine (at 250 Hz, 8 ms, the
-/// parallel case runs here caused spurious faults).
-const RT: [&str; 8] = [
+/// Real time at 50 Hz with a 100 ms watchdog deadline (five periods; the
+/// default is two): clear of the scheduling delays of a loaded 2-core
+/// machine (at 250 Hz with the default 8 ms, parallel case runs caused
+/// spurious faults; at 50 Hz with 40 ms, a build running beside the tests
+/// did once, at t = 0.74 s, before the signal). The default two-period
+/// deadline is tested in shri-bridge-zenoh's own fault tests. (20 Hz would
+/// widen the default deadline instead, but the computed-torque PD of the
+/// scenario is unstable sampled at 20 Hz.)
+const RT: [&str; 10] = [
     "--mode",
     "real-time",
     "--rate",
     "50",
     "--duration",
     "3",
+    "--deadline",
+    "0.1",
     "--safe",
     "damping:5",
 ];
@@ -206,8 +213,9 @@ fn controller_fault(sig: &str) {
     // the fault follows the signal (not a spurious one before it)
     assert!(s["fault"]["t"].as_f64().unwrap() >= 1.0, "{s}");
     assert_eq!(s["faults"], 1);
-    // deadline 2 periods = 40 ms at 50 Hz; applied within two more periods
-    assert!((40.0..=80.0).contains(&ms), "{ms} ms");
+    // deadline 100 ms; applied within two more periods (20 ms each)
+    assert!((100.0..=140.0).contains(&ms), "{ms} ms");
+    // about 1 s of commands before the signal
     assert!(s["commands_applied"].as_f64().unwrap() > 40.0);
     drop(ctl);
 }
@@ -276,6 +284,7 @@ fn only_the_allowed_user_commands_through_the_cli() {
     assert_eq!(obs["commands_received"], 0);
     assert_eq!(obs["commands_applied"], 0);
     let ok = run("ctl", "s3cret");
+    // 3 s at 50 Hz: 150 periods
     assert!(ok["commands_applied"].as_f64().unwrap() > 100.0);
     assert_eq!(ok["faults"], 0);
     let _ = std::fs::remove_dir_all(&dir);
