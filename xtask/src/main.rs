@@ -275,6 +275,41 @@ fn machine() -> String {
     format!("{cpu}, {cores} logical cores, load average {load} at the start")
 }
 
+/// The BENCH.md table of `medians` (ns), against `baseline` if given, and
+/// the benches more than 10 % slower than their baseline.
+fn bench_table(
+    medians: &[(String, f64)],
+    baseline: Option<&std::collections::BTreeMap<String, f64>>,
+) -> (String, Vec<String>) {
+    let mut md = String::from(match baseline {
+        None => "| bench | median | unit |\n|---|---|---|\n",
+        Some(_) => "| bench | median | unit | baseline | change | |\n|---|---|---|---|---|---|\n",
+    });
+    let mut regressions = Vec::new();
+    for (id, ns) in medians {
+        let (v, unit) = human_time(*ns);
+        match baseline.map(|b| b.get(id)) {
+            None => md.push_str(&format!("| {id} | {v} | {unit} |\n")),
+            Some(None) => md.push_str(&format!("| {id} | {v} | {unit} | — | new | |\n")),
+            Some(Some(b)) => {
+                let change = ns / b - 1.0;
+                let flag = if change > 0.10 {
+                    regressions.push(format!("{id}: {:+.1} %", 100.0 * change));
+                    "⚠ regression"
+                } else {
+                    ""
+                };
+                let (bv, bu) = human_time(*b);
+                md.push_str(&format!(
+                    "| {id} | {v} | {unit} | {bv} {bu} | {:+.1} % | {flag} |\n",
+                    100.0 * change
+                ));
+            }
+        }
+    }
+    (md, regressions)
+}
+
 /// `cargo xtask bench [--out DIR] [--compare BASELINE.json] [--save FILE] [--quick]`:
 /// every crate's criterion benches, then `DIR/BENCH.md` (bench, median,
 /// unit, machine) and `DIR/bench.json` (the medians in ns: a baseline for
@@ -305,7 +340,9 @@ fn bench(args: &[String]) -> Result<()> {
     for krate in BENCHED {
         cmd.args(["-p", krate]);
     }
-    cmd.args(["--", "--noplot"]);
+    // the bench targets only: the libtest harness of lib targets knows no --noplot
+    // every feature, so feature-gated benches (shri-blf workspace-limits) run too
+    cmd.args(["--all-features", "--bench", "*", "--", "--noplot"]);
     if o.quick {
         cmd.args(["--warm-up-time", "0.5", "--measurement-time", "1"]);
     }
@@ -369,36 +406,14 @@ fn bench(args: &[String]) -> Result<()> {
             "each bench's own settings"
         },
     );
-    let mut regressions = Vec::new();
-    match &baseline {
-        None => md.push_str("| bench | median | unit |\n|---|---|---|\n"),
-        Some(_) => md.push_str(&format!(
-            "Compared with `{}`; ⚠ marks a median more than 10 % above the baseline's.\n\n\
-             | bench | median | unit | baseline | change | |\n|---|---|---|---|---|---|\n",
+    let (table, regressions) = bench_table(&medians, baseline.as_ref());
+    if baseline.is_some() {
+        md.push_str(&format!(
+            "Compared with `{}`; ⚠ marks a median more than 10 % above the baseline's.\n\n",
             o.compare.as_deref().unwrap_or(Path::new("?")).display()
-        )),
+        ));
     }
-    for (id, ns) in &medians {
-        let (v, unit) = human_time(*ns);
-        match baseline.as_ref().map(|b| b.get(id)) {
-            None => md.push_str(&format!("| {id} | {v} | {unit} |\n")),
-            Some(None) => md.push_str(&format!("| {id} | {v} | {unit} | — | new | |\n")),
-            Some(Some(b)) => {
-                let change = ns / b - 1.0;
-                let flag = if change > 0.10 {
-                    regressions.push(format!("{id}: {:+.1} %", 100.0 * change));
-                    "⚠ regression"
-                } else {
-                    ""
-                };
-                let (bv, bu) = human_time(*b);
-                md.push_str(&format!(
-                    "| {id} | {v} | {unit} | {bv} {bu} | {:+.1} % | {flag} |\n",
-                    100.0 * change
-                ));
-            }
-        }
-    }
+    md.push_str(&table);
     let doc = serde_json::json!({
         "machine": machine,
         "quick": o.quick,
@@ -469,5 +484,47 @@ fn main() -> ExitCode {
             eprintln!("xtask: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn benches_over_ten_percent_slower_are_flagged() {
+        let medians = vec![
+            ("a".to_string(), 1099.0),
+            ("b".to_string(), 1111.0),
+            ("c".to_string(), 500.0),
+            ("d".to_string(), 2.5e6),
+        ];
+        let baseline = [("a", 1000.0), ("b", 1000.0), ("c", 1000.0)]
+            .into_iter()
+            .map(|(k, v)| (k.to_string(), v))
+            .collect();
+        let (md, regressions) = bench_table(&medians, Some(&baseline));
+        assert_eq!(regressions, vec!["b: +11.1 %".to_string()]);
+        assert!(
+            md.contains("| a | 1.099 | µs | 1.000 µs | +9.9 % |  |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| c | 500.0 | ns | 1.000 µs | -50.0 % |  |"),
+            "{md}"
+        );
+        assert!(md.contains("| d | 2.500 | ms | — | new | |"), "{md}");
+        let (plain, none) = bench_table(&medians, None);
+        assert!(none.is_empty() && plain.starts_with("| bench | median | unit |\n"));
+    }
+
+    #[test]
+    fn default_features_are_read_from_the_manifest() {
+        // no crate of the workspace has default features today
+        for krate in CRATES {
+            assert!(!has_default_features(krate).unwrap(), "{krate}");
+        }
+        assert!(crate_dir("shri").join("Cargo.toml").exists());
+        assert!(crate_dir("shri-bridge-zenoh").join("Cargo.toml").exists());
     }
 }

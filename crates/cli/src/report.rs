@@ -129,6 +129,14 @@ pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (Strin
     (md, tally)
 }
 
+/// The reported values of a chapter-6 twin run with the plain law (6.14).
+fn plain_law_claims() -> Vec<Claim> {
+    vec![
+        reported("max |e| over the last 5 s (rad)", "max_abs_e_last_5s"),
+        reported("robot's share of the work", "robot_work_share"),
+    ]
+}
+
 /// The claims of a case run through the zenoh bridge (lockstep).
 fn bridge_claims(completes: &'static str) -> Vec<Claim> {
     vec![
@@ -436,10 +444,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "ch6-no-aan",
             title: "baseline the thesis lacks: §6.6 with the plain law (6.14) (+σ), no AAN term",
             errata: "as ch6",
-            claims: vec![
-                reported("max |e| over the last 5 s (rad)", "max_abs_e_last_5s"),
-                reported("robot's share of the work", "robot_work_share"),
-            ],
+            claims: plain_law_claims(),
             bridge_rate_hz: None,
             notes: "",
         },
@@ -481,10 +486,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "ch6-patient-no-aan",
             title: "the simulated patient with the plain law (6.14): the robot does almost everything",
             errata: "as ch6-patient",
-            claims: vec![
-                reported("max |e| over the last 5 s (rad)", "max_abs_e_last_5s"),
-                reported("robot's share of the work", "robot_work_share"),
-            ],
+            claims: plain_law_claims(),
             bridge_rate_hz: None,
             notes: "",
         },

@@ -116,12 +116,7 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
     columns.push(("w1_norm".into(), "-".into()));
     columns.push(("w2_norm".into(), "-".into()));
     let kn = cfg.torque_constant.clone();
-    let limits: Vec<Option<f64>> = scenario
-        .motors
-        .iter()
-        .flatten()
-        .map(|m| m.voltage_limit)
-        .collect();
+    let limits = voltage_limits(scenario);
     let probe_bounds = bounds.clone();
     let mut intervals = vec![Interval::default(); n];
     // a twin controller re-evaluates the law at each row for its signals
@@ -291,12 +286,7 @@ fn figures(scenario: &Scenario, model: &Model, cfg: &TanBlfConfig) -> Vec<(Strin
         )
         .with_limit(1.0, "ξ = ±1 (the bounds)"),
     ));
-    let u_max: Vec<Option<f64>> = scenario
-        .motors
-        .iter()
-        .flatten()
-        .map(|m| m.voltage_limit)
-        .collect();
+    let u_max = voltage_limits(scenario);
     let limited = u_max.iter().any(Option::is_some);
     f.push((
         "voltages.png".into(),
@@ -526,4 +516,14 @@ pub fn robustness(
         progress,
     );
     results.into_iter().collect()
+}
+
+/// Each motor's voltage limit u_M (`None`: not limited).
+fn voltage_limits(scenario: &Scenario) -> Vec<Option<f64>> {
+    scenario
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| m.voltage_limit)
+        .collect()
 }
