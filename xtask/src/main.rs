@@ -128,7 +128,7 @@ fn test() -> Result<()> {
 }
 
 /// What CI runs (`.ci/run`): fmt, clippy `-D warnings` (default and all
-/// features), every test of [`test`], docs with `-D warnings`.
+/// features), every test of [`test()`], docs with `-D warnings`.
 fn ci() -> Result<()> {
     run(cargo().args(["fmt", "--all", "--", "--check"]))?;
     for features in [None, Some("--all-features")] {
