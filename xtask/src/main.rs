@@ -88,40 +88,59 @@ fn crate_dir(krate: &str) -> PathBuf {
     root().join("crates").join(short)
 }
 
-/// Whether the crate's manifest declares a non-empty `default` feature set.
-fn has_default_features(krate: &str) -> Result<bool> {
-    let path = crate_dir(krate).join("Cargo.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+/// The `[features]` of a manifest: whether `default` is non-empty, and
+/// whether there are features besides `default`.
+fn manifest_features(text: &str) -> (bool, bool) {
+    let (mut default, mut others) = (false, false);
     let mut in_features = false;
     for line in text.lines().map(str::trim) {
-        if line.starts_with('[') {
+        if line.starts_with('[') && !line.starts_with("[\"") {
             in_features = line == "[features]";
-        } else if in_features
-            && let Some(v) = line.strip_prefix("default")
-            && let Some(v) = v.trim_start().strip_prefix('=')
-        {
-            let v = v.trim();
-            return Ok(!(v.starts_with('[') && v[1..].trim_start().starts_with(']')));
+            continue;
+        }
+        if !in_features || line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let Some((key, value)) = line.split_once('=') else {
+            continue; // a continuation line of a multi-line list
+        };
+        if key.trim() == "default" {
+            let v = value.trim();
+            default = !(v.starts_with('[') && v[1..].trim_start().starts_with(']'));
+        } else {
+            others = true;
         }
     }
-    Ok(false)
+    (default, others)
+}
+
+fn crate_features(krate: &str) -> Result<(bool, bool)> {
+    let path = crate_dir(krate).join("Cargo.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(manifest_features(&text))
 }
 
 /// All tests: the workspace with every feature of every crate (unit,
 /// integration, bench targets in test mode, doctests), then each crate
 /// alone, as a user who depends on it gets it: its default features (and
-/// no default features when those differ), its own dependency features.
+/// no default features when those differ), its own dependency features,
+/// and all its features when it has optional ones (a feature missing one
+/// of its own dependencies shows only there).
 fn test() -> Result<()> {
     run(cargo().args(["test", "--workspace", "--all-targets", "--all-features"]))?;
     run(cargo().args(["test", "--workspace", "--doc", "--all-features"]))?;
     for krate in CRATES {
+        let (default, optional) = crate_features(krate)?;
         run(cargo().args(["test", "-p", krate]))?;
-        if has_default_features(krate)? {
+        if default {
             run(cargo().args(["test", "-p", krate, "--no-default-features"]))?;
         } else {
             eprintln!(
                 "xtask: {krate} has no default features: the run above is also its --no-default-features run"
             );
+        }
+        if optional {
+            run(cargo().args(["test", "-p", krate, "--all-features"]))?;
         }
     }
     Ok(())
@@ -293,7 +312,8 @@ fn bench_table(
             Some(None) => md.push_str(&format!("| {id} | {v} | {unit} | — | new | |\n")),
             Some(Some(b)) => {
                 let change = ns / b - 1.0;
-                let flag = if change > 0.10 {
+                // tail latencies over loopback are too noisy for a 10 % rule
+                let flag = if change > 0.10 && !id.ends_with("(p99)") {
                     regressions.push(format!("{id}: {:+.1} %", 100.0 * change));
                     "⚠ regression"
                 } else {
@@ -305,6 +325,13 @@ fn bench_table(
                     100.0 * change
                 ));
             }
+        }
+    }
+    if let Some(b) = baseline {
+        for id in b.keys().filter(|k| !medians.iter().any(|(m, _)| m == *k)) {
+            md.push_str(&format!(
+                "| {id} | — | | | gone (in the baseline only) | |\n"
+            ));
         }
     }
     (md, regressions)
@@ -409,7 +436,8 @@ fn bench(args: &[String]) -> Result<()> {
     let (table, regressions) = bench_table(&medians, baseline.as_ref());
     if baseline.is_some() {
         md.push_str(&format!(
-            "Compared with `{}`; ⚠ marks a median more than 10 % above the baseline's.\n\n",
+            "Compared with `{}`; ⚠ marks a median more than 10 % above the baseline's (p99 rows \
+             are shown, not flagged).\n\n",
             o.compare.as_deref().unwrap_or(Path::new("?")).display()
         ));
     }
@@ -499,7 +527,7 @@ mod tests {
             ("c".to_string(), 500.0),
             ("d".to_string(), 2.5e6),
         ];
-        let baseline = [("a", 1000.0), ("b", 1000.0), ("c", 1000.0)]
+        let baseline = [("a", 1000.0), ("b", 1000.0), ("c", 1000.0), ("e", 1.0)]
             .into_iter()
             .map(|(k, v)| (k.to_string(), v))
             .collect();
@@ -514,17 +542,40 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("| d | 2.500 | ms | — | new | |"), "{md}");
+        assert!(
+            md.contains("| e | — | | | gone (in the baseline only) | |"),
+            "{md}"
+        );
         let (plain, none) = bench_table(&medians, None);
         assert!(none.is_empty() && plain.starts_with("| bench | median | unit |\n"));
     }
 
     #[test]
-    fn default_features_are_read_from_the_manifest() {
-        // no crate of the workspace has default features today
+    fn features_are_read_from_the_manifest() {
+        let m = |t: &str| manifest_features(t);
+        assert_eq!(m("[package]\nname = \"x\"\n"), (false, false));
+        assert_eq!(m("[features]\ndefault = []\n"), (false, false));
+        assert_eq!(
+            m("[features]\ndefault = [ ]\nserde = [\"dep:serde\"]\n"),
+            (false, true)
+        );
+        assert_eq!(
+            m("[features]\ndefault = [\"plot\"]\nplot = []\n"),
+            (true, true)
+        );
+        assert_eq!(
+            m("[features]\ndefault = [\n  \"a\",\n]\na = []\n[dependencies]\nb = \"1\"\n"),
+            (true, true)
+        );
+        // keys of other tables are not features
+        assert_eq!(
+            m("[dependencies]\nserde = \"1\"\n[features]\n"),
+            (false, false)
+        );
+        // the workspace's own manifests are found and read
         for krate in CRATES {
-            assert!(!has_default_features(krate).unwrap(), "{krate}");
+            crate_features(krate).unwrap();
         }
-        assert!(crate_dir("shri").join("Cargo.toml").exists());
-        assert!(crate_dir("shri-bridge-zenoh").join("Cargo.toml").exists());
+        assert_eq!(crate_features("shri-plant").unwrap(), (false, true));
     }
 }

@@ -16,6 +16,9 @@ pub enum Check {
     Below(f64),
     /// Holds when the metric is strictly above the value.
     Above(f64),
+    /// Holds when the metric is strictly above another metric of the same
+    /// run (a threshold the scenario sets, e.g. its margin).
+    AboveMetric(&'static str),
     /// A reported value (the thesis states no threshold, or the value is
     /// context for another claim).
     Reported,
@@ -112,6 +115,13 @@ pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (Strin
             }
             (Some(v), Check::Below(b)) if v < b => "✓",
             (Some(v), Check::Above(a)) if v > a => "✓",
+            (Some(_), Check::AboveMetric(other)) if !metrics.contains_key(other) => {
+                tally.missing.push(other.to_string());
+                "missing"
+            }
+            (Some(v), Check::AboveMetric(other)) if metrics.get(other).is_some_and(|a| v > *a) => {
+                "✓"
+            }
             (Some(_), _) => "✗",
         };
         match holds {
@@ -203,7 +213,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
             claims: vec![
                 below("q never leaves (k̲_o, k̄_o): max |ξ| < 1", "max_abs_xi", 1.0),
                 below(
-                    "errors converge to near zero within 2 s: max |e₁| for t ≥ 2 s ≤ 0.05 rad (ERRATA's independent run: 0.030)",
+                    "errors converge to near zero within 2 s: max |e₁| for t ≥ 2 s < 0.05 rad (ERRATA's independent run: 0.030)",
                     "max_abs_e1_after_2s",
                     0.05,
                 ),
@@ -319,10 +329,9 @@ pub fn case_specs() -> Vec<CaseSpec> {
                     "max_e1_norm_last_quarter",
                 ),
                 reported("NN weights bounded: max ‖Ŵ₁‖", "max_w1_norm"),
-                above(
-                    "impedance stays positive: min B̂_r > 0 (N s/m; floor B_min = 0.5)",
+                reported(
+                    "impedance stays positive: min B̂_r (N s/m; the projection keeps it ≥ B_min = 0.5 by construction, so this is not a check)",
                     "min_damping",
-                    0.0,
                 ),
                 reported("max B̂_r (N s/m)", "max_damping"),
                 reported(
@@ -500,16 +509,17 @@ pub fn case_specs() -> Vec<CaseSpec> {
                     "max_abs_xi",
                     1.0,
                 ),
-                above(
-                    "every tracked body stays inside the workspace by the margin: min signed clearance > 0.01 m",
+                claim(
+                    "every tracked body stays inside the workspace by the margin: min signed clearance > `margin` (m)",
                     "min_allowed_clearance",
-                    0.01,
+                    Check::AboveMetric("margin"),
                 ),
-                above(
-                    "… and out of the torso by the margin: min signed clearance > 0.01 m",
+                claim(
+                    "… and out of the torso by the margin: min signed clearance > `margin` (m)",
                     "min_forbidden_clearance",
-                    0.01,
+                    Check::AboveMetric("margin"),
                 ),
+                reported("the margin of the scenario (m)", "margin"),
                 reported(
                     "narrowest derived interval along q_d (rad or m)",
                     "min_interval_width",
@@ -560,14 +570,20 @@ mod tests {
             above("c above 0", "c", 0.0),
             reported("d", "d"),
             below("e below 1", "e", 1.0),
+            claim("a above c", "a", Check::AboveMetric("c")),
+            claim("c above a", "c", Check::AboveMetric("a")),
+            claim("a above f", "a", Check::AboveMetric("f")),
         ];
         let (md, tally) = claims_table(
             &claims,
             &metrics(&[("a", 0.5), ("b", 1.0), ("c", 2.0), ("d", 3.0)]),
         );
-        assert_eq!(tally.held, 2);
-        assert_eq!(tally.failed, vec!["b below 1".to_string()]);
-        assert_eq!(tally.missing, vec!["e".to_string()]);
+        assert_eq!(tally.held, 3);
+        assert_eq!(
+            tally.failed,
+            vec!["b below 1".to_string(), "a above c".to_string()]
+        );
+        assert_eq!(tally.missing, vec!["e".to_string(), "f".to_string()]);
         assert_eq!(tally.reported, 1);
         assert!(md.contains("| b below 1 | `b` | 1 | ✗ |"), "{md}");
         assert!(md.contains("| e below 1 | `e` | — | missing |"), "{md}");

@@ -16,9 +16,10 @@
 //!    and controller nodes on loopback TCP, lockstep), whose timing does
 //!    not change the trace.
 //!
-//! A claim that does not hold is a finding and is reported (✗); the command
-//! fails only when a case cannot run, or a metric a claim names or a plot is
-//! missing.
+//! A claim that does not hold, or a run stopped early, is a finding and is
+//! reported (✗); the command fails when a case cannot run, or a metric a
+//! claim names or a plot is missing (after the report is written), or when
+//! the run cannot start (no case files, I/O, the dynamics stage).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -195,8 +195,8 @@ const RT: [&str; 10] = [
 ];
 
 /// Freezes (SIGSTOP) or kills (SIGKILL) the controller process mid-run:
-/// the plant applies its safe action within the two-period deadline plus
-/// scheduling and reports the fault.
+/// the plant applies its safe action within the deadline (here 100 ms) plus
+/// two periods and reports the fault.
 fn controller_fault(sig: &str) {
     let port = free_port();
     let rig = format!("fault{port}");

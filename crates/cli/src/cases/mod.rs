@@ -232,7 +232,8 @@ pub fn with_limits(
 ) -> PlotSpec {
     let mut values: Vec<(f64, Vec<usize>)> = Vec::new();
     for (j, l) in limits.iter().enumerate() {
-        let Some(v) = l.filter(|v| v.is_finite()) else {
+        // a zero or non-finite limit draws nothing (and has no digits to count)
+        let Some(v) = l.filter(|v| v.is_finite() && *v != 0.0) else {
             continue;
         };
         match values.iter_mut().find(|(w, _)| *w == v) {
