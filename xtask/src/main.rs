@@ -163,17 +163,17 @@ fn ci() -> Result<()> {
     Ok(())
 }
 
+/// Cargo's target folder (`CARGO_TARGET_DIR`, relative to the workspace, or
+/// `target/`).
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(|t| root().join(t))
+        .unwrap_or_else(|| root().join("target"))
+}
+
 fn shri_release() -> Result<PathBuf> {
     run(cargo().args(["build", "--release", "-p", "shri"]))?;
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target"));
-    let target = if target.is_absolute() {
-        target
-    } else {
-        root().join(target)
-    };
-    Ok(target.join("release/shri"))
+    Ok(target_dir().join("release/shri"))
 }
 
 /// Options of `cargo xtask bench`.
@@ -374,10 +374,7 @@ fn bench(args: &[String]) -> Result<()> {
         cmd.args(["--warm-up-time", "0.5", "--measurement-time", "1"]);
     }
     run(&mut cmd)?;
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| root().join("target"));
-    let mut medians = criterion_medians(&root().join(target).join("criterion"), started)?;
+    let mut medians = criterion_medians(&target_dir().join("criterion"), started)?;
     if medians.is_empty() {
         return Err("no criterion results were written".into());
     }

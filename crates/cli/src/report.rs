@@ -54,6 +54,14 @@ pub struct CaseSpec {
     pub notes: &'static str,
 }
 
+impl CaseSpec {
+    /// The stem of the case's scenario file: its name, without the
+    /// `bridge-` prefix of a run through the zenoh bridge.
+    pub fn scenario_stem(&self) -> &'static str {
+        self.name.strip_prefix("bridge-").unwrap_or(self.name)
+    }
+}
+
 /// How a case's claims came out.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Tally {
@@ -594,7 +602,7 @@ mod tests {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
         let specs = case_specs();
         for s in &specs {
-            let file = s.name.strip_prefix("bridge-").unwrap_or(s.name);
+            let file = s.scenario_stem();
             assert!(
                 dir.join(format!("{file}.toml")).exists(),
                 "{}: no scenario file",

@@ -102,7 +102,7 @@ fn read_metrics(path: &Path) -> Result<BTreeMap<String, f64>, String> {
 
 /// Runs one case into `dir`.
 fn run_case(spec: &CaseSpec, scenarios: &Path, dir: &Path) -> Result<CaseOutput, String> {
-    let file_name = spec.name.strip_prefix("bridge-").unwrap_or(spec.name);
+    let file_name = spec.scenario_stem();
     let path = scenarios.join(format!("{file_name}.toml"));
     let mut out = CaseOutput::default();
     let figures: Vec<String> = if let Some(rate) = spec.bridge_rate_hz {
@@ -509,7 +509,7 @@ pub fn run_one(name: &str, scenarios: Option<&Path>, out: &Path) -> Result<(), C
         println!("{line}");
         return Ok(());
     };
-    let file = spec.name.strip_prefix("bridge-").unwrap_or(spec.name);
+    let file = spec.scenario_stem();
     let path = sim::case_path(file, scenarios)?;
     let dir: PathBuf = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let t0 = Instant::now();
