@@ -9,7 +9,8 @@
 //! states queued behind a newer one are skipped (counted).
 //!
 //! [`ControllerCore`] is the transport-free part; [`run_controller`]
-//! serves it over zenoh and stops with [`Error::PlantLost`] when no state
+//! serves it over zenoh, ends normally at a state marked final (the last
+//! sample of a run of set length), and stops with [`Error::PlantLost`] when no state
 //! comes within its timeout (plant killed or frozen), or with
 //! [`Error::Control`] when the law refuses (after telling the plant with
 //! [`FLAG_REFUSE`]). A step allocates nothing.

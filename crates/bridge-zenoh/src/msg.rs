@@ -47,8 +47,9 @@ pub enum Kind {
     Arm = 4,
 }
 
-/// State flag: the last sample of a lockstep run (the plant advances no
-/// further).
+/// State flag: the last sample of a run of set length, lockstep or real
+/// time (the plant advances no further; a controller that misses it stops
+/// on its plant timeout instead).
 pub const FLAG_FINAL: u8 = 1;
 /// Command flag: the controller refuses to command (its law returned an
 /// error); the plant applies its safe action at once.

@@ -410,11 +410,7 @@ impl<B: Backend> PlantCore<B> {
         self.backend
             .sample(self.t, &mut self.y, &mut self.telemetry)?;
         self.state_seq += 1;
-        let flags = if self.cfg.mode == LoopMode::Lockstep && self.is_final() {
-            FLAG_FINAL
-        } else {
-            0
-        };
+        let flags = if self.is_final() { FLAG_FINAL } else { 0 };
         let h = Header::new(Kind::State, self.state_seq, self.step, 0, self.t, flags);
         let n = msg::encode_state(&h, &self.y, &self.telemetry, &mut self.buf[..])?;
         self.counters.states_published += 1;

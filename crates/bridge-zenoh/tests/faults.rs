@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 use shri_bridge_zenoh::bench::{PidController, Sines, UnitMasses};
 use shri_bridge_zenoh::msg::{self, FaultKind, NodeState};
 use shri_bridge_zenoh::{
-    ControllerCore, ControllerOptions, Error, LoopMode, PlantConfig, PlantCore, SafeAction,
-    Simulated, run_controller, run_plant, send_arm,
+    ControllerCore, ControllerOptions, Error, Hardware, HardwareError, LoopMode, PlantConfig,
+    PlantCore, Real, SafeAction, Simulated, run_controller, run_plant, send_arm,
 };
 use zenoh::Wait;
 
@@ -56,7 +56,8 @@ fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
 }
 
 /// The controller freezes (stops sending) mid-run: the plant applies its
-/// safe action within the deadline plus scheduling, reports the fault,
+/// safe action within the deadline (two periods) plus at most one period
+/// of detection delay, reports the fault,
 /// ignores nothing-but-valid commands until re-armed, then runs again.
 #[test]
 fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
@@ -137,7 +138,7 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     );
     assert!(reaction >= deadline, "{reaction:?}");
     assert!(
-        reaction <= deadline + Duration::from_secs_f64(2.0 * period),
+        reaction <= deadline + Duration::from_secs_f64(period),
         "safe action {reaction:?} after the last command"
     );
     assert_eq!(st.counters.faults, 1);
@@ -154,12 +155,19 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
 fn controller_stops_when_the_plant_is_lost() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let period = 0.002;
-    let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
-    cfg.duration = Some(1.0);
+    // no set length: the plant runs until it is stopped after 1 s, and then
+    // its session is closed (as if the process died: no final sample)
+    let cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
     let mut core = plant(cfg);
     let (sa, sb, keys, _) = common::pair("lost");
     let timeout = Duration::from_millis(200);
+    let stop = Arc::new(AtomicBool::new(false));
     let (p, c, lost_after) = std::thread::scope(|s| {
+        let stop_p = stop.clone();
+        s.spawn(move || {
+            std::thread::sleep(Duration::from_secs(1));
+            stop_p.store(true, Ordering::Relaxed);
+        });
         let (keys_c, sb) = (keys.clone(), &sb);
         let ctl = s.spawn(move || {
             let mut c = controller(period);
@@ -171,14 +179,14 @@ fn controller_stops_when_the_plant_is_lost() {
             let r = run_controller(sb, &keys_c, &mut c, opts, None, &mut |_| {}, &mut |_| false);
             (r, Instant::now())
         });
-        let p = run_plant(&sa, &keys, &mut core, None);
+        let p = run_plant(&sa, &keys, &mut core, Some(stop.clone()));
         let ended = Instant::now();
         drop(sa);
         let (c, at) = ctl.join().unwrap();
         (p, c, at.duration_since(ended))
     });
     let p = p.unwrap();
-    // the loop ran (how many of the 500 periods got a command depends on how
+    // the loop ran (how many of the ~500 periods got a command depends on how
     // long the sessions take to connect on a loaded machine, so only > 0)
     assert!(p.status.counters.commands_applied > 0);
     match c {
@@ -307,4 +315,183 @@ fn lockstep_with_lost_commands_gives_the_same_run() {
     assert!(counters.retries >= dropped);
     assert_eq!(counters.faults, 0);
     assert_eq!(clean, lossy);
+}
+
+/// Every command written to the hardware, with the wall-clock instant.
+type Writes = Arc<std::sync::Mutex<Vec<(Instant, Vec<f64>)>>>;
+
+/// Hardware that measures a fixed state and records what is written to it.
+struct Recorder {
+    y: Vec<f64>,
+    writes: Writes,
+}
+
+impl Hardware for Recorder {
+    fn n_outputs(&self) -> usize {
+        self.y.len()
+    }
+    fn n_inputs(&self) -> usize {
+        N
+    }
+    fn read(&mut self, y: &mut [f64]) -> Result<(), HardwareError> {
+        y.copy_from_slice(&self.y);
+        Ok(())
+    }
+    fn write(&mut self, u: &[f64]) -> Result<(), HardwareError> {
+        self.writes
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((Instant::now(), u.to_vec()));
+        Ok(())
+    }
+}
+
+/// Real hardware behind the plant node (the `Real` backend), controller
+/// frozen mid-run, for each safe action: what reaches the actuators after
+/// the freeze is the controller's commands until the watchdog fires (within the
+/// two-period deadline plus one period of the last valid command, and of
+/// the freeze), then exactly the safe action — zero; `−g·q̇` from the measured velocities; a linear ramp
+/// from the last command down to zero, and zero after it.
+#[test]
+fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let period = 0.01;
+    let y = vec![0.1, -0.2, 0.4, -0.6]; // q, q̇
+    let ramp = 0.05;
+    for action in [
+        SafeAction::Zero,
+        SafeAction::Damping {
+            velocity_offset: N,
+            gains: vec![5.0; N],
+        },
+        SafeAction::Brake { ramp },
+    ] {
+        let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
+        cfg.duration = Some(1.0);
+        cfg.safe_action = action.clone();
+        let deadline = cfg.deadline();
+        let writes: Writes = Arc::default();
+        let hw = Recorder {
+            y: y.clone(),
+            writes: writes.clone(),
+        };
+        let mut core = PlantCore::new(Real(hw), cfg).unwrap();
+        let (sa, sb, keys, _) = common::pair("hw");
+        let frozen = Arc::new(AtomicBool::new(false));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (report, t_freeze) = std::thread::scope(|s| {
+            let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
+            let ctl = s.spawn(move || {
+                let mut c = ControllerCore::new(
+                    PidController {
+                        n: N,
+                        kp: 20.0,
+                        kd: 8.0,
+                        ki: 1.0,
+                    },
+                    Sines { n: N },
+                    vec![0.0; N],
+                    period,
+                    2 * N,
+                    0,
+                )
+                .unwrap();
+                let opts = ControllerOptions {
+                    lockstep: false,
+                    ..ControllerOptions::default()
+                };
+                run_controller(
+                    sb,
+                    &keys_c,
+                    &mut c,
+                    opts,
+                    Some(stop_c),
+                    &mut |_| {},
+                    &mut |_| frozen_c.load(Ordering::Relaxed),
+                )
+            });
+            let frozen_f = frozen.clone();
+            let freezer = s.spawn(move || {
+                std::thread::sleep(Duration::from_millis(500));
+                frozen_f.store(true, Ordering::Relaxed);
+                Instant::now()
+            });
+            let r = run_plant(&sa, &keys, &mut core, None);
+            stop.store(true, Ordering::Relaxed);
+            let _ = ctl.join().unwrap();
+            (r, freezer.join().unwrap())
+        });
+        let st = report.unwrap().status;
+        let f = st.fault.expect("a fault was latched");
+        assert_eq!(f.kind, FaultKind::Deadline, "{action:?}");
+        let writes = writes.lock().unwrap().clone();
+        let (before, after): (Vec<_>, Vec<_>) =
+            writes.into_iter().partition(|(at, _)| *at < t_freeze);
+        let last_cmd = before.last().expect("commands before the freeze").1.clone();
+        assert!(last_cmd.iter().all(|u| u.abs() > 1e-3), "{last_cmd:?}");
+        // where the safe action starts: the first write of its value (zero,
+        // damping); for the brake, the write just before the first one that
+        // scales the previous write down (the ramp starts at the command)
+        let scaled_down = |a: &[f64], b: &[f64]| {
+            let s = a[0] / b[0];
+            (0.0..1.0).contains(&s) && a.iter().zip(b).all(|(x, y)| (x - s * y).abs() <= 1e-12)
+        };
+        let j = match &action {
+            SafeAction::Zero => after.iter().position(|(_, u)| u.iter().all(|v| *v == 0.0)),
+            SafeAction::Damping { gains, .. } => after.iter().position(|(_, u)| {
+                u.iter()
+                    .enumerate()
+                    .all(|(i, v)| *v == -gains[i] * y[N + i])
+            }),
+            SafeAction::Brake { .. } => (1..after.len())
+                .find(|&k| scaled_down(&after[k].1, &after[k - 1].1))
+                .map(|k| k - 1),
+        }
+        .expect("the safe action reached the hardware");
+        let u_before = after[j].1.clone();
+        let reaction = after[j].0.duration_since(t_freeze);
+        let since_last = Duration::from_nanos(f.since_last_command_ns);
+        eprintln!(
+            "hardware, {action:?}: safe action written {reaction:?} after the freeze, \
+             {since_last:?} after the last valid command (deadline {deadline:?}); \
+             {} writes after it",
+            after.len() - j
+        );
+        assert!(since_last >= deadline, "{since_last:?}");
+        assert!(
+            since_last <= deadline + Duration::from_secs_f64(period),
+            "{since_last:?}"
+        );
+        assert!(
+            reaction <= deadline + Duration::from_secs_f64(period),
+            "{reaction:?}"
+        );
+        assert!(after.len() - j > 20, "the safe action is held to the end");
+        let t0 = after[j].0;
+        let mut s_prev = 1.0f64;
+        for (at, u) in &after[j..] {
+            match &action {
+                SafeAction::Zero => assert!(u.iter().all(|v| *v == 0.0), "{u:?}"),
+                SafeAction::Damping { gains, .. } => {
+                    for i in 0..N {
+                        assert_eq!(u[i], -gains[i] * y[N + i], "{u:?}");
+                    }
+                }
+                SafeAction::Brake { ramp } => {
+                    // u = s · the command it started from, s non-increasing
+                    // from 1 to 0
+                    let s = u[0] / u_before[0];
+                    assert!(
+                        (0.0..=1.0).contains(&s) && s <= s_prev + 1e-12,
+                        "{s} {s_prev}"
+                    );
+                    assert!((u[1] - s * u_before[1]).abs() <= 1e-12 * u_before[1].abs());
+                    if at.duration_since(t0) > Duration::from_secs_f64(ramp + 2.0 * period) {
+                        assert!(u.iter().all(|v| *v == 0.0), "{u:?}");
+                    }
+                    s_prev = s;
+                }
+            }
+        }
+    }
 }

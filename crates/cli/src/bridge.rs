@@ -2,7 +2,7 @@
 //! case studies across zenoh (shri-bridge-zenoh).
 //!
 //! A case file is turned into its plant, controller, reference and initial
-//! states ([`Parts`]) for scenario files (`tan-blf` and shri-plant's own
+//! states ([`Parts`]) for scenario files (`tan-blf`, `sec-blf` and shri-plant's own
 //! kinds) and chapter-6 files (`runner = "assist-as-needed"` with the
 //! §6.6 human). Each node builds its own parts from the file, so nothing
 //! crosses threads or processes but messages.
@@ -20,12 +20,12 @@ use std::time::Duration;
 
 use shri::cases;
 use shri_aan::{AanConfig, AanController, CentreLayout, NetworkConfig, WeightLaw};
-use shri_blf::{Bounds, TanBlfConfig, TanBlfController};
+use shri_blf::{BoundSource, Bounds, Interval, TanBlfConfig, TanBlfController};
 use shri_bridge_zenoh::{
     ControllerCore, ControllerOptions, Credentials, Keys, LoopMode, PlantConfig, PlantCore,
     SafeAction, SessionConfig, Simulated, open_session, run_controller, run_plant,
 };
-use shri_core::{Analytic, Controller, Plant, Term};
+use shri_core::{Analytic, Controller, Plant, Reference, ReferenceSource, Term};
 use shri_dynamics::Model;
 use shri_plant::patient::ErrorNormTorque;
 use shri_plant::scenario::{ModeSpec, Scenario};
@@ -63,7 +63,7 @@ pub struct Parts {
 #[derive(Clone)]
 #[allow(clippy::large_enum_variant)]
 pub enum Case {
-    /// A scenario file (`tan-blf`, or a kind shri-plant builds).
+    /// A scenario file (`tan-blf`, `sec-blf`, or a kind shri-plant builds).
     Scenario {
         /// The scenario.
         scenario: Scenario,
@@ -154,6 +154,21 @@ fn names_of(trace: &Trace, from: usize, n: usize) -> Vec<(String, String)> {
         .collect()
 }
 
+/// A built simulation taken apart for the bridge's two nodes.
+fn split<P: Plant, C: Controller + 'static>(
+    sim: Simulation<P, C, Analytic>,
+    xi0: Vec<f64>,
+) -> (P, DynController, Analytic, Vec<f64>, Trace) {
+    let trace = sim.trace().clone();
+    let Simulation {
+        plant,
+        controller,
+        reference,
+        ..
+    } = sim;
+    (plant, Box::new(controller), reference, xi0, trace)
+}
+
 fn scenario_parts(s: &Scenario, model: &Model) -> Result<Parts, CliError> {
     let e = |e: &dyn std::fmt::Display| CliError(format!("{}: {e}", s.name));
     let n = model.n_joints();
@@ -164,30 +179,18 @@ fn scenario_parts(s: &Scenario, model: &Model) -> Result<Parts, CliError> {
             let bounds = Bounds::new(spec.laws, spec.centre).map_err(|x| e(&x))?;
             let c = TanBlfController::new(cfg, bounds).map_err(|x| e(&x))?;
             let xi0 = c.initial_state();
-            let sim = s.build_with(model, c, xi0.clone()).map_err(|x| e(&x))?;
-            let trace = sim.trace().clone();
-            let Simulation {
-                plant,
-                controller,
-                reference,
-                ..
-            } = sim;
-            let c: Box<dyn Controller> = Box::new(controller);
-            (plant, c, reference, xi0, trace)
+            split(s.build_with(model, c, xi0.clone()).map_err(|x| e(&x))?, xi0)
         }
-        Some("sec-blf") => return Err(e(&"sec-blf scenarios are not bridged yet")),
+        Some("sec-blf") => {
+            let setup = cases::sec_blf::Ch3Setup::new(s, model, None).map_err(|x| e(&x))?;
+            let c = setup.controller(model).map_err(|x| e(&x))?;
+            let xi0 = c.initial_state(&s.initial.qd);
+            split(s.build_with(model, c, xi0.clone()).map_err(|x| e(&x))?, xi0)
+        }
         _ => {
             let sim = s.build(model).map_err(|x| e(&x))?;
-            let trace = sim.trace().clone();
-            let Simulation {
-                plant,
-                controller,
-                reference,
-                ..
-            } = sim;
-            let xi0 = vec![0.0; controller.n_states()];
-            let c: Box<dyn Controller> = Box::new(controller);
-            (plant, c, reference, xi0, trace)
+            let xi0 = vec![0.0; sim.controller.n_states()];
+            split(sim, xi0)
         }
     };
     let nx = plant.n_states();
@@ -486,6 +489,8 @@ fn status_json(s: &shri_bridge_zenoh::msg::Status) -> serde_json::Value {
 /// What a controller run gives.
 struct ControlRun {
     trace: Trace,
+    /// Commands withheld on purpose (`--drop-rate`).
+    dropped: u64,
     report: Result<shri_bridge_zenoh::ControllerReport, shri_bridge_zenoh::Error>,
 }
 
@@ -517,6 +522,7 @@ fn control_run(
     };
     let mut row = vec![0.0; trace.n_columns()];
     let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let mut dropped = 0u64;
     let report = run_controller(
         session,
         &keys,
@@ -533,9 +539,17 @@ fn control_run(
             }
             trace.push_row(&row);
         },
-        &mut |_| drop_rate > 0.0 && rng.uniform() < drop_rate,
+        &mut |_| {
+            let d = drop_rate > 0.0 && rng.uniform() < drop_rate;
+            dropped += u64::from(d);
+            d
+        },
     );
-    Ok(ControlRun { trace, report })
+    Ok(ControlRun {
+        trace,
+        dropped,
+        report,
+    })
 }
 
 fn write_outputs(out: &Path, trace: &Trace, metrics: &Metrics) -> Result<(), CliError> {
@@ -571,8 +585,11 @@ pub fn control(
     m.insert("rows", run.trace.n_rows() as f64);
     if let Ok(r) = &run.report {
         counters_metrics(&mut m, &r.counters);
+        m.insert("controller_dropped", run.dropped as f64);
     }
     if let Some(out) = out {
+        let (period, substeps) = args.period(&case)?;
+        constraint_metrics(&case, &case.parts(period, substeps)?, &run.trace, &mut m)?;
         write_outputs(out, &run.trace, &m)?;
     }
     let r = run.report?;
@@ -606,6 +623,91 @@ pub fn max_abs_diff(a: &Trace, b: &Trace) -> (f64, usize, usize) {
     (d, a.n_rows(), b.n_rows())
 }
 
+/// The constraint metrics of a remote trace, under the names the case's
+/// own run writes, so that a run across zenoh is judged as the local one:
+/// for a `tan-blf` scenario `max_abs_xi` and `max_abs_xi_<j>`, with
+/// `ξ = e/k_hi` for `e ≥ 0` and `e/k_lo` below (ERRATA ch. 2), from its
+/// bounds and reference at each row; for a `sec-blf` scenario with a
+/// constant velocity limit `max_velocity_ratio` and `max_velocity_ratio_<j>`,
+/// the largest `|q̇ᵢ|/k_vᵢ`. Nothing for other cases. A non-finite value
+/// counts as a crossing (`∞`).
+///
+/// # Errors
+/// A column of the plant state missing from the trace, invalid constraints.
+pub fn constraint_metrics(
+    case: &Case,
+    parts: &Parts,
+    trace: &Trace,
+    m: &mut Metrics,
+) -> Result<(), CliError> {
+    let Case::Scenario { scenario, model } = case else {
+        return Ok(());
+    };
+    let e = |x: &dyn std::fmt::Display| CliError(format!("{}: {x}", scenario.name));
+    let n = model.n_joints();
+    let col = |name: &str| -> Result<Vec<f64>, CliError> {
+        let i = trace
+            .column_index(name)
+            .ok_or_else(|| e(&format!("no column '{name}' in the remote trace")))?;
+        Ok(trace.column(i).collect())
+    };
+    let worse = |w: f64, v: f64| {
+        if v.is_finite() {
+            w.max(v)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (key, worst) = match scenario.controller_kind() {
+        Some("tan-blf") => {
+            let spec: cases::tan_blf::ConstraintsSpec =
+                scenario.constraints_as().map_err(|x| e(&x))?;
+            let bounds = Bounds::new(spec.laws, spec.centre).map_err(|x| e(&x))?;
+            let t = col("t")?;
+            let q = (0..n)
+                .map(|j| col(&parts.state_names[j].0))
+                .collect::<Result<Vec<_>, _>>()?;
+            let mut r = Reference::new(n);
+            let mut iv = vec![Interval::default(); n];
+            let mut worst = vec![0.0f64; n];
+            for (k, &tk) in t.iter().enumerate() {
+                parts.reference.eval(tk, &mut r);
+                bounds.eval(tk, &r, &mut iv);
+                for j in 0..n {
+                    let err = q[j][k] - r.pos[j];
+                    let d = iv[j].distances(r.pos[j], r.vel[j]);
+                    let xi = if err >= 0.0 {
+                        err / d.k_hi
+                    } else {
+                        -err / d.k_lo
+                    };
+                    worst[j] = worse(worst[j], xi);
+                }
+            }
+            ("max_abs_xi", worst)
+        }
+        Some("sec-blf") => {
+            let setup = cases::sec_blf::Ch3Setup::new(scenario, model, None).map_err(|x| e(&x))?;
+            let (Some(kv), None) = (setup.cons.velocity_limit, setup.cons.laws) else {
+                return Ok(());
+            };
+            let mut worst = vec![0.0f64; n];
+            for (j, w) in worst.iter_mut().enumerate() {
+                for v in col(&parts.state_names[n + j].0)? {
+                    *w = worse(*w, v.abs() / kv[j]);
+                }
+            }
+            ("max_velocity_ratio", worst)
+        }
+        _ => return Ok(()),
+    };
+    for (j, w) in worst.iter().enumerate() {
+        m.insert(format!("{key}_{j}"), *w);
+    }
+    m.insert(key, worst.iter().copied().fold(0.0, worse));
+    Ok(())
+}
+
 /// `shri bridge demo`: the plant node and the controller node in one
 /// process over loopback TCP (two zenoh peer sessions), then the local
 /// sampled run of the same scenario at the same rate for comparison.
@@ -637,6 +739,7 @@ pub fn demo(file: &Path, args: &BridgeArgs, out: &Path, drop_rate: f64) -> Resul
     m.insert("completed", if completed { 1.0 } else { 0.0 });
     if let Ok(r) = &run.report {
         counters_metrics(&mut m, &r.counters);
+        m.insert("controller_dropped", run.dropped as f64);
     }
     if let Ok(p) = &plant_report {
         let c = &p.status.counters;
@@ -664,6 +767,7 @@ pub fn demo(file: &Path, args: &BridgeArgs, out: &Path, drop_rate: f64) -> Resul
             1.0 / period
         );
     }
+    constraint_metrics(&case, &case.parts(period, substeps)?, &run.trace, &mut m)?;
     // the tracking metrics and figures `shri sim` writes for a scenario
     let n = run
         .trace

@@ -127,6 +127,61 @@ fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
     assert_eq!(m["rows"], 50001.0);
     let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
     assert!(d <= 1e-12, "{d}");
+    // the constraint, from the remote trace and the scenario's bounds
+    let xi = m["max_abs_xi"].as_f64().unwrap();
+    eprintln!("ch2-case1 over zenoh at 5 kHz: max |ξ| = {xi}");
+    assert!(xi < 1.0, "{xi}");
+}
+
+/// §3.6.1 at 1 kHz (its sampled run keeps the velocity limit from 500 Hz
+/// on with the filtered acceleration): identical, and inside the limit.
+#[test]
+fn ch3_case1_lockstep_at_1khz_is_identical_and_keeps_the_velocity_limit() {
+    let _serial = serial();
+    let m = demo("ch3-case1", "1000", &[]);
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["local_completed"], 1.0);
+    assert_eq!(m["rows"], 10001.0);
+    assert_eq!(m["rows_local"], 10001.0);
+    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
+    assert!(d <= 1e-12, "{d}");
+    let r = m["max_velocity_ratio"].as_f64().unwrap();
+    eprintln!("ch3-case1 over zenoh at 1 kHz, lockstep: max |q̇|/k_v = {r}");
+    assert!(r < 1.0, "{r}");
+}
+
+/// §3.6.1 in real time at 1 kHz with 10 % of the commands dropped at
+/// random: the plant holds the last command through each gap (deadline 10
+/// periods, since drops come in runs), the run completes (the plant marks
+/// its last sample final), the drops are counted, no fault, and the
+/// velocity constraint |q̇ᵢ| < k_v still holds — measured on the remote
+/// trace itself.
+#[test]
+fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limit() {
+    let _serial = serial();
+    let m = demo(
+        "ch3-case1",
+        "1000",
+        &[
+            "--mode",
+            "real-time",
+            "--deadline",
+            "0.01",
+            "--drop-rate",
+            "0.1",
+        ],
+    );
+    let r = m["max_velocity_ratio"].as_f64().unwrap();
+    let dropped = m["controller_dropped"].as_f64().unwrap();
+    eprintln!(
+        "ch3-case1 over zenoh in real time at 1 kHz, {dropped} of {} commands dropped: \
+         max |q̇|/k_v = {r}, {} periods late by more than one, {} faults",
+        m["controller_commands_sent"], m["plant_late_over_one_period"], m["plant_faults"]
+    );
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["plant_faults"], 0.0);
+    assert!(dropped > 700.0, "{dropped}");
+    assert!(r < 1.0, "{r}");
 }
 
 /// §6.6 at 1 kHz: identical too.
@@ -140,9 +195,9 @@ fn ch6_lockstep_at_1khz_is_identical_to_the_local_sampled_run() {
     assert!(d <= 1e-12, "{d}");
 }
 
-/// 10 % of the commands lost at random: the plant publishes the state
-/// again, the run completes and is still identical to the local run (so
-/// the chapter-2 constraint still holds, as it does locally at 5 kHz).
+/// 10 % of the commands lost at random in lockstep: the plant publishes
+/// the state again, the controller repeats its command, and the run
+/// completes identical to the local run.
 #[test]
 fn ch6_lockstep_with_ten_percent_lost_commands_completes_identically() {
     let _serial = serial();

@@ -246,57 +246,96 @@ fn compare(
     }
 }
 
+/// A chapter-3 scenario's controller configuration, constraints and bounds,
+/// checked against its robot.
+pub struct Ch3Setup {
+    /// The controller's configuration.
+    pub cfg: SecBlfConfig,
+    /// The `[constraints]` table.
+    pub cons: Ch3Constraints,
+    /// Time-varying bounds on `z`, if the table gives laws.
+    pub bounds: Option<Bounds>,
+}
+
+impl Ch3Setup {
+    /// Reads and checks the scenario's `[controller]` and `[constraints]`
+    /// (`barrier` replaces the file's barrier, for comparison runs).
+    ///
+    /// # Errors
+    /// Sizes against the robot, motors (the controller commands torques),
+    /// inconsistent constraints, naming the field.
+    pub fn new(
+        scenario: &Scenario,
+        model: &Model,
+        barrier: Option<shri_blf::VelocityBarrier>,
+    ) -> Result<Self, CaseError> {
+        let n = model.n_joints();
+        let mut cfg: SecBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
+        if let Some(b) = barrier {
+            cfg.barrier = b;
+        }
+        if cfg.n_joints() != n {
+            return Err(err(
+                scenario,
+                format!(
+                    "controller.k1 has {} entries for {n} joints",
+                    cfg.n_joints()
+                ),
+            ));
+        }
+        if scenario.motors.is_some() {
+            return Err(err(
+                scenario,
+                "the sec-blf controller commands joint torques: no [[motors]]",
+            ));
+        }
+        let cons: Ch3Constraints = match &scenario.constraints {
+            Some(_) => scenario.constraints_as().map_err(|e| err(scenario, e))?,
+            None => Ch3Constraints {
+                velocity_limit: None,
+                centre: None,
+                laws: None,
+            },
+        };
+        let bounds = match (&cons.centre, &cons.laws) {
+            (Some(c), Some(l)) => Some(Bounds::new(l.clone(), *c).map_err(|e| err(scenario, e))?),
+            (None, None) => None,
+            _ => {
+                return Err(err(
+                    scenario,
+                    "constraints: give both centre and laws, or neither",
+                ));
+            }
+        };
+        if let Some(kv) = &cons.velocity_limit
+            && (kv.len() != n || kv.iter().any(|k| !(*k > 0.0 && k.is_finite())))
+        {
+            return Err(err(
+                scenario,
+                "constraints.velocity_limit: one positive entry per joint",
+            ));
+        }
+        Ok(Self { cfg, cons, bounds })
+    }
+
+    /// A controller of this setup on `model` (the inertia-weighted option
+    /// reads `M(q)` from it).
+    ///
+    /// # Errors
+    /// An invalid configuration.
+    pub fn controller(&self, model: &Model) -> Result<SecBlfController<Bounds>, CaseError> {
+        controller(&self.cfg, &self.bounds, model)
+            .map_err(|e| CaseError(format!("sec-blf controller: {e}")))
+    }
+}
+
 fn run_one(
     scenario: &Scenario,
     model: &Model,
     barrier: Option<shri_blf::VelocityBarrier>,
 ) -> Result<CaseRun, CaseError> {
     let n = model.n_joints();
-    let mut cfg: SecBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
-    if let Some(b) = barrier {
-        cfg.barrier = b;
-    }
-    if cfg.n_joints() != n {
-        return Err(err(
-            scenario,
-            format!(
-                "controller.k1 has {} entries for {n} joints",
-                cfg.n_joints()
-            ),
-        ));
-    }
-    if scenario.motors.is_some() {
-        return Err(err(
-            scenario,
-            "the sec-blf controller commands joint torques: no [[motors]]",
-        ));
-    }
-    let cons: Ch3Constraints = match &scenario.constraints {
-        Some(_) => scenario.constraints_as().map_err(|e| err(scenario, e))?,
-        None => Ch3Constraints {
-            velocity_limit: None,
-            centre: None,
-            laws: None,
-        },
-    };
-    let bounds = match (&cons.centre, &cons.laws) {
-        (Some(c), Some(l)) => Some(Bounds::new(l.clone(), *c).map_err(|e| err(scenario, e))?),
-        (None, None) => None,
-        _ => {
-            return Err(err(
-                scenario,
-                "constraints: give both centre and laws, or neither",
-            ));
-        }
-    };
-    if let Some(kv) = &cons.velocity_limit
-        && (kv.len() != n || kv.iter().any(|k| !(*k > 0.0 && k.is_finite())))
-    {
-        return Err(err(
-            scenario,
-            "constraints.velocity_limit: one positive entry per joint",
-        ));
-    }
+    let Ch3Setup { cfg, cons, bounds } = Ch3Setup::new(scenario, model, barrier)?;
     let ctrl = controller(&cfg, &bounds, model).map_err(|e| err(scenario, e))?;
     let xi0 = ctrl.initial_state(&scenario.initial.qd);
     let sim = scenario
