@@ -370,7 +370,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
                 ),
             ],
             bridge_rate_hz: None,
-            notes: "The human's force does not fall over the run: (4.4)'s human stiffness K_in ramps up from 0 over the first quarter, so the first quarter's force is small by construction, and a vertical force remains because with the printed Γ = 1, ρ₁ = 1 the inner loop's NN learns little of the gravity, so the arm sags and the human holds it up (ARCHITECTURE.md, chapter 4). Against the fixed impedance with the same inner loop the adapted impedance does lower the human's force. The barrier κ_e is never approached: the maximum of ‖e₁‖ is at t = 0.",
+            notes: "The human's force does not fall over the run: (4.4)'s human stiffness K_in ramps up from 0 over the first quarter, so the first quarter's force is small by construction, and a vertical force remains because the inner loop's NN learns slowly and little of the gravity, so the arm sags and the human holds it up: with the printed Γ = 1, σ = 0.02 the σ-modification's time constant 1/(Γσ) is 50 s, and its leakage holds ‖Ŵ₁‖ at 8.3 (settled after about 200 s of a 300 s run) with the NN's error against Mẍ_r + Cẋ_r + G still ≈ 40 N RMS. Run for 300 s, the human force RMS per 30 s falls only from 2.49 to 2.35 N with the printed σ; with σ = 0.002 (not the thesis's) it falls from 2.37 to 1.64 N between the first and last quarter as the NN error falls from 41.5 to 29.1 N (ARCHITECTURE.md, chapter 4). Against the fixed impedance with the same inner loop the adapted impedance does lower the human's force. The barrier κ_e is never approached: the maximum of ‖e₁‖ is at t = 0.",
         },
         CaseSpec {
             name: "ch4-fixed-impedance",

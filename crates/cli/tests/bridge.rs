@@ -344,3 +344,50 @@ fn only_the_allowed_user_commands_through_the_cli() {
     assert_eq!(ok["faults"], 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `shri bridge bench --json` (few samples: the shape and consistency of
+/// the report, not the speed, which the full bench measures): both round
+/// trips with their order statistics, the sizes, the real-time run.
+#[test]
+fn bridge_bench_reports_both_round_trips_and_the_real_time_run() {
+    let _serial = serial();
+    let mut c = shri();
+    c.args([
+        "bridge",
+        "bench",
+        "--json",
+        "--samples",
+        "500",
+        "--realtime-seconds",
+        "0.5",
+    ]);
+    let mut g = spawn(&mut c);
+    let (ok, out, err) = g.wait(Duration::from_secs(120));
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).expect("one JSON object on stdout");
+    let rt = &j["round_trip"];
+    for kind in ["bridge", "raw"] {
+        let s = &rt[kind];
+        assert_eq!(s["samples"], 500, "{kind}");
+        let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{kind}.{k}"));
+        assert!(f("median_us") > 0.0, "{kind}");
+        assert!(f("median_us") <= f("p99_us"), "{kind}");
+        assert!(f("p99_us") <= f("p999_us"), "{kind}");
+        assert!(f("p999_us") <= f("max_us"), "{kind}");
+    }
+    let ratio = rt["median_ratio"].as_f64().unwrap();
+    let expect =
+        rt["bridge"]["median_us"].as_f64().unwrap() / rt["raw"]["median_us"].as_f64().unwrap();
+    assert!((ratio - expect).abs() < 1e-9, "{ratio} {expect}");
+    assert!(rt["state_bytes"].as_u64().unwrap() > rt["command_bytes"].as_u64().unwrap());
+    assert_eq!(rt["rejected"], 0);
+    let r = &j["real_time"];
+    assert_eq!(r["periods"], 500);
+    assert_eq!(r["rate_hz"], 1000.0);
+    assert!(r["commands_applied"].as_u64().unwrap() > 0);
+    let late = r["late_over_one_period"].as_f64().unwrap();
+    assert_eq!(
+        r["late_over_one_period_fraction"].as_f64().unwrap(),
+        late / 500.0
+    );
+}

@@ -591,6 +591,42 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
         assert!(section.contains("!["), "{}: no plot", spec.name);
         assert!(out.join(spec.name).join("trace.csv").exists());
     }
+    // the metrics the issues name, in each case's metrics.json
+    let ch6 = ["max_abs_e_last_5s", "robot_work_share"];
+    for (case, keys) in [
+        (
+            "ch4",
+            &[
+                "max_e1_over_kappa",
+                "human_force_rms_first_quarter",
+                "human_force_rms_last_quarter",
+                "min_damping",
+            ][..],
+        ),
+        ("ch4-fixed-impedance", &["human_force_rms_last_quarter"][..]),
+        ("ch6", &ch6[..]),
+        ("ch6-no-aan", &ch6[..]),
+        ("ch6-patient", &ch6[..]),
+        ("ch6-patient-no-aan", &ch6[..]),
+        (
+            "workspace-limits",
+            &[
+                "min_allowed_clearance",
+                "min_forbidden_clearance",
+                "max_abs_xi",
+            ][..],
+        ),
+        (
+            "bridge-ch2-case1",
+            &["max_abs_diff_vs_local", "max_abs_xi"][..],
+        ),
+    ] {
+        let text = std::fs::read_to_string(out.join(case).join("metrics.json")).unwrap();
+        let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for k in keys {
+            assert!(m[k].as_f64().is_some_and(f64::is_finite), "{case}: {k}");
+        }
+    }
     // every embedded plot is a PNG next to the report
     let mut plots = 0;
     for link in report.split("](").skip(1) {
