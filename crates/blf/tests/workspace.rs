@@ -83,6 +83,69 @@ fn point(model: &Model, q: &[f64], frame: &str) -> Vector {
     Vector::new(p.x, p.y, p.z)
 }
 
+/// Whether the tracked bodies at `q` respect the geometry by `margin`,
+/// judged without the module: the bodies placed by `frame_placement`, the
+/// regions asked by parry's `contains_point`, each body's radius plus the
+/// margin as a sphere of 14 directions about 6 points along it (1 for a
+/// point). Some region of the union must contain every sphere point (a
+/// necessary condition of the module's stronger "one region contains the
+/// body"), no forbidden region any. Returns the number of offending points.
+fn independent_violations(
+    model: &Model,
+    q: &[f64],
+    bodies: &[Tracked],
+    allowed: &[Region],
+    forbidden: &[Region],
+    margin: f64,
+) -> usize {
+    use shri_blf::workspace::parry3d_f64::query::PointQuery;
+    let contains = |reg: &Region, p: Vector| match &reg.shape {
+        RegionShape::Ball(s) => s.contains_point(&reg.pose, p),
+        RegionShape::Cuboid(s) => s.contains_point(&reg.pose, p),
+        RegionShape::Capsule(s) => s.contains_point(&reg.pose, p),
+        RegionShape::ConvexHull(s) => s.contains_point(&reg.pose, p),
+    };
+    let mut dirs = Vec::new();
+    for a in 0..3 {
+        for sgn in [-1.0, 1.0] {
+            let mut v = [0.0; 3];
+            v[a] = sgn;
+            dirs.push(Vector::new(v[0], v[1], v[2]));
+        }
+    }
+    for sx in [-1.0, 1.0] {
+        for sy in [-1.0, 1.0] {
+            for sz in [-1.0f64, 1.0] {
+                dirs.push(Vector::new(sx, sy, sz) / 3f64.sqrt());
+            }
+        }
+    }
+    let mut data = Data::new(model);
+    forward_kinematics(model, &mut data, q).unwrap();
+    let mut bad = 0;
+    for b in bodies {
+        let m = frame_placement(model, &data, model.frame_id(&b.frame).unwrap()).unwrap();
+        let place = |p: [f64; 3]| {
+            let w = m.rot * shri_dynamics::Vec3::new(p[0], p[1], p[2]) + m.trans;
+            Vector::new(w.x, w.y, w.z)
+        };
+        let (pa, pb) = (place(b.a), b.b.map(place));
+        let along: Vec<Vector> = match pb {
+            None => vec![pa],
+            Some(pb) => (0..6).map(|k| pa + (pb - pa) * (k as f64 / 5.0)).collect(),
+        };
+        for c in along {
+            for d in &dirs {
+                let p = c + *d * (b.radius + margin);
+                let inside = allowed.iter().any(|r| contains(r, p));
+                let hit = forbidden.iter().any(|r| contains(r, p));
+                bad += usize::from(!inside || hit);
+            }
+        }
+    }
+    bad
+}
+
 fn unit(rng: &mut SplitMix64) -> Vector {
     Vector::new(rng.normal(), rng.normal(), rng.normal()).normalize()
 }
@@ -146,7 +209,7 @@ fn random_regions(rng: &mut SplitMix64, model: &Model, q_d: &[f64]) -> (Vec<Regi
 fn derived_boxes_are_sound_for_random_robots_and_regions() {
     let mut rng = SplitMix64::new(20261213);
     let margin = 0.01;
-    let (mut cases, mut samples, mut refused) = (0, 0usize, 0);
+    let (mut cases, mut samples, mut refused, mut independent) = (0, 0usize, 0, 0usize);
     let mut tight = 0;
     let mut rooms = Vec::new();
     while cases < 12 {
@@ -157,14 +220,31 @@ fn derived_boxes_are_sound_for_random_robots_and_regions() {
             .map(|j| rng.range(0.8 * lo_lim[j], 0.8 * hi_lim[j]))
             .collect();
         let (allowed, forbidden) = random_regions(&mut rng, &model, &q_d);
-        let mut ws =
-            WorkspaceLimits::new(&model, tracked(&model), allowed, forbidden, margin, 1.0).unwrap();
+        let mut ws = WorkspaceLimits::new(
+            &model,
+            tracked(&model),
+            allowed.clone(),
+            forbidden.clone(),
+            margin,
+            1.0,
+        )
+        .unwrap();
         let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
         match ws.derive(&q_d, &mut lo, &mut hi) {
             Ok(()) => {}
             Err(
-                WorkspaceError::OutsideAllowed { .. } | WorkspaceError::TooCloseToForbidden { .. },
+                e @ (WorkspaceError::OutsideAllowed { .. }
+                | WorkspaceError::TooCloseToForbidden { .. }),
             ) => {
+                // refused only when a body at q_d is not inside by more than
+                // its radius plus the margin (the exact clearances say so)
+                let (a, f) = ws.clearances(&q_d).unwrap();
+                assert!(
+                    a.min(f) <= margin + 1e-12,
+                    "refused a feasible q_d: {e} ({a}, {f})"
+                );
+                let msg = e.to_string();
+                assert!(msg.contains("tip") || msg.contains("last link"), "{msg}");
                 refused += 1;
                 continue;
             }
@@ -180,7 +260,7 @@ fn derived_boxes_are_sound_for_random_robots_and_regions() {
         }
         let mut worst: (f64, f64) = (f64::INFINITY, f64::INFINITY);
         let mut q = vec![0.0; n];
-        for _ in 0..100_000 {
+        for k in 0..100_000 {
             for j in 0..n {
                 q[j] = rng.range(lo[j], hi[j]);
             }
@@ -188,6 +268,22 @@ fn derived_boxes_are_sound_for_random_robots_and_regions() {
             worst.0 = worst.0.min(a);
             worst.1 = worst.1.min(f);
             samples += 1;
+            // every 50th sample judged without the module's own geometry code
+            if k % 50 == 0 {
+                let bad = independent_violations(
+                    &model,
+                    &q,
+                    &tracked(&model),
+                    &allowed,
+                    &forbidden,
+                    margin,
+                );
+                assert_eq!(
+                    bad, 0,
+                    "case {cases}: q = {q:?} leaves the geometry (independent check)"
+                );
+                independent += 1;
+            }
         }
         assert!(
             worst.0 >= margin - 1e-9 && worst.1 >= margin - 1e-9,
@@ -204,8 +300,8 @@ fn derived_boxes_are_sound_for_random_robots_and_regions() {
     }
     rooms.sort_by(f64::total_cmp);
     println!(
-        "{cases} cases, {samples} samples: 0 outside the allowed set or inside a forbidden one by the margin; \
-         {refused} random setups refused at q_d; interval widths median {:.3}, min {:.3e}, max {:.3}; {tight} cases within 0.08 m of the margin",
+        "{cases} cases, {samples} samples: 0 outside the allowed set or inside a forbidden one by the margin \
+         ({independent} of them also judged independently: 0); {refused} random setups refused at q_d; interval widths median {:.3}, min {:.3e}, max {:.3}; {tight} cases within 0.08 m of the margin",
         rooms[rooms.len() / 2],
         rooms[0],
         rooms[rooms.len() - 1]
@@ -218,7 +314,7 @@ fn enlarged_boxes_do_leave_the_geometry_somewhere() {
     // put some tracked body outside on some of the same random setups
     let mut rng = SplitMix64::new(7);
     let margin = 0.01;
-    let (mut cases, mut unsafe_cases) = (0, 0);
+    let (mut cases, mut unsafe_cases, mut unsafe_independent) = (0, 0, 0);
     while cases < 12 {
         let model = random_robot(&mut rng);
         let n = model.n_joints();
@@ -227,15 +323,22 @@ fn enlarged_boxes_do_leave_the_geometry_somewhere() {
             .map(|j| rng.range(0.8 * lo_lim[j], 0.8 * hi_lim[j]))
             .collect();
         let (allowed, forbidden) = random_regions(&mut rng, &model, &q_d);
-        let mut ws =
-            WorkspaceLimits::new(&model, tracked(&model), allowed, forbidden, margin, 3.0).unwrap();
+        let mut ws = WorkspaceLimits::new(
+            &model,
+            tracked(&model),
+            allowed.clone(),
+            forbidden.clone(),
+            margin,
+            3.0,
+        )
+        .unwrap();
         let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
         if ws.derive(&q_d, &mut lo, &mut hi).is_err() {
             continue;
         }
         cases += 1;
         let mut q = vec![0.0; n];
-        let mut bad = false;
+        let (mut bad, mut bad_independent) = (false, false);
         for _ in 0..20_000 {
             for j in 0..n {
                 let (a, b) = (q_d[j] - lo[j], hi[j] - q_d[j]);
@@ -244,13 +347,27 @@ fn enlarged_boxes_do_leave_the_geometry_somewhere() {
             let (a, f) = ws.clearances(&q).unwrap();
             if a < margin || f < margin {
                 bad = true;
+                bad_independent = independent_violations(
+                    &model,
+                    &q,
+                    &tracked(&model),
+                    &allowed,
+                    &forbidden,
+                    margin,
+                ) > 0;
                 break;
             }
         }
         unsafe_cases += usize::from(bad);
+        unsafe_independent += usize::from(bad_independent);
     }
-    println!("boxes ×3: {unsafe_cases}/{cases} setups leave the geometry");
+    println!(
+        "boxes ×3: {unsafe_cases}/{cases} setups leave the geometry \
+         (the independent check sees {unsafe_independent} of them at the first offending q)"
+    );
     assert!(unsafe_cases > 0);
+    // the independent check is not vacuous either
+    assert!(unsafe_independent > 0);
 }
 
 fn planar_two_link() -> Model {
