@@ -55,6 +55,22 @@ fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
     .unwrap()
 }
 
+/// Runs a controller node in real time until `stop` or the plant's final
+/// sample, withholding the commands for which `withhold` says so.
+fn real_time<C: shri_core::Controller, R: shri_core::ReferenceSource>(
+    session: &zenoh::Session,
+    keys: &shri_bridge_zenoh::Keys,
+    core: &mut ControllerCore<C, R>,
+    stop: Arc<AtomicBool>,
+    withhold: &mut dyn FnMut(u64) -> bool,
+) -> Result<shri_bridge_zenoh::ControllerReport, Error> {
+    let opts = ControllerOptions {
+        lockstep: false,
+        ..ControllerOptions::default()
+    };
+    run_controller(session, keys, core, opts, Some(stop), &mut |_| {}, withhold)
+}
+
 /// The controller freezes (stops sending) mid-run: the plant applies its
 /// safe action within the deadline (two periods) plus at most one period
 /// of detection delay, reports the fault,
@@ -79,19 +95,9 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
         let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
         let ctl = s.spawn(move || {
             let mut c = controller(period);
-            let opts = ControllerOptions {
-                lockstep: false,
-                ..ControllerOptions::default()
-            };
-            run_controller(
-                sb,
-                &keys_c,
-                &mut c,
-                opts,
-                Some(stop_c),
-                &mut |_| {},
-                &mut |_| frozen_c.load(Ordering::Relaxed),
-            )
+            real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+                frozen_c.load(Ordering::Relaxed)
+            })
         });
         // the test's own view of the status key
         let (keys_w, frozen_w, faults_w) = (keys.clone(), frozen.clone(), faults_seen.clone());
@@ -224,25 +230,13 @@ fn random_command_drops_are_survived_and_counted() {
         let ctl = s.spawn(move || {
             let mut c = controller(period);
             let mut rng = shri_core::rng::SplitMix64::new(3);
-            let opts = ControllerOptions {
-                lockstep: false,
-                ..ControllerOptions::default()
-            };
-            run_controller(
-                sb,
-                &keys_c,
-                &mut c,
-                opts,
-                Some(stop_c),
-                &mut |_| {},
-                &mut |_| {
-                    let d = rng.uniform() < 0.1;
-                    if d {
-                        dropped.fetch_add(1, Ordering::Relaxed);
-                    }
-                    d
-                },
-            )
+            real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+                let d = rng.uniform() < 0.1;
+                if d {
+                    dropped.fetch_add(1, Ordering::Relaxed);
+                }
+                d
+            })
         });
         let p = run_plant(&sa, &keys, &mut core, None);
         stop.store(true, Ordering::Relaxed);
@@ -396,19 +390,9 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
                     0,
                 )
                 .unwrap();
-                let opts = ControllerOptions {
-                    lockstep: false,
-                    ..ControllerOptions::default()
-                };
-                run_controller(
-                    sb,
-                    &keys_c,
-                    &mut c,
-                    opts,
-                    Some(stop_c),
-                    &mut |_| {},
-                    &mut |_| frozen_c.load(Ordering::Relaxed),
-                )
+                real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+                    frozen_c.load(Ordering::Relaxed)
+                })
             });
             let frozen_f = frozen.clone();
             let freezer = s.spawn(move || {
