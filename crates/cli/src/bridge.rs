@@ -609,18 +609,23 @@ fn counters_metrics(m: &mut Metrics, c: &shri_bridge_zenoh::ControllerCounters) 
 }
 
 /// The largest difference between the shared columns of two traces
-/// (by name), over the rows both have; and the row counts.
-pub fn max_abs_diff(a: &Trace, b: &Trace) -> (f64, usize, usize) {
+/// (by name), over the rows both have; the row counts; how many of `a`'s
+/// columns `b` has (all of them, for the comparison to mean anything).
+/// A non-finite difference counts as `∞`.
+pub fn max_abs_diff(a: &Trace, b: &Trace) -> (f64, usize, usize, usize) {
     let mut d = 0.0f64;
+    let mut shared = 0;
     let rows = a.n_rows().min(b.n_rows());
     for (ca, name) in a.names().iter().enumerate() {
         if let Some(cb) = b.column_index(name) {
+            shared += 1;
             for (x, y) in a.column(ca).zip(b.column(cb)).take(rows) {
-                d = d.max((x - y).abs());
+                let e = (x - y).abs();
+                d = if e.is_nan() { f64::INFINITY } else { d.max(e) };
             }
         }
     }
-    (d, a.n_rows(), b.n_rows())
+    (d, a.n_rows(), b.n_rows(), shared)
 }
 
 /// The constraint metrics of a remote trace, under the names the case's
@@ -754,8 +759,10 @@ pub fn demo(file: &Path, args: &BridgeArgs, out: &Path, drop_rate: f64) -> Resul
     // is not meant to be identical)
     if args.mode()? == LoopMode::Lockstep && args.duration.is_none() {
         let (local, local_outcome) = local_sampled(&case, period, substeps)?;
-        let (d, nr, nl) = max_abs_diff(&run.trace, &local);
+        let (d, nr, nl, shared) = max_abs_diff(&run.trace, &local);
         m.insert("max_abs_diff_vs_local", d);
+        m.insert("columns", run.trace.n_columns() as f64);
+        m.insert("columns_compared_vs_local", shared as f64);
         m.insert("rows_local", nl as f64);
         m.insert(
             "local_completed",

@@ -545,9 +545,17 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "bridge-ch2-case1",
             title: "ch2-case1 through the zenoh bridge: plant and controller nodes on loopback TCP, lockstep at 5 kHz (the slowest rate at which the local sampled run keeps the constraint)",
             errata: "as ch2-case1; sampled at 1 or 2 kHz the thesis's gains cross the constraint (ERRATA), so the remote run is at 5 kHz",
-            claims: bridge_claims(
-                "the run completes (the controller stops if q leaves its constraint)",
-            ),
+            claims: {
+                let mut c = bridge_claims(
+                    "the run completes (the controller stops if q leaves its constraint)",
+                );
+                c.push(below(
+                    "the remote trace keeps the constraint: max |ξ| < 1 (from the scenario's bounds and reference)",
+                    "max_abs_xi",
+                    1.0,
+                ));
+                c
+            },
             bridge_rate_hz: Some(5000.0),
             notes: "",
         },

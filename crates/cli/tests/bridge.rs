@@ -99,6 +99,19 @@ fn spawn(cmd: &mut Command) -> Guard {
     )
 }
 
+/// A lockstep demo's comparison with the local sampled run: complete on
+/// both sides, every remote column compared, identical (≤ 1e-12).
+fn assert_identical_to_local(m: &serde_json::Value, rows: f64) {
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["local_completed"], 1.0);
+    assert_eq!(m["rows"], rows);
+    assert_eq!(m["rows_local"], rows);
+    assert_eq!(m["columns_compared_vs_local"], m["columns"]);
+    assert!(m["columns"].as_f64().unwrap() >= 5.0);
+    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
+    assert!(d <= 1e-12, "{d}");
+}
+
 fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
     let out = out_dir(&format!("{name}-{rate}"));
     let mut c = shri();
@@ -122,11 +135,7 @@ fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
 fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
     let _serial = serial();
     let m = demo("ch2-case1", "5000", &[]);
-    assert_eq!(m["completed"], 1.0);
-    assert_eq!(m["local_completed"], 1.0);
-    assert_eq!(m["rows"], 50001.0);
-    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
-    assert!(d <= 1e-12, "{d}");
+    assert_identical_to_local(&m, 50001.0);
     // the constraint, from the remote trace and the scenario's bounds
     let xi = m["max_abs_xi"].as_f64().unwrap();
     eprintln!("ch2-case1 over zenoh at 5 kHz: max |ξ| = {xi}");
@@ -139,12 +148,7 @@ fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
 fn ch3_case1_lockstep_at_1khz_is_identical_and_keeps_the_velocity_limit() {
     let _serial = serial();
     let m = demo("ch3-case1", "1000", &[]);
-    assert_eq!(m["completed"], 1.0);
-    assert_eq!(m["local_completed"], 1.0);
-    assert_eq!(m["rows"], 10001.0);
-    assert_eq!(m["rows_local"], 10001.0);
-    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
-    assert!(d <= 1e-12, "{d}");
+    assert_identical_to_local(&m, 10001.0);
     let r = m["max_velocity_ratio"].as_f64().unwrap();
     eprintln!("ch3-case1 over zenoh at 1 kHz, lockstep: max |q̇|/k_v = {r}");
     assert!(r < 1.0, "{r}");
@@ -189,10 +193,7 @@ fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limi
 fn ch6_lockstep_at_1khz_is_identical_to_the_local_sampled_run() {
     let _serial = serial();
     let m = demo("ch6", "1000", &[]);
-    assert_eq!(m["completed"], 1.0);
-    assert_eq!(m["rows"], 20001.0);
-    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
-    assert!(d <= 1e-12, "{d}");
+    assert_identical_to_local(&m, 20001.0);
 }
 
 /// 10 % of the commands lost at random in lockstep: the plant publishes
@@ -207,7 +208,7 @@ fn ch6_lockstep_with_ten_percent_lost_commands_completes_identically() {
     let repeats = m["controller_repeats"].as_f64().unwrap();
     assert!(repeats > 1000.0, "{repeats}");
     assert!(m["plant_retries"].as_f64().unwrap() >= repeats);
-    assert!(m["max_abs_diff_vs_local"].as_f64().unwrap() <= 1e-12);
+    assert_identical_to_local(&m, 20001.0);
 }
 
 fn plant_serve(port: u16, rig: &str, extra: &[&str]) -> Guard {

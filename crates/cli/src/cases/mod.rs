@@ -156,6 +156,22 @@ pub fn write(run: &CaseRun, out: &Path) -> Result<Vec<PathBuf>, CaseError> {
     Ok(written)
 }
 
+/// A controller table sized for the robot: `controller.k1` (whose length
+/// fixes the joint count of the chapter-2 and -3 configurations) has
+/// `found` entries for `n` joints.
+///
+/// # Errors
+/// The scenario and both counts when they differ.
+pub fn controller_sized(scenario: &Scenario, found: usize, n: usize) -> Result<(), CaseError> {
+    if found == n {
+        return Ok(());
+    }
+    Err(CaseError(format!(
+        "{}: controller.k1 has {found} entries for {n} joints",
+        scenario.name
+    )))
+}
+
 /// The values of a named column (empty if absent).
 pub fn column(trace: &Trace, name: &str) -> Vec<f64> {
     trace

@@ -274,15 +274,7 @@ impl Ch3Setup {
         if let Some(b) = barrier {
             cfg.barrier = b;
         }
-        if cfg.n_joints() != n {
-            return Err(err(
-                scenario,
-                format!(
-                    "controller.k1 has {} entries for {n} joints",
-                    cfg.n_joints()
-                ),
-            ));
-        }
+        super::controller_sized(scenario, cfg.n_joints(), n)?;
         if scenario.motors.is_some() {
             return Err(err(
                 scenario,

@@ -63,15 +63,7 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
 ) -> Result<CaseRun, CaseError> {
     let n = model.n_joints();
     let cfg: TanBlfConfig = scenario.controller_as().map_err(|e| err(scenario, e))?;
-    if cfg.n_joints() != n {
-        return Err(err(
-            scenario,
-            format!(
-                "controller.k1 has {} entries for {n} joints",
-                cfg.n_joints()
-            ),
-        ));
-    }
+    super::controller_sized(scenario, cfg.n_joints(), n)?;
     if scenario.motors.is_none() {
         return Err(err(
             scenario,
