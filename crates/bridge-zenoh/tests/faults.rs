@@ -23,6 +23,15 @@ const N: usize = 2;
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn controller(period: f64) -> ControllerCore<PidController, Sines> {
+    controller_with_telemetry(period, 2 * N)
+}
+
+/// The PID controller for a plant publishing `n_telemetry` telemetry
+/// entries (a simulated plant its state, hardware none).
+fn controller_with_telemetry(
+    period: f64,
+    n_telemetry: usize,
+) -> ControllerCore<PidController, Sines> {
     ControllerCore::new(
         PidController {
             n: N,
@@ -34,7 +43,7 @@ fn controller(period: f64) -> ControllerCore<PidController, Sines> {
         vec![0.0; N],
         period,
         2 * N,
-        2 * N,
+        n_telemetry,
     )
     .unwrap()
 }
@@ -376,20 +385,7 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
         let (report, t_freeze) = std::thread::scope(|s| {
             let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
             let ctl = s.spawn(move || {
-                let mut c = ControllerCore::new(
-                    PidController {
-                        n: N,
-                        kp: 20.0,
-                        kd: 8.0,
-                        ki: 1.0,
-                    },
-                    Sines { n: N },
-                    vec![0.0; N],
-                    period,
-                    2 * N,
-                    0,
-                )
-                .unwrap();
+                let mut c = controller_with_telemetry(period, 0);
                 real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
                     frozen_c.load(Ordering::Relaxed)
                 })
