@@ -1,16 +1,269 @@
-//! The library half of the `shri` command line: the case-study runners that
-//! the binary (`shri sim`, `shri repro`) and the end-to-end tests share.
+//! `shri`: the command line of the shri framework, a thin layer over the
+//! library crates (the case studies, scenarios, the reproduction, the
+//! dynamics tools and the bridge nodes are all in `shri-cases`).
 //!
-//! A run of a scenario file gives a [`cases::CaseRun`]: the trace (with the
-//! controller's internal signals as extra columns), the scalar metrics, the
-//! figures to draw and how the run ended. [`cases::write`] writes
-//! `trace.csv`, `metrics.json` and the PNGs. [`report`] holds what
-//! `shri repro --all` checks each case against: the thesis's claims.
+//! ```text
+//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S]
+//! shri repro --all [--out DIR] [--jobs N] [--scenarios DIR]
+//! shri repro --case NAME [--out DIR] [--scenarios DIR]
+//! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
+//! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
+//! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
+//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ]
+//! shri control SCENARIO.toml [--connect EP] [--user U --password P] [--out DIR]
+//! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
+//! shri bridge bench [--samples N] [--realtime-seconds S] [--json]
+//! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
+//! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] [--json]
+//! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
+//! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] --out IN.json
+//! shri dynamics info  --urdf R.urdf
+//! ```
+//!
+//! Exit status: 0 on success, 1 on any error (printed on stderr as
+//! `error: …`, naming the file and the element at fault). The binary is
+//! `fn main() { shri::main() }`.
 
-pub mod cases;
-pub mod report;
+mod args;
+mod commands;
 
-/// The repository README's examples (one per crate), run as doctests.
-#[cfg(doctest)]
-#[doc = include_str!("../../../README.md")]
-pub struct RootReadme;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use commands::{BridgeCommand, Cli, Command, DynamicsCommand, PlantCommand, RiccatiCommand};
+use shri_cases::CaseError;
+
+/// Runs the command line with the process's arguments.
+pub fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn read(path: &std::path::Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    let c = |e: CaseError| e.0;
+    match cli.command {
+        Command::Sim {
+            scenario,
+            out,
+            monte_carlo: None,
+            ..
+        } => println!("{}", shri_cases::repro::sim(&scenario, &out).map_err(c)?),
+        Command::Sim {
+            scenario,
+            out,
+            monte_carlo: Some(n),
+            seed,
+        } => {
+            let (sc, model) = shri_cases::load(&scenario).map_err(c)?;
+            let bar = indicatif::ProgressBar::new(n as u64);
+            let sweep = shri_cases::sweep::scenario_sweep(&sc, &model, n, seed, |done| {
+                bar.set_position(done as u64)
+            })
+            .map_err(c)?;
+            bar.finish_and_clear();
+            sweep.write(&out).map_err(c)?;
+            println!("{} -> {}/runs.csv", sweep.line, out.display());
+        }
+        Command::Repro {
+            case: Some(case),
+            out,
+            scenarios,
+            ..
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case));
+            shri_cases::repro::run_one(&case, scenarios.as_deref(), &out).map_err(c)?;
+        }
+        Command::Repro {
+            case: None,
+            out,
+            scenarios,
+            jobs,
+            ..
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from("out/repro"));
+            let bar = args::Bar::new();
+            shri_cases::repro::run_all(scenarios.as_deref(), &out, jobs, &bar).map_err(c)?;
+        }
+        Command::Feasibility {
+            file,
+            solver,
+            check,
+            out,
+        } => shri_cases::feasibility::run(&file, &solver, &check, out.as_deref()).map_err(c)?,
+        Command::AanSweep { file, iota, out } => {
+            let iotas =
+                iota.split(',')
+                    .map(|v| match v.trim() {
+                        "inf" | "∞" => Ok(f64::INFINITY),
+                        v => v.parse::<f64>().ok().filter(|x| *x > 0.0).ok_or_else(|| {
+                            format!("--iota: '{v}' is not a positive number or inf")
+                        }),
+                    })
+                    .collect::<Result<Vec<f64>, String>>()?;
+            let (sc, model) = shri_cases::load(&file).map_err(c)?;
+            let rows = shri_cases::ch6::iota_sweep(&sc, &model, &iotas)
+                .map_err(|e| format!("{}: {e}", file.display()))?;
+            let table = shri_cases::ch6::sweep_table(&rows);
+            print!("{table}");
+            if let Some(out) = out {
+                std::fs::write(&out, &table).map_err(|e| format!("{}: {e}", out.display()))?;
+            }
+        }
+        Command::Riccati {
+            command: RiccatiCommand::Solve { problem, out },
+        } => {
+            let solution = shri_riccati::json::solve_json(&read(&problem)?)
+                .map_err(|e| format!("{}: {e}", problem.display()))?;
+            std::fs::write(&out, solution).map_err(|e| format!("{}: {e}", out.display()))?;
+        }
+        Command::Plant {
+            command:
+                PlantCommand::Serve {
+                    scenario,
+                    listen,
+                    dictionary,
+                    allow,
+                    bridge,
+                },
+        } => {
+            let status = shri_cases::bridge::serve(
+                &scenario,
+                &bridge.options()?,
+                &listen,
+                dictionary,
+                allow,
+            )
+            .map_err(c)?;
+            println!("{status}");
+        }
+        Command::Control {
+            scenario,
+            connect,
+            user,
+            password,
+            out,
+            drop_rate,
+            bridge,
+        } => {
+            let credentials = match (user, password) {
+                (Some(u), Some(p)) => Some((u, p)),
+                (None, None) => None,
+                _ => return Err("--user and --password go together".into()),
+            };
+            let opts = bridge.options()?;
+            let line = shri_cases::bridge::control(
+                &scenario,
+                &opts,
+                &connect,
+                credentials,
+                out.as_deref(),
+                drop_rate,
+            )
+            .map_err(c)?;
+            eprintln!("{line}");
+        }
+        Command::Bridge { command } => match command {
+            BridgeCommand::Demo {
+                scenario,
+                out,
+                drop_rate,
+                bridge,
+            } => shri_cases::bridge::demo(&scenario, &bridge.options()?, &out, drop_rate)
+                .map_err(c)?,
+            BridgeCommand::Bench {
+                samples,
+                realtime_seconds,
+                rate,
+                channels,
+                json,
+            } => args::bench(samples, realtime_seconds, rate, channels, json)?,
+        },
+        Command::Dynamics { command } => {
+            use shri_cases::dynamics::{check, eval, timing};
+            match command {
+                DynamicsCommand::Eval { urdf, inputs, out } => {
+                    eval::run(&urdf, &inputs, &out).map_err(c)?;
+                }
+                DynamicsCommand::Bench {
+                    urdf,
+                    calls,
+                    ee,
+                    seed,
+                    json,
+                } => timing::run(&urdf, calls, ee.as_deref(), seed, json).map_err(c)?,
+                DynamicsCommand::Check {
+                    urdf,
+                    samples,
+                    seed,
+                    json,
+                } => check::run(&urdf, samples, seed, json).map_err(c)?,
+                DynamicsCommand::Sample {
+                    urdf,
+                    samples,
+                    seed,
+                    out,
+                } => eval::sample(&urdf, samples, seed, &out).map_err(c)?,
+                DynamicsCommand::Info { urdf } => {
+                    println!("{}", shri_cases::dynamics::info(&urdf).map_err(c)?);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::commands::Cli;
+
+    /// The usage block of the crate docs (and of the crate README) names
+    /// every subcommand clap knows, and nothing else.
+    #[test]
+    fn the_usage_text_lists_every_subcommand() {
+        let usage: Vec<&str> = include_str!("lib.rs")
+            .lines()
+            .filter_map(|l| l.strip_prefix("//! shri "))
+            .collect();
+        let readme = include_str!("../README.md");
+        let cli = Cli::command();
+        let mut known = Vec::new();
+        for sub in cli.get_subcommands() {
+            let name = sub.get_name();
+            if sub.get_subcommands().next().is_none() {
+                known.push(name.to_string());
+            } else {
+                for s in sub.get_subcommands() {
+                    known.push(format!("{name} {}", s.get_name()));
+                }
+            }
+        }
+        for k in &known {
+            assert!(
+                usage.iter().any(|u| u.starts_with(&format!("{k} "))),
+                "`shri {k}` is missing from the usage text of src/lib.rs"
+            );
+            assert!(
+                readme.contains(&format!("shri {k}")),
+                "`shri {k}` is missing from crates/cli/README.md"
+            );
+        }
+        for u in &usage {
+            assert!(
+                known.iter().any(|k| u.starts_with(&format!("{k} "))),
+                "the usage text names `shri {u}`, which is not a subcommand"
+            );
+        }
+    }
+}

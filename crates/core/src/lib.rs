@@ -2,8 +2,9 @@
 //!
 //! The small vocabulary every other shri crate speaks: continuous-time
 //! [`Plant`]s and [`Controller`]s with their own state, the [`Reference`] a
-//! controller tracks, and the [`ControlError`] a controller returns instead of
-//! ever emitting a non-finite command.
+//! controller tracks, the [`ControlError`] a controller returns instead of
+//! ever emitting a non-finite command, and the [`ConfigError`] every crate's
+//! configuration checks ([`config`]) return.
 //!
 //! Signals cross these traits as `&[f64]` slices, so no crate's linear-algebra
 //! types (or their versions) leak into another crate's API.
@@ -53,14 +54,16 @@
 //! # Ok::<(), ControlError>(())
 //! ```
 
+pub mod config;
 mod error;
-mod reference;
+pub mod reference;
 pub mod rng;
 mod step;
 mod system;
 #[cfg(feature = "testing")]
 pub mod testing;
 
+pub use config::ConfigError;
 pub use error::{ControlError, check_finite_output};
 pub use reference::{Analytic, Reference, ReferenceSource, Term};
 pub use step::{StepMemo, check_step_inputs};

@@ -26,19 +26,11 @@ mod arm;
 mod control;
 mod environment;
 mod error;
-#[cfg(feature = "scenario")]
-pub mod expr;
 mod human;
 mod integrate;
-#[cfg(feature = "parallel")]
-pub mod monte_carlo;
 mod motor;
 pub mod patient;
-#[cfg(feature = "plot")]
-pub mod plot;
 mod saturation;
-#[cfg(feature = "scenario")]
-pub mod scenario;
 mod sim;
 mod task_view;
 mod trace;

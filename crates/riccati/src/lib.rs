@@ -19,7 +19,10 @@
 //! * [`transition`]: state-transition matrices `Φ(t, t₀)` of LTV systems and
 //!   reachability Gramians (RK4, or Van Loan's exponential for LTI);
 //! * [`json`] (feature `json`): the problem/solution files of
-//!   `shri riccati solve`, [`solve_json`].
+//!   `shri riccati solve`, [`solve_json`];
+//! * [`tracking`] (feature `tracking`): the position controller (5.28) that
+//!   tracks a plan's joint trajectory with the planned force fed forward,
+//!   [`tracking::PositionController`].
 //!
 //! Systems implement [`LtvSystem`] (fill row-major `A(t)`, `B(t)` buffers);
 //! [`Lti`] and [`FnSystem`] (a closure) cover the usual cases. Matrices in
@@ -62,6 +65,8 @@ pub mod json;
 pub mod lyapunov;
 pub mod schur;
 pub mod system;
+#[cfg(feature = "tracking")]
+pub mod tracking;
 pub mod transition;
 pub mod weights;
 

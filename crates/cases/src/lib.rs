@@ -1,0 +1,51 @@
+//! # shri-cases
+//!
+//! The thesis's case studies on shri, as a library: what `shri sim`,
+//! `shri repro`, the bridge nodes and the end-to-end tests all run.
+//!
+//! * [`scenario`]: the scenario files (TOML, one per case under
+//!   `scenarios/`) and their schema, with [`expr`] for disturbances written
+//!   as expressions of `t`, `q`, `q̇`;
+//! * the runners, by controller kind: [`ch2`] (the tangent-BLF controller of
+//!   chapter 2 and its robustness sweep), [`ch3`] (the secant-BLF controller
+//!   of chapter 3 and the barrier comparison), [`ch4`] (neural adaptive
+//!   impedance and its fixed-impedance twin), [`ch5`] (plan with the inverse
+//!   differential Riccati equation, then track), [`ch6`] (assist-as-needed,
+//!   the patient cases and the ι sweep), [`workspace`] (chapter 2 with joint
+//!   intervals derived from workspace geometry);
+//! * [`run`]: a finished run ([`CaseRun`]: trace, metrics, figures, how it
+//!   ended), loading a file ([`load`]) and writing a run's folder
+//!   ([`write`]: `trace.csv`, `metrics.json`, PNGs);
+//! * [`claims`]: what the thesis claims of each case, checked on the metrics;
+//! * [`sweep`]: seeded Monte-Carlo sweeps on all cores.
+
+// numerical kernels index several arrays in step; iterators would obscure them
+#![allow(clippy::needless_range_loop)]
+
+pub mod baseline;
+#[cfg(feature = "bridge")]
+pub mod bridge;
+pub mod ch2;
+pub mod ch3;
+pub mod ch4;
+pub mod ch5;
+pub mod ch6;
+pub mod claims;
+pub mod dynamics;
+pub mod expr;
+pub mod feasibility;
+mod figures;
+pub mod repro;
+pub mod run;
+pub mod scenario;
+pub mod sweep;
+pub mod system;
+pub mod workspace;
+
+pub use run::{CaseError, CaseRun, run, run_file, write};
+pub use scenario::{Scenario, load, parse};
+pub use system::{System, build};
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

@@ -1,0 +1,386 @@
+//! End to end across zenoh with the `shri` binary: lockstep identity of the
+//! case studies, process faults (controller killed or frozen, plant
+//! killed) and access control. Loopback only; every process is bounded in
+//! time and killed at the end.
+
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{metrics_json as metrics, scenario, shri};
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shri-bridge-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Kills the child when dropped (so a failing test leaves nothing running).
+struct Guard(Child);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-CONT", &self.0.id().to_string()])
+            .status();
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+impl Guard {
+    /// Waits for exit within `limit`; output on stdout and stderr.
+    fn wait(&mut self, limit: Duration) -> (bool, String, String) {
+        let start = Instant::now();
+        loop {
+            if let Ok(Some(status)) = self.0.try_wait() {
+                let (mut o, mut e) = (String::new(), String::new());
+                if let Some(s) = self.0.stdout.as_mut() {
+                    let _ = s.read_to_string(&mut o);
+                }
+                if let Some(s) = self.0.stderr.as_mut() {
+                    let _ = s.read_to_string(&mut e);
+                }
+                return (status.success(), o, e);
+            }
+            assert!(
+                start.elapsed() < limit,
+                "process still running after {limit:?}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+    fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .args([sig, &self.0.id().to_string()])
+            .status()
+            .unwrap()
+            .success();
+        assert!(ok, "kill {sig}");
+    }
+}
+
+fn spawn(cmd: &mut Command) -> Guard {
+    Guard(
+        cmd.stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// A lockstep demo's comparison with the local sampled run: complete on
+/// both sides, every remote column compared, identical (≤ 1e-12).
+fn assert_identical_to_local(m: &serde_json::Value, rows: f64) {
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["local_completed"], 1.0);
+    assert_eq!(m["rows"], rows);
+    assert_eq!(m["rows_local"], rows);
+    assert_eq!(m["columns_compared_vs_local"], m["columns"]);
+    assert!(m["columns"].as_f64().unwrap() >= 5.0);
+    let d = m["max_abs_diff_vs_local"].as_f64().unwrap();
+    assert!(d <= 1e-12, "{d}");
+}
+
+fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
+    let out = out_dir(&format!("{name}-{rate}"));
+    let mut c = shri();
+    c.args(["bridge", "demo"])
+        .arg(scenario(name))
+        .args(["--rate", rate, "--out"])
+        .arg(&out)
+        .args(extra);
+    let mut g = spawn(&mut c);
+    let (ok, _, err) = g.wait(Duration::from_secs(300));
+    assert!(ok, "{err}");
+    eprintln!("{}", err.trim());
+    let m = metrics(&out);
+    let _ = std::fs::remove_dir_all(&out);
+    m
+}
+
+/// §2.4.1 at 5 kHz (the slowest of 1, 2, 5 kHz at which its sampled run
+/// keeps the constraint), remote lockstep vs local sampled: identical.
+#[test]
+fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
+    let _cpu = crate::common::shared();
+    let m = demo("ch2-case1", "5000", &[]);
+    assert_identical_to_local(&m, 50001.0);
+    // the constraint, from the remote trace and the scenario's bounds
+    let xi = m["max_abs_xi"].as_f64().unwrap();
+    eprintln!("ch2-case1 over zenoh at 5 kHz: max |ξ| = {xi}");
+    assert!(xi < 1.0, "{xi}");
+}
+
+/// §3.6.1 at 1 kHz (its sampled run keeps the velocity limit from 500 Hz
+/// on with the filtered acceleration): identical, and inside the limit.
+#[test]
+fn ch3_case1_lockstep_at_1khz_is_identical_and_keeps_the_velocity_limit() {
+    let _cpu = crate::common::shared();
+    let m = demo("ch3-case1", "1000", &[]);
+    assert_identical_to_local(&m, 10001.0);
+    let r = m["max_velocity_ratio"].as_f64().unwrap();
+    eprintln!("ch3-case1 over zenoh at 1 kHz, lockstep: max |q̇|/k_v = {r}");
+    assert!(r < 1.0, "{r}");
+}
+
+/// §3.6.1 in real time at 1 kHz with 10 % of the commands dropped at
+/// random: the plant holds the last command through each gap (deadline 10
+/// periods, since drops come in runs), the run completes (the plant marks
+/// its last sample final), the drops are counted, no fault, and the
+/// velocity constraint |q̇ᵢ| < k_v still holds — measured on the remote
+/// trace itself.
+#[test]
+fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limit() {
+    let _cpu = crate::common::alone();
+    let m = demo(
+        "ch3-case1",
+        "1000",
+        &[
+            "--mode",
+            "real-time",
+            "--deadline",
+            "0.01",
+            "--drop-rate",
+            "0.1",
+        ],
+    );
+    let r = m["max_velocity_ratio"].as_f64().unwrap();
+    let dropped = m["controller_dropped"].as_f64().unwrap();
+    eprintln!(
+        "ch3-case1 over zenoh in real time at 1 kHz, {dropped} of {} commands dropped: \
+         max |q̇|/k_v = {r}, {} periods late by more than one, {} faults",
+        m["controller_commands_sent"], m["plant_late_over_one_period"], m["plant_faults"]
+    );
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["plant_faults"], 0.0);
+    assert!(dropped > 700.0, "{dropped}");
+    assert!(r < 1.0, "{r}");
+}
+
+/// §6.6 at 1 kHz: identical too.
+#[test]
+fn ch6_lockstep_at_1khz_is_identical_to_the_local_sampled_run() {
+    let _cpu = crate::common::shared();
+    let m = demo("ch6", "1000", &[]);
+    assert_identical_to_local(&m, 20001.0);
+}
+
+/// 10 % of the commands lost at random in lockstep: the plant publishes
+/// the state again, the controller repeats its command, and the run
+/// completes identical to the local run.
+#[test]
+fn ch6_lockstep_with_ten_percent_lost_commands_completes_identically() {
+    let _cpu = crate::common::shared();
+    let m = demo("ch6", "1000", &["--drop-rate", "0.1"]);
+    assert_eq!(m["completed"], 1.0);
+    assert_eq!(m["plant_faults"], 0.0);
+    let repeats = m["controller_repeats"].as_f64().unwrap();
+    assert!(repeats > 1000.0, "{repeats}");
+    assert!(m["plant_retries"].as_f64().unwrap() >= repeats);
+    assert_identical_to_local(&m, 20001.0);
+}
+
+fn plant_serve(port: u16, rig: &str, extra: &[&str]) -> Guard {
+    let mut c = shri();
+    c.args(["plant", "serve"])
+        .arg(scenario("ct-pd-two-link"))
+        .args(["--listen", &format!("tcp/127.0.0.1:{port}"), "--rig", rig])
+        .args(extra);
+    spawn(&mut c)
+}
+
+fn control(port: u16, rig: &str, extra: &[&str]) -> Guard {
+    let mut c = shri();
+    c.arg("control")
+        .arg(scenario("ct-pd-two-link"))
+        .args(["--connect", &format!("tcp/127.0.0.1:{port}"), "--rig", rig])
+        .args(extra);
+    spawn(&mut c)
+}
+
+/// Real time at 50 Hz with a 100 ms watchdog deadline (five periods; the
+/// default is two): clear of the scheduling delays of a loaded 2-core
+/// machine (at 250 Hz with the default 8 ms, parallel case runs caused
+/// spurious faults; at 50 Hz with 40 ms, a build running beside the tests
+/// did once, at t = 0.74 s, before the signal). The default two-period
+/// deadline is tested in shri-bridge-zenoh's own fault tests. (20 Hz would
+/// widen the default deadline instead, but the computed-torque PD of the
+/// scenario is unstable sampled at 20 Hz.)
+const RT: [&str; 10] = [
+    "--mode",
+    "real-time",
+    "--rate",
+    "50",
+    "--duration",
+    "3",
+    "--deadline",
+    "0.1",
+    "--safe",
+    "damping:5",
+];
+
+/// Freezes (SIGSTOP) or kills (SIGKILL) the controller process mid-run:
+/// the plant applies its safe action within the deadline (here 100 ms) plus
+/// two periods and reports the fault.
+fn controller_fault(sig: &str) {
+    let port = free_port();
+    let rig = format!("fault{port}");
+    let mut plant = plant_serve(port, &rig, &RT);
+    let ctl = control(port, &rig, &RT[..4]);
+    std::thread::sleep(Duration::from_millis(1200));
+    ctl.signal(sig);
+    let (ok, out, err) = plant.wait(Duration::from_secs(20));
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    eprintln!("controller {sig}: plant status {s}");
+    assert_eq!(s["fault"]["kind"], "Deadline");
+    let ms = s["fault"]["since_last_command_ms"].as_f64().unwrap();
+    // the fault follows the signal (not a spurious one before it)
+    assert!(s["fault"]["t"].as_f64().unwrap() >= 1.0, "{s}");
+    assert_eq!(s["faults"], 1);
+    // deadline 100 ms; applied within two more periods (20 ms each)
+    assert!((100.0..=140.0).contains(&ms), "{ms} ms");
+    // about 1 s of commands before the signal
+    assert!(s["commands_applied"].as_f64().unwrap() > 40.0);
+    drop(ctl);
+}
+
+#[test]
+fn frozen_controller_process_trips_the_plant_watchdog() {
+    let _cpu = crate::common::alone();
+    controller_fault("-STOP");
+}
+
+#[test]
+fn killed_controller_process_trips_the_plant_watchdog() {
+    let _cpu = crate::common::alone();
+    controller_fault("-KILL");
+}
+
+/// The plant process is killed: the controller stops and says why.
+#[test]
+fn killed_plant_stops_the_controller() {
+    let _cpu = crate::common::alone();
+    let port = free_port();
+    let rig = format!("plantkill{port}");
+    let plant = plant_serve(port, &rig, &RT[..6]);
+    let mut ctl = control(port, &rig, &RT[..4]);
+    std::thread::sleep(Duration::from_millis(1200));
+    plant.signal("-KILL");
+    let killed = Instant::now();
+    let (ok, _, err) = ctl.wait(Duration::from_secs(20));
+    eprintln!(
+        "plant killed: controller exited after {:?}: {}",
+        killed.elapsed(),
+        err.trim()
+    );
+    assert!(!ok);
+    assert!(err.contains("plant lost"), "{err}");
+    drop(plant);
+}
+
+/// A user who may connect but not command: 0 commands applied; the
+/// authorised user: applied.
+#[test]
+fn only_the_allowed_user_commands_through_the_cli() {
+    let _cpu = crate::common::alone();
+    let dir = out_dir("acl");
+    std::fs::create_dir_all(&dir).unwrap();
+    let dict = dir.join("users.txt");
+    std::fs::write(&dict, "ctl:s3cret\nobserver:peek\n").unwrap();
+    let dict_s = dict.to_string_lossy().to_string();
+    let run = |user: &str, pw: &str| {
+        let port = free_port();
+        let rig = format!("acl{port}");
+        // the plant's watchdog at RT's 100 ms (with RT[..6], the default
+        // two periods, 40 ms: a loaded machine tripped it once in a
+        // fresh-clone CI run, failing a test that is about access)
+        let mut extra = RT[..8].to_vec();
+        extra.extend(["--dictionary", &dict_s, "--allow", "ctl"]);
+        let mut plant = plant_serve(port, &rig, &extra);
+        let mut c = RT[..4].to_vec();
+        c.extend(["--user", user, "--password", pw]);
+        let ctl = control(port, &rig, &c);
+        let (ok, out, err) = plant.wait(Duration::from_secs(20));
+        assert!(ok, "{err}");
+        drop(ctl);
+        let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        eprintln!("{user}: plant status {s}");
+        s
+    };
+    let obs = run("observer", "peek");
+    assert_eq!(obs["commands_received"], 0);
+    assert_eq!(obs["commands_applied"], 0);
+    let ok = run("ctl", "s3cret");
+    // 3 s at 50 Hz: 150 periods. How many of them the controller catches
+    // depends on how fast its process starts and connects, not on access:
+    // what must hold is that what it sent was applied (bar the one state
+    // that was already stale when its first command arrived) and nothing
+    // was refused
+    let (received, applied) = (
+        ok["commands_received"].as_f64().unwrap(),
+        ok["commands_applied"].as_f64().unwrap(),
+    );
+    assert!(received >= 50.0, "{ok}");
+    assert!(applied >= received - 2.0, "{ok}");
+    assert!(ok["rejected"].as_f64().unwrap() <= 2.0, "{ok}");
+    assert_eq!(ok["faults"], 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `shri bridge bench --json` (few samples: the shape and consistency of
+/// the report, not the speed, which the full bench measures): both round
+/// trips with their order statistics, the sizes, the real-time run.
+#[test]
+fn bridge_bench_reports_both_round_trips_and_the_real_time_run() {
+    let _cpu = crate::common::alone();
+    let mut c = shri();
+    c.args([
+        "bridge",
+        "bench",
+        "--json",
+        "--samples",
+        "500",
+        "--realtime-seconds",
+        "0.5",
+    ]);
+    let mut g = spawn(&mut c);
+    let (ok, out, err) = g.wait(Duration::from_secs(120));
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).expect("one JSON object on stdout");
+    let rt = &j["round_trip"];
+    for kind in ["bridge", "raw"] {
+        let s = &rt[kind];
+        assert_eq!(s["samples"], 500, "{kind}");
+        let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{kind}.{k}"));
+        assert!(f("median_us") > 0.0, "{kind}");
+        assert!(f("median_us") <= f("p99_us"), "{kind}");
+        assert!(f("p99_us") <= f("p999_us"), "{kind}");
+        assert!(f("p999_us") <= f("max_us"), "{kind}");
+    }
+    let ratio = rt["median_ratio"].as_f64().unwrap();
+    let expect =
+        rt["bridge"]["median_us"].as_f64().unwrap() / rt["raw"]["median_us"].as_f64().unwrap();
+    assert!((ratio - expect).abs() < 1e-9, "{ratio} {expect}");
+    assert!(rt["state_bytes"].as_u64().unwrap() > rt["command_bytes"].as_u64().unwrap());
+    assert_eq!(rt["rejected"], 0);
+    let r = &j["real_time"];
+    assert_eq!(r["periods"], 500);
+    assert_eq!(r["rate_hz"], 1000.0);
+    assert!(r["commands_applied"].as_u64().unwrap() > 0);
+    let late = r["late_over_one_period"].as_f64().unwrap();
+    assert_eq!(
+        r["late_over_one_period_fraction"].as_f64().unwrap(),
+        late / 500.0
+    );
+}
