@@ -228,7 +228,7 @@ impl<B: Barrier> Asymmetric<B> {
 /// `|y| < 1e-3`, where the direct form loses digits): used by the removable
 /// form of (2.10) (ERRATA ch. 2).
 #[inline]
-pub fn sinc(y: f64) -> f64 {
+pub(crate) fn sinc(y: f64) -> f64 {
     if y.abs() < 1e-3 {
         let y2 = y * y;
         1.0 - y2 / 6.0 * (1.0 - y2 / 20.0)

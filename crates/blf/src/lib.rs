@@ -33,7 +33,7 @@ pub mod workspace;
 
 pub use barrier::{
     Asymmetric, AsymmetricValue, Barrier, BarrierValue, LogBarrier, QuadBarrier, SecBarrier,
-    TanBarrier, sinc,
+    TanBarrier,
 };
 pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
 pub use ch2::{CentreLayout, NetworkConfig, TanBlfConfig, TanBlfController, TanBlfSignals};
