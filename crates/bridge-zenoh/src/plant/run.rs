@@ -1,0 +1,261 @@
+//! Serving a [`PlantCore`] over zenoh ([`run_plant`]): the lockstep and
+//! real-time loops, publishing state and status, the re-arm wait.
+
+use std::time::{Duration, Instant};
+
+use zenoh::Wait;
+use zenoh::qos::{CongestionControl, Priority};
+
+use super::{Backend, CommandOutcome, PlantCore};
+use crate::config::{Keys, LoopMode};
+use crate::error::{Error, zerr};
+use crate::msg::{FaultInfo, FaultKind, NodeState, Status};
+
+/// How a plant node's run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantReport {
+    /// The final status.
+    pub status: Status,
+    /// The final step.
+    pub step: u64,
+}
+
+fn open_for(what: &'static str, cfg: zenoh::Config) -> Result<zenoh::Session, Error> {
+    zenoh::open(cfg).wait().map_err(zerr(what))
+}
+
+/// Opens a zenoh session with `config` (see [`crate::SessionConfig`]).
+///
+/// # Errors
+/// [`Error::Zenoh`] when zenoh cannot open it (e.g. the port is taken).
+pub fn open_session(config: zenoh::Config) -> Result<zenoh::Session, Error> {
+    open_for("open", config)
+}
+
+/// A stop flag shared with the caller: set it to end a run at the next
+/// period.
+pub type StopFlag = std::sync::Arc<std::sync::atomic::AtomicBool>;
+
+/// Serves `core` over `session` until the run ends: lockstep or real time
+/// as configured. Publishes state every period, status at start, on every
+/// fault and re-arm, and at the end; declares the plant's liveliness token.
+///
+/// # Errors
+/// zenoh failures, plant failures, and [`Error::NotRearmed`] when a fault
+/// was not re-armed within `rearm_timeout`.
+pub fn run_plant<B: Backend>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: &mut PlantCore<B>,
+    stop: Option<StopFlag>,
+) -> Result<PlantReport, Error> {
+    let lockstep = core.cfg.mode == LoopMode::Lockstep;
+    let cc = if lockstep {
+        CongestionControl::Block
+    } else {
+        CongestionControl::Drop
+    };
+    let pub_state = session
+        .declare_publisher(keys.state())
+        .congestion_control(cc)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(zerr("declare state publisher"))?;
+    let pub_status = session
+        .declare_publisher(keys.status())
+        .congestion_control(CongestionControl::Block)
+        .express(true)
+        .wait()
+        .map_err(zerr("declare status publisher"))?;
+    let sub_cmd = session
+        .declare_subscriber(keys.command())
+        .wait()
+        .map_err(zerr("declare command subscriber"))?;
+    let sub_arm = session
+        .declare_subscriber(keys.arm())
+        .wait()
+        .map_err(zerr("declare arm subscriber"))?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_plant())
+        .wait()
+        .map_err(zerr("declare liveliness token"))?;
+    let stopped = || {
+        stop.as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+    };
+    let publish =
+        |p: &zenoh::pubsub::Publisher<'_>, bytes: &[u8]| p.put(bytes).wait().map_err(zerr("put"));
+    publish(&pub_status, core.status_message()?)?;
+
+    // waits for a re-arm after a fault, counting commands meanwhile
+    let wait_rearm = |core: &mut PlantCore<B>| -> Result<bool, Error> {
+        let give_up = core
+            .cfg
+            .rearm_timeout
+            .map(|s| Instant::now() + Duration::from_secs_f64(s));
+        loop {
+            if stopped() {
+                return Ok(false);
+            }
+            while let Ok(Some(s)) = sub_cmd.try_recv() {
+                core.on_command(&s.payload().to_bytes(), Instant::now());
+            }
+            if let Ok(Some(s)) = sub_arm.recv_timeout(Duration::from_millis(5))
+                && let Ok(true) = core.on_arm(&s.payload().to_bytes())
+            {
+                return Ok(true);
+            }
+            if give_up.is_some_and(|g| Instant::now() >= g) {
+                return Err(Error::NotRearmed {
+                    fault: core.fault.unwrap_or(FaultInfo {
+                        kind: FaultKind::Deadline,
+                        step: core.step,
+                        t: core.t,
+                        since_last_command_ns: 0,
+                    }),
+                });
+            }
+        }
+    };
+
+    if lockstep {
+        'run: loop {
+            let fin = core.is_final();
+            publish(&pub_state, core.state_message()?)?;
+            if fin {
+                break;
+            }
+            // wait for the command answering this state
+            let mut wait_from = Instant::now();
+            loop {
+                if stopped() {
+                    break 'run;
+                }
+                // no answer within the retry interval: publish the state
+                // again (the controller may have subscribed late, or the
+                // command was lost); the controller answers a repeated step
+                // with the same command, so the run stays deterministic
+                let retry_at = wait_from + core.retry;
+                let at = core.watchdog_at().map_or(retry_at, |w| w.min(retry_at));
+                match sub_cmd.recv_deadline(at) {
+                    Ok(Some(s)) => match core.on_command(&s.payload().to_bytes(), Instant::now()) {
+                        CommandOutcome::Applied => {
+                            core.advance_period()?;
+                            continue 'run;
+                        }
+                        CommandOutcome::Refused => {
+                            publish(&pub_status, core.status_message()?)?;
+                            if !wait_rearm(core)? {
+                                break 'run;
+                            }
+                            publish(&pub_status, core.status_message()?)?;
+                            continue 'run;
+                        }
+                        _ => {}
+                    },
+                    Ok(None) => {
+                        if core.check_watchdog(Instant::now()) {
+                            publish(&pub_status, core.status_message()?)?;
+                            if !wait_rearm(core)? {
+                                break 'run;
+                            }
+                            publish(&pub_status, core.status_message()?)?;
+                            continue 'run;
+                        }
+                        if Instant::now() >= retry_at {
+                            core.counters.retries += 1;
+                            publish(&pub_state, core.state_message()?)?;
+                            wait_from = Instant::now();
+                        }
+                    }
+                    Err(e) => {
+                        return Err(Error::Zenoh {
+                            what: "receive command",
+                            reason: e.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+    } else {
+        let period = Duration::from_secs_f64(core.cfg.period);
+        let start = Instant::now();
+        let wall_t = |now: Instant| now.saturating_duration_since(start).as_secs_f64();
+        core.select_input();
+        publish(&pub_state, core.state_message()?)?;
+        let mut k: u32 = 0;
+        'rt: loop {
+            let next = start + period * (k + 1);
+            loop {
+                if stopped() {
+                    break 'rt;
+                }
+                let until = core.watchdog_at().map_or(next, |w| w.min(next));
+                match sub_cmd.recv_deadline(until) {
+                    Ok(Some(s)) => {
+                        let now = Instant::now();
+                        if core.on_command(&s.payload().to_bytes(), now) == CommandOutcome::Refused
+                        {
+                            core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
+                            publish(&pub_status, core.status_message()?)?;
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => {
+                        return Err(Error::Zenoh {
+                            what: "receive command",
+                            reason: e.to_string(),
+                        });
+                    }
+                }
+                let now = Instant::now();
+                if core.check_watchdog(now) {
+                    core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
+                    publish(&pub_status, core.status_message()?)?;
+                }
+                if core.node == NodeState::Faulted
+                    && let Ok(Some(s)) = sub_arm.try_recv()
+                    && let Ok(true) = core.on_arm(&s.payload().to_bytes())
+                {
+                    publish(&pub_status, core.status_message()?)?;
+                }
+                if now >= next {
+                    break;
+                }
+            }
+            let late = Instant::now().saturating_duration_since(next) > period;
+            core.tick(late)?;
+            k += 1;
+            publish(&pub_state, core.state_message()?)?;
+            if core.is_final() {
+                break;
+            }
+            if core.node == NodeState::Faulted
+                && core
+                    .cfg
+                    .rearm_timeout
+                    .zip(core.fault)
+                    .is_some_and(|(s, f)| core.t - f.t > s)
+            {
+                core.finish();
+                publish(&pub_status, core.status_message()?)?;
+                return Err(Error::NotRearmed {
+                    fault: core.fault.unwrap_or(FaultInfo {
+                        kind: FaultKind::Deadline,
+                        step: core.step,
+                        t: core.t,
+                        since_last_command_ns: 0,
+                    }),
+                });
+            }
+        }
+    }
+    core.finish();
+    publish(&pub_status, core.status_message()?)?;
+    Ok(PlantReport {
+        status: core.status(),
+        step: core.step,
+    })
+}
