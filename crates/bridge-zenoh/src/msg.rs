@@ -583,6 +583,96 @@ mod tests {
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
     }
 
+    /// A state header with every field set (no wall clock).
+    fn pinned_state_header() -> Header {
+        Header {
+            version: SCHEMA_VERSION,
+            kind: Kind::State,
+            seq: 7,
+            step: 3,
+            answers: 0,
+            t: 0.25,
+            stamp_ns: 1_700_000_000_123_456_789,
+            flags: FLAG_FINAL,
+        }
+    }
+
+    /// A command header answering [`pinned_state_header`].
+    fn pinned_command_header() -> Header {
+        Header {
+            version: SCHEMA_VERSION,
+            kind: Kind::Command,
+            seq: 8,
+            step: 3,
+            answers: 7,
+            t: 0.25,
+            stamp_ns: 1_700_000_000_223_456_789,
+            flags: 0,
+        }
+    }
+
+    /// The wire format of a state, byte for byte (obtained from the
+    /// encoder with its hand-written CRC-32 and checked against postcard's
+    /// format and zlib's `crc32`): any change of the encoding, the field
+    /// order or the checksum breaks it.
+    #[test]
+    fn state_bytes_are_pinned() {
+        #[rustfmt::skip]
+        const BYTES: [u8; 69] = [
+            // header: version 1, kind State (variant 0), seq 7, step 3, answers 0
+            0x01, 0x00, 0x07, 0x03, 0x00,
+            // t = 0.25 (f64, little endian)
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xd0, 0x3f,
+            // stamp_ns = 1_700_000_000_123_456_789 (varint), flags = FLAG_FINAL
+            0x95, 0x9a, 0x97, 0xec, 0xe3, 0x9f, 0xe7, 0xcb, 0x17, 0x01,
+            // y: length 2, 1.0, -2.5
+            0x02,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf0, 0x3f,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x04, 0xc0,
+            // telemetry: length 3, 0.5, 3.0, -0.125
+            0x03,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xe0, 0x3f,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x08, 0x40,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xc0, 0xbf,
+            // CRC-32 (IEEE) of the above, little endian
+            0x44, 0x9d, 0x98, 0x5c,
+        ];
+        let h = pinned_state_header();
+        let mut buf = [0u8; MAX_MESSAGE];
+        let n = encode_state(&h, &[1.0, -2.5], &[0.5, 3.0, -0.125], &mut buf).unwrap();
+        assert_eq!(&buf[..n], &BYTES[..]);
+        let (mut y, mut x) = ([0.0; 2], [0.0; 3]);
+        assert_eq!(decode_state(&BYTES, &mut y, &mut x).unwrap(), h);
+        assert_eq!((y, x), ([1.0, -2.5], [0.5, 3.0, -0.125]));
+    }
+
+    /// The wire format of a command, byte for byte (as the state's).
+    #[test]
+    fn command_bytes_are_pinned() {
+        #[rustfmt::skip]
+        const BYTES: [u8; 44] = [
+            // header: version 1, kind Command (variant 1), seq 8, step 3, answers 7
+            0x01, 0x01, 0x08, 0x03, 0x07,
+            // t = 0.25
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xd0, 0x3f,
+            // stamp_ns = 1_700_000_000_223_456_789, flags = 0
+            0x95, 0xdc, 0xee, 0x9b, 0xe4, 0x9f, 0xe7, 0xcb, 0x17, 0x00,
+            // u: length 2, 0.75, -1.5
+            0x02,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xe8, 0x3f,
+            0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xf8, 0xbf,
+            // CRC-32
+            0x98, 0x1f, 0xac, 0xe8,
+        ];
+        let h = pinned_command_header();
+        let mut buf = [0u8; MAX_MESSAGE];
+        let n = encode_command(&h, &[0.75, -1.5], &mut buf).unwrap();
+        assert_eq!(&buf[..n], &BYTES[..]);
+        let mut u = [0.0; 2];
+        assert_eq!(decode_command(&BYTES, &mut u).unwrap(), h);
+        assert_eq!(u, [0.75, -1.5]);
+    }
+
     #[test]
     fn state_round_trip() {
         let h = Header::new(Kind::State, 7, 3, 0, 0.25, FLAG_FINAL);
