@@ -68,7 +68,7 @@ pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
 ///
 /// # Panics
 /// If `out` is smaller than `l`.
-pub fn cholesky_inverse(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+pub(crate) fn cholesky_inverse(l: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     out.fill(0.0);
     out.fill_diagonal(1.0);
     cholesky_solve_in_place(l, out);

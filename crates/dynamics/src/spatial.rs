@@ -25,7 +25,7 @@ pub type Mat3 = Matrix3<f64>;
 /// `a · b` for 3 × 3 matrices, written out on scalars (the compiler keeps
 /// them in registers; nalgebra's generic product shuffles SSE2 pairs).
 #[inline(always)]
-pub fn mat3_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+pub(crate) fn mat3_mul(a: &Mat3, b: &Mat3) -> Mat3 {
     Mat3::new(
         a.m11 * b.m11 + a.m12 * b.m21 + a.m13 * b.m31,
         a.m11 * b.m12 + a.m12 * b.m22 + a.m13 * b.m32,
@@ -41,7 +41,7 @@ pub fn mat3_mul(a: &Mat3, b: &Mat3) -> Mat3 {
 
 /// `a · v` for a 3 × 3 matrix, on scalars.
 #[inline(always)]
-pub fn mat3_vec(a: &Mat3, v: &Vec3) -> Vec3 {
+pub(crate) fn mat3_vec(a: &Mat3, v: &Vec3) -> Vec3 {
     Vec3::new(
         a.m11 * v.x + a.m12 * v.y + a.m13 * v.z,
         a.m21 * v.x + a.m22 * v.y + a.m23 * v.z,
@@ -51,7 +51,7 @@ pub fn mat3_vec(a: &Mat3, v: &Vec3) -> Vec3 {
 
 /// `aᵀ · v` for a 3 × 3 matrix, on scalars.
 #[inline(always)]
-pub fn mat3_tr_vec(a: &Mat3, v: &Vec3) -> Vec3 {
+pub(crate) fn mat3_tr_vec(a: &Mat3, v: &Vec3) -> Vec3 {
     Vec3::new(
         a.m11 * v.x + a.m21 * v.y + a.m31 * v.z,
         a.m12 * v.x + a.m22 * v.y + a.m32 * v.z,
