@@ -187,7 +187,7 @@ pub struct RoundTrip {
 }
 
 /// The 1, 5 and 15 minute load averages (NaN where unknown).
-pub fn load_average() -> [f64; 3] {
+fn load_average() -> [f64; 3] {
     let mut out = [f64::NAN; 3];
     if let Ok(s) = std::fs::read_to_string("/proc/loadavg") {
         for (o, v) in out.iter_mut().zip(s.split_whitespace()) {

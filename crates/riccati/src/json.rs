@@ -89,7 +89,7 @@ impl From<&FixedEndpointSolution> for Solution {
 
 /// A matrix from an array of rows; refuses an empty or ragged array and
 /// non-finite entries, naming `field`.
-pub fn matrix_from_rows(field: &'static str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>, Error> {
+fn matrix_from_rows(field: &'static str, rows: &[Vec<f64>]) -> Result<DMatrix<f64>, Error> {
     let n_rows = rows.len();
     let n_cols = rows.first().map_or(0, Vec::len);
     if n_rows == 0 || n_cols == 0 {
