@@ -44,7 +44,7 @@ pub use plant::{
     StopFlag, open_session, run_plant,
 };
 
-/// Re-export of the zenoh version the bridge is built on.
+/// The zenoh version of this crate's API (re-exported so that callers use the same one).
 pub use zenoh;
 
 /// A free TCP port on 127.0.0.1, chosen by the OS (bound, then released:

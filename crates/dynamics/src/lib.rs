@@ -50,6 +50,9 @@ pub mod spatial;
 pub mod task_space;
 mod urdf;
 
+/// The nalgebra version of this crate's API (re-exported so that callers use the same one).
+pub use nalgebra;
+
 pub use aba::aba;
 pub use coriolis::coriolis_matrix;
 pub use crba::crba;

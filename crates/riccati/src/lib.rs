@@ -65,6 +65,7 @@ pub mod system;
 pub mod transition;
 pub mod weights;
 
+/// The nalgebra version of this crate's API (re-exported so that callers use the same one).
 pub use nalgebra;
 
 pub use care::{CareSolution, care};

@@ -81,4 +81,5 @@ pub use geometry::{Region, RegionShape, Tracked};
 pub use limits::WorkspaceLimits;
 pub use table::WorkspaceBounds;
 
+/// The parry3d-f64 version of this module's API (re-exported so that callers use the same one).
 pub use parry3d_f64;
