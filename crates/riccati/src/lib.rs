@@ -70,6 +70,7 @@ pub mod tracking;
 pub mod transition;
 pub mod weights;
 
+/// The nalgebra version of this crate's API (re-exported so that callers use the same one).
 pub use nalgebra;
 
 pub use care::{CareSolution, care};
