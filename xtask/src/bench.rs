@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use crate::{BENCHED, Result, cargo, render, root, run, shri_release, target_dir};
+use crate::workspace::Workspace;
+use crate::{Result, cargo, render, root, run, shri_release};
 
 /// Options of `cargo xtask bench`.
 struct BenchOptions {
@@ -171,7 +172,7 @@ fn bench_table(
 /// every crate's criterion benches, then `DIR/BENCH.md` (bench, median,
 /// unit, machine) and `DIR/bench.json` (the medians in ns: a baseline for
 /// `--compare`, which flags benches more than 10 % slower and then fails).
-pub(crate) fn bench(args: &[String]) -> Result<()> {
+pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
     let o = bench_options(args)?;
     let baseline: Option<std::collections::BTreeMap<String, f64>> = match &o.compare {
         Some(p) => {
@@ -194,8 +195,9 @@ pub(crate) fn bench(args: &[String]) -> Result<()> {
     let started = std::time::SystemTime::now();
     let mut cmd = cargo();
     cmd.arg("bench");
-    for krate in BENCHED {
-        cmd.args(["-p", krate]);
+    // the members with bench targets
+    for m in ws.members.iter().filter(|m| m.benches) {
+        cmd.args(["-p", &m.package]);
     }
     // the bench targets only: the libtest harness of lib targets knows no --noplot
     // every feature, so feature-gated benches (shri-blf workspace-limits) run too
@@ -204,14 +206,14 @@ pub(crate) fn bench(args: &[String]) -> Result<()> {
         cmd.args(["--warm-up-time", "0.5", "--measurement-time", "1"]);
     }
     run(&mut cmd)?;
-    let mut medians = criterion_medians(&target_dir().join("criterion"), started)?;
+    let mut medians = criterion_medians(&ws.target_dir.join("criterion"), started)?;
     if medians.is_empty() {
         return Err("no criterion results were written".into());
     }
     let n_criterion = medians.len();
     // the bridge's round trip is a latency distribution over loopback, not a
     // criterion bench: `shri bridge bench` measures it beside raw zenoh
-    let shri = shri_release()?;
+    let shri = shri_release(ws)?;
     let samples = if o.quick { "5000" } else { "20000" };
     let mut cmd = Command::new(&shri);
     cmd.args([
