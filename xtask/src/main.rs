@@ -4,9 +4,15 @@
 //! ([`workspace`]); no crate is named here.
 //!
 //! ```text
-//! cargo xtask ci       fmt check, clippy -D warnings, `test`, docs -D warnings
-//! cargo xtask test     the workspace's tests with all features (unit, integration,
-//!                      doc), then every crate built and tested on its own
+//! cargo xtask ci [--print]
+//!                      fmt check; clippy -D warnings on the workspace (all
+//!                      features) and on every crate alone with each of its
+//!                      distinct feature sets; `test`; docs -D warnings; then
+//!                      the wall time per stage (--print: the commands only)
+//! cargo xtask test [--print]
+//!                      every test with all features (workspace: unit,
+//!                      integration, bench targets in test mode, doc), then
+//!                      `cargo test -p X` where X's default features differ
 //! cargo xtask bench [--out DIR] [--compare BASELINE.json] [--save FILE] [--quick]
 //!                      every crate's criterion benches → DIR/BENCH.md, DIR/bench.json
 //!                      (default out/bench); --compare flags > 10 % regressions
@@ -21,6 +27,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 mod bench;
+mod ci;
 mod workspace;
 
 use workspace::Workspace;
@@ -60,40 +67,6 @@ fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
 
-/// All tests: the workspace with every feature of every crate (unit,
-/// integration, bench targets in test mode, doctests), then each crate
-/// alone, as a user who depends on it gets it: its default features (and
-/// no default features when those differ), its own dependency features,
-/// and all its features when it has optional ones (a feature missing one
-/// of its own dependencies shows only there).
-fn test(ws: &Workspace) -> Result<()> {
-    run(cargo().args(["test", "--workspace", "--all-targets", "--all-features"]))?;
-    run(cargo().args(["test", "--workspace", "--doc", "--all-features"]))?;
-    for m in &ws.members {
-        for set in m.feature_sets() {
-            run(cargo().args(["test", "-p", &m.package]).args(set.flags()))?;
-        }
-    }
-    Ok(())
-}
-
-/// What CI runs (`.ci/run`): fmt, clippy `-D warnings` (default and all
-/// features), every test of [`test()`], docs with `-D warnings`.
-fn ci(ws: &Workspace) -> Result<()> {
-    run(cargo().args(["fmt", "--all", "--", "--check"]))?;
-    for features in [None, Some("--all-features")] {
-        let mut clippy = cargo();
-        clippy.args(["clippy", "--workspace", "--all-targets"]);
-        clippy.args(features);
-        run(clippy.args(["--", "-D", "warnings"]))?;
-    }
-    test(ws)?;
-    run(cargo()
-        .args(["doc", "--workspace", "--no-deps", "--all-features"])
-        .env("RUSTDOCFLAGS", "-D warnings"))?;
-    Ok(())
-}
-
 /// Builds the `shri` binary (release) from the member that has it.
 fn shri_release(ws: &Workspace) -> Result<PathBuf> {
     let owner = ws.bin_owner("shri")?;
@@ -128,12 +101,15 @@ fn main() -> ExitCode {
     let task = args.next().unwrap_or_default();
     let rest: Vec<String> = args.collect();
     let r = Workspace::load().and_then(|ws| match task.as_str() {
-        "ci" => ci(&ws),
-        "test" => test(&ws),
+        "ci" => ci::run_or_print(&ci::ci_plan(&ws), &rest),
+        "test" => ci::run_or_print(&ci::test_plan(&ws), &rest),
         "bench" => bench::bench(&ws, &rest),
         "repro" => repro(&ws, &rest),
         "conformance" => conformance(&ws, rest.first().cloned()),
-        _ => Err("usage: cargo xtask <ci|test|bench|repro|conformance [ROBOTS_DIR]>".into()),
+        _ => Err(
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|conformance [ROBOTS_DIR]>"
+                .into(),
+        ),
     });
     match r {
         Ok(()) => ExitCode::SUCCESS,

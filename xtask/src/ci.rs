@@ -1,0 +1,332 @@
+//! `cargo xtask ci` and `cargo xtask test`: the plan as data (a list of
+//! cargo commands built from the workspace's metadata), run in order with
+//! the wall time of each stage, or printed (`--print`).
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use crate::workspace::{Features, Workspace};
+use crate::{Result, cargo, root};
+
+/// One command of the plan: `cargo <args>` with `env`, in a named stage.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(crate) struct Step {
+    pub(crate) stage: &'static str,
+    pub(crate) args: Vec<String>,
+    pub(crate) env: Vec<(&'static str, &'static str)>,
+}
+
+impl Step {
+    fn cargo(stage: &'static str, args: &[&str]) -> Step {
+        Step {
+            stage,
+            args: args.iter().map(|a| a.to_string()).collect(),
+            env: Vec::new(),
+        }
+    }
+
+    /// The command as a shell would take it (`RUSTDOCFLAGS='-D warnings' cargo doc …`).
+    pub(crate) fn render(&self) -> String {
+        let mut parts: Vec<String> = self
+            .env
+            .iter()
+            .map(|(k, v)| format!("{k}={}", quote(v)))
+            .collect();
+        parts.push("cargo".into());
+        parts.extend(self.args.iter().map(|a| quote(a)));
+        parts.join(" ")
+    }
+
+    fn command(&self) -> Command {
+        let mut cmd = cargo();
+        cmd.args(&self.args).current_dir(root());
+        for (k, v) in &self.env {
+            cmd.env(k, v);
+        }
+        cmd
+    }
+}
+
+/// `s` quoted for a POSIX shell where it needs it.
+fn quote(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_=./:,+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+/// The stages of [`test_plan`].
+const TEST_WORKSPACE: &str = "test (workspace, all features)";
+const TEST_DOC: &str = "doctest (workspace, all features)";
+const TEST_DEFAULT: &str = "test (each crate, default features)";
+
+/// Every test, once with all features and once more under default features
+/// where those differ:
+///
+/// * the workspace with `--all-features --all-targets` (unit, integration
+///   and example tests, bench targets in test mode), then its doctests;
+/// * `cargo test -p X` for each member whose default features are not all
+///   of its features. Needed because in the workspace run Cargo unifies
+///   features: every member is built with all its features, and a
+///   dependency with the union of what all its dependents ask for, so a
+///   test that fails (or does not compile) without an optional feature
+///   never shows there. A member without optional features was already run
+///   as it is; compiling every member alone with each of its feature sets
+///   is the job of clippy in [`ci_plan`].
+pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
+    let mut plan = vec![
+        Step::cargo(
+            TEST_WORKSPACE,
+            &["test", "--workspace", "--all-features", "--all-targets"],
+        ),
+        Step::cargo(
+            TEST_DOC,
+            &["test", "--workspace", "--all-features", "--doc"],
+        ),
+    ];
+    for m in &ws.members {
+        if m.default_features() != m.all_features() {
+            plan.push(Step::cargo(TEST_DEFAULT, &["test", "-p", &m.package]));
+        }
+    }
+    plan
+}
+
+/// What CI runs (`.ci/run`):
+///
+/// * `cargo fmt --check`;
+/// * clippy `-D warnings` on the workspace with all features;
+/// * clippy `-D warnings` on every member alone, once per distinct feature
+///   set among default, `--no-default-features` and `--all-features`: check
+///   mode, which finds what the workspace's feature unification hides (a
+///   `#[cfg(feature)]` item used without its feature, a dependency feature a
+///   crate needs but does not ask for) without building test binaries;
+/// * [`test_plan`];
+/// * `cargo doc` with `RUSTDOCFLAGS=-D warnings`.
+pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
+    let mut plan = vec![
+        Step::cargo("fmt", &["fmt", "--all", "--", "--check"]),
+        Step::cargo(
+            "clippy (workspace, all features)",
+            &[
+                "clippy",
+                "--workspace",
+                "--all-targets",
+                "--all-features",
+                "--",
+                "-D",
+                "warnings",
+            ],
+        ),
+    ];
+    for m in &ws.members {
+        for set in m.feature_sets() {
+            let mut args = vec!["clippy", "-p", &m.package, "--all-targets"];
+            args.extend(set.flags());
+            args.extend(["--", "-D", "warnings"]);
+            let stage = match set {
+                Features::Default => "clippy (each crate, default features)",
+                Features::None => "clippy (each crate, no default features)",
+                Features::All => "clippy (each crate, all features)",
+            };
+            plan.push(Step::cargo(stage, &args));
+        }
+    }
+    plan.extend(test_plan(ws));
+    let mut doc = Step::cargo(
+        "doc",
+        &["doc", "--workspace", "--no-deps", "--all-features"],
+    );
+    doc.env.push(("RUSTDOCFLAGS", "-D warnings"));
+    plan.push(doc);
+    plan
+}
+
+/// The wall time of each stage, in the order the stages first ran.
+#[derive(Default)]
+struct Timings(Vec<(&'static str, usize, Duration)>);
+
+impl Timings {
+    fn add(&mut self, stage: &'static str, took: Duration) {
+        match self.0.iter_mut().find(|(s, _, _)| *s == stage) {
+            Some((_, n, t)) => {
+                *n += 1;
+                *t += took;
+            }
+            None => self.0.push((stage, 1, took)),
+        }
+    }
+
+    fn table(&self) -> String {
+        let width = self.0.iter().map(|(s, _, _)| s.len()).max().unwrap_or(0);
+        let mut out = format!("{:width$}  commands  seconds\n", "stage");
+        let (mut n_all, mut t_all) = (0, Duration::ZERO);
+        for (stage, n, t) in &self.0 {
+            out.push_str(&format!(
+                "{stage:width$}  {n:>8}  {:>7.1}\n",
+                t.as_secs_f64()
+            ));
+            n_all += n;
+            t_all += *t;
+        }
+        out.push_str(&format!(
+            "{:width$}  {n_all:>8}  {:>7.1}\n",
+            "total",
+            t_all.as_secs_f64()
+        ));
+        out
+    }
+}
+
+/// Runs `plan` in order (each command echoed as `$ cmd` on stderr), stops at
+/// the first failure, and prints the wall time per stage either way.
+pub(crate) fn execute(plan: &[Step]) -> Result<()> {
+    let mut timings = Timings::default();
+    let mut result = Ok(());
+    for step in plan {
+        let line = step.render();
+        eprintln!("$ {line}");
+        let start = Instant::now();
+        let status = step.command().status();
+        timings.add(step.stage, start.elapsed());
+        match status {
+            Ok(s) if s.success() => {}
+            Ok(s) => {
+                result = Err(format!("`{line}` failed ({s})"));
+                break;
+            }
+            Err(e) => {
+                result = Err(format!("{line}: {e}"));
+                break;
+            }
+        }
+    }
+    eprintln!("\nxtask: wall time per stage\n{}", timings.table());
+    result
+}
+
+/// `cargo xtask ci|test [--print]`: runs `plan`, or prints it (one command
+/// a line, on stdout) with `--print`.
+pub(crate) fn run_or_print(plan: &[Step], args: &[String]) -> Result<()> {
+    match args {
+        [] => execute(plan),
+        [p] if p == "--print" => {
+            for step in plan {
+                println!("{}", step.render());
+            }
+            Ok(())
+        }
+        _ => Err(format!("unknown arguments {args:?} (only --print)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workspace::Member;
+    use std::path::PathBuf;
+
+    fn member(package: &str, features: &[(&str, &[&str])]) -> Member {
+        let mut m = Member::new(package, &format!("crates/{package}"));
+        m.features = features
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.iter().map(|s| s.to_string()).collect()))
+            .collect();
+        m
+    }
+
+    fn synthetic() -> Workspace {
+        Workspace {
+            root: PathBuf::from("/ws"),
+            target_dir: PathBuf::from("/ws/target"),
+            members: vec![
+                member("plain", &[]),
+                member("opt", &[("default", &[]), ("serde", &["dep:serde"])]),
+                member(
+                    "full",
+                    &[("default", &["plot"]), ("plot", &[]), ("json", &[])],
+                ),
+            ],
+        }
+    }
+
+    #[test]
+    fn the_ci_plan_covers_each_crate_with_each_distinct_feature_set() {
+        let plan: Vec<String> = ci_plan(&synthetic()).iter().map(Step::render).collect();
+        let expected = [
+            "cargo fmt --all -- --check",
+            "cargo clippy --workspace --all-targets --all-features -- -D warnings",
+            "cargo clippy -p plain --all-targets -- -D warnings",
+            "cargo clippy -p opt --all-targets -- -D warnings",
+            "cargo clippy -p opt --all-targets --all-features -- -D warnings",
+            "cargo clippy -p full --all-targets -- -D warnings",
+            "cargo clippy -p full --all-targets --no-default-features -- -D warnings",
+            "cargo clippy -p full --all-targets --all-features -- -D warnings",
+            "cargo test --workspace --all-features --all-targets",
+            "cargo test --workspace --all-features --doc",
+            "cargo test -p opt",
+            "cargo test -p full",
+            "RUSTDOCFLAGS='-D warnings' cargo doc --workspace --no-deps --all-features",
+        ];
+        assert_eq!(plan, expected);
+        let tests: Vec<String> = test_plan(&synthetic()).iter().map(Step::render).collect();
+        assert_eq!(tests, expected[8..12]);
+    }
+
+    #[test]
+    fn the_real_plan_has_every_member() {
+        let ws = Workspace::load().unwrap();
+        let plan: Vec<String> = ci_plan(&ws).iter().map(Step::render).collect();
+        for m in &ws.members {
+            let alone = format!("cargo clippy -p {} --all-targets -- -D warnings", m.package);
+            assert!(plan.contains(&alone), "{alone} is not in {plan:#?}");
+        }
+        assert!(
+            plan.iter()
+                .filter(|s| s.starts_with("cargo test --workspace"))
+                .count()
+                == 2
+        );
+    }
+
+    #[test]
+    fn stage_times_add_up() {
+        let mut t = Timings::default();
+        t.add("fmt", Duration::from_millis(400));
+        t.add("clippy", Duration::from_secs(10));
+        t.add("clippy", Duration::from_secs(5));
+        let table = t.table();
+        assert_eq!(
+            table,
+            "stage   commands  seconds\n\
+             fmt            1      0.4\n\
+             clippy         2     15.0\n\
+             total          3     15.4\n"
+        );
+    }
+
+    #[test]
+    fn a_plan_runs_in_order_and_stops_at_the_first_failure() {
+        let ok = Step::cargo("version", &["--version"]);
+        assert_eq!(execute(&[ok.clone(), ok.clone()]), Ok(()));
+        let bad = Step::cargo("bad", &["no-such-subcommand-of-cargo"]);
+        let err = execute(&[ok, bad.clone(), bad]).unwrap_err();
+        assert!(
+            err.starts_with("`cargo no-such-subcommand-of-cargo` failed"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn arguments_are_quoted_for_the_shell() {
+        assert_eq!(quote("--all"), "--all");
+        assert_eq!(quote("-D warnings"), "'-D warnings'");
+        assert_eq!(quote("*"), "'*'");
+        assert_eq!(quote("it's"), r"'it'\''s'");
+        assert_eq!(quote(""), "''");
+    }
+}
