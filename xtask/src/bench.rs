@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use crate::workspace::Workspace;
-use crate::{Result, cargo, render, root, run, shri_release};
+use crate::{Result, cargo, render, run, shri_release};
 
 /// Options of `cargo xtask bench`.
 struct BenchOptions {
@@ -15,9 +15,9 @@ struct BenchOptions {
     quick: bool,
 }
 
-fn bench_options(args: &[String]) -> Result<BenchOptions> {
+fn bench_options(ws: &Workspace, args: &[String]) -> Result<BenchOptions> {
     let mut o = BenchOptions {
-        out: root().join("out/bench"),
+        out: ws.root.join("out/bench"),
         compare: None,
         save: None,
         quick: false,
@@ -173,7 +173,7 @@ fn bench_table(
 /// unit, machine) and `DIR/bench.json` (the medians in ns: a baseline for
 /// `--compare`, which flags benches more than 10 % slower and then fails).
 pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
-    let o = bench_options(args)?;
+    let o = bench_options(ws, args)?;
     let baseline: Option<std::collections::BTreeMap<String, f64>> = match &o.compare {
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
@@ -225,7 +225,7 @@ pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
         "--samples",
         samples,
     ])
-    .current_dir(root());
+    .current_dir(&ws.root);
     eprintln!("$ {}", render(&cmd));
     let out = cmd
         .output()

@@ -2,11 +2,12 @@
 //! cargo commands built from the workspace's metadata), run in order with
 //! the wall time of each stage, or printed (`--print`).
 
+use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
 use crate::workspace::{Features, Workspace};
-use crate::{Result, cargo, root};
+use crate::{Result, cargo};
 
 /// One command of the plan: `cargo <args>` with `env`, in a named stage.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -37,9 +38,9 @@ impl Step {
         parts.join(" ")
     }
 
-    fn command(&self) -> Command {
+    fn command(&self, root: &Path) -> Command {
         let mut cmd = cargo();
-        cmd.args(&self.args).current_dir(root());
+        cmd.args(&self.args).current_dir(root);
         for (k, v) in &self.env {
             cmd.env(k, v);
         }
@@ -182,16 +183,17 @@ impl Timings {
     }
 }
 
-/// Runs `plan` in order (each command echoed as `$ cmd` on stderr), stops at
-/// the first failure, and prints the wall time per stage either way.
-pub(crate) fn execute(plan: &[Step]) -> Result<()> {
+/// Runs `plan` in `root` in order (each command echoed as `$ cmd` on
+/// stderr), stops at the first failure, and prints the wall time per stage
+/// either way.
+pub(crate) fn execute(root: &Path, plan: &[Step]) -> Result<()> {
     let mut timings = Timings::default();
     let mut result = Ok(());
     for step in plan {
         let line = step.render();
         eprintln!("$ {line}");
         let start = Instant::now();
-        let status = step.command().status();
+        let status = step.command(root).status();
         timings.add(step.stage, start.elapsed());
         match status {
             Ok(s) if s.success() => {}
@@ -209,11 +211,11 @@ pub(crate) fn execute(plan: &[Step]) -> Result<()> {
     result
 }
 
-/// `cargo xtask ci|test [--print]`: runs `plan`, or prints it (one command
-/// a line, on stdout) with `--print`.
-pub(crate) fn run_or_print(plan: &[Step], args: &[String]) -> Result<()> {
+/// `cargo xtask ci|test [--print]`: runs `plan` in the workspace, or
+/// prints it (one command a line, on stdout) with `--print`.
+pub(crate) fn run_or_print(ws: &Workspace, plan: &[Step], args: &[String]) -> Result<()> {
     match args {
-        [] => execute(plan),
+        [] => execute(&ws.root, plan),
         [p] if p == "--print" => {
             for step in plan {
                 println!("{}", step.render());
@@ -312,9 +314,10 @@ mod tests {
     #[test]
     fn a_plan_runs_in_order_and_stops_at_the_first_failure() {
         let ok = Step::cargo("version", &["--version"]);
-        assert_eq!(execute(&[ok.clone(), ok.clone()]), Ok(()));
+        let root = crate::root();
+        assert_eq!(execute(&root, &[ok.clone(), ok.clone()]), Ok(()));
         let bad = Step::cargo("bad", &["no-such-subcommand-of-cargo"]);
-        let err = execute(&[ok, bad.clone(), bad]).unwrap_err();
+        let err = execute(&root, &[ok, bad.clone(), bad]).unwrap_err();
         assert!(
             err.starts_with("`cargo no-such-subcommand-of-cargo` failed"),
             "{err}"

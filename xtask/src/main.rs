@@ -28,6 +28,8 @@ use std::process::{Command, ExitCode};
 
 mod bench;
 mod ci;
+#[cfg(test)]
+mod tidy;
 mod workspace;
 
 use workspace::Workspace;
@@ -80,9 +82,9 @@ fn repro(ws: &Workspace, args: &[String]) -> Result<()> {
     let shri = shri_release(ws)?;
     let mut cmd = Command::new(&shri);
     cmd.args(["repro", "--all", "--scenarios"])
-        .arg(root().join("scenarios"));
+        .arg(ws.root.join("scenarios"));
     if !args.iter().any(|a| a == "--out") {
-        cmd.arg("--out").arg(root().join("out/repro"));
+        cmd.arg("--out").arg(ws.root.join("out/repro"));
     }
     run(cmd.args(args))
 }
@@ -101,8 +103,8 @@ fn main() -> ExitCode {
     let task = args.next().unwrap_or_default();
     let rest: Vec<String> = args.collect();
     let r = Workspace::load().and_then(|ws| match task.as_str() {
-        "ci" => ci::run_or_print(&ci::ci_plan(&ws), &rest),
-        "test" => ci::run_or_print(&ci::test_plan(&ws), &rest),
+        "ci" => ci::run_or_print(&ws, &ci::ci_plan(&ws), &rest),
+        "test" => ci::run_or_print(&ws, &ci::test_plan(&ws), &rest),
         "bench" => bench::bench(&ws, &rest),
         "repro" => repro(&ws, &rest),
         "conformance" => conformance(&ws, rest.first().cloned()),

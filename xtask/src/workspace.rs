@@ -10,7 +10,6 @@ use cargo_metadata::{DependencyKind, MetadataCommand, TargetKind};
 use crate::Result;
 
 /// The workspace: its root, Cargo's target folder and its members.
-#[allow(dead_code, reason = "read by the tidy checks (a later commit)")]
 pub(crate) struct Workspace {
     pub(crate) root: PathBuf,
     pub(crate) target_dir: PathBuf,
@@ -19,7 +18,6 @@ pub(crate) struct Workspace {
 }
 
 /// One workspace member.
-#[allow(dead_code, reason = "read by the tidy checks (a later commit)")]
 #[derive(Clone, Debug)]
 pub(crate) struct Member {
     /// The package name (`shri-core`).
@@ -28,8 +26,16 @@ pub(crate) struct Member {
     /// (`crates/core`).
     pub(crate) path: String,
     /// The manifest's folder.
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) dir: PathBuf,
     /// The lib target's root file (a library crate can have doctests).
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) lib: Option<PathBuf>,
     /// The names of the bin targets.
     pub(crate) bins: Vec<String>,
@@ -39,11 +45,18 @@ pub(crate) struct Member {
     /// dependencies included).
     pub(crate) features: BTreeMap<String, Vec<String>>,
     /// Dependencies on other members.
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) deps: Vec<Dep>,
 }
 
 /// A dependency of a member on another member.
-#[allow(dead_code, reason = "read by the tidy checks (a later commit)")]
+#[cfg_attr(
+    not(test),
+    allow(dead_code, reason = "read by the tidy checks (tests)")
+)]
 #[derive(Clone, Debug)]
 pub(crate) struct Dep {
     /// The package depended on.
@@ -195,7 +208,6 @@ fn relative(root: &Path, dir: &Path) -> Result<String> {
     })
 }
 
-#[allow(dead_code, reason = "read by the tidy checks (a later commit)")]
 impl Member {
     /// A member with no targets, features or dependencies, in `root/path`.
     #[cfg(test)]
@@ -213,6 +225,10 @@ impl Member {
     }
 
     /// The last component of the member's path (`core` for `crates/core`).
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) fn dir_name(&self) -> &str {
         self.path.rsplit('/').next().unwrap_or(&self.path)
     }
@@ -271,6 +287,10 @@ impl Member {
 
     /// The features that turn on the optional dependency `key` themselves
     /// (`dep:key`, `key` or `key/feature` among their entries).
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) fn features_enabling(&self, key: &str) -> BTreeSet<&str> {
         self.features
             .iter()
