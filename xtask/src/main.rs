@@ -1,10 +1,18 @@
 //! `cargo xtask`: the project's automation, as plain functions over
-//! processes (no dependency on the project's crates).
+//! processes (no dependency on the project's crates). The members, their
+//! targets, features and dependencies come from `cargo metadata`
+//! ([`workspace`]); no crate is named here.
 //!
 //! ```text
-//! cargo xtask ci       fmt check, clippy -D warnings, `test`, docs -D warnings
-//! cargo xtask test     the workspace's tests with all features (unit, integration,
-//!                      doc), then every crate built and tested on its own
+//! cargo xtask ci [--print]
+//!                      fmt check; clippy -D warnings on the workspace (all
+//!                      features) and on every crate alone with each of its
+//!                      distinct feature sets; `test`; docs -D warnings; then
+//!                      the wall time per stage (--print: the commands only)
+//! cargo xtask test [--print]
+//!                      every test with all features (workspace: unit,
+//!                      integration, bench targets in test mode, doc), then
+//!                      `cargo test -p X` where X's default features differ
 //! cargo xtask bench [--out DIR] [--compare BASELINE.json] [--save FILE] [--quick]
 //!                      every crate's criterion benches → DIR/BENCH.md, DIR/bench.json
 //!                      (default out/bench); --compare flags > 10 % regressions
@@ -18,33 +26,15 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
-type Result<T> = std::result::Result<T, String>;
+mod bench;
+mod ci;
+#[cfg(test)]
+mod tidy;
+mod workspace;
 
-/// Every member but xtask: each is built and tested on its own by `test`
-/// (with its default features, and with `--no-default-features` when its
-/// defaults are not empty).
-const CRATES: &[&str] = &[
-    "shri-core",
-    "shri-dynamics",
-    "shri-nn",
-    "shri-blf",
-    "shri-riccati",
-    "shri-impedance",
-    "shri-aan",
-    "shri-plant",
-    "shri-bridge-zenoh",
-    "shri",
-];
-/// Crates with criterion benches (`cargo xtask bench`).
-const BENCHED: &[&str] = &[
-    "shri-dynamics",
-    "shri-nn",
-    "shri-blf",
-    "shri-riccati",
-    "shri-impedance",
-    "shri-aan",
-    "shri-plant",
-];
+use workspace::Workspace;
+
+type Result<T> = std::result::Result<T, String>;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -79,411 +69,28 @@ fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
 
-/// The member's folder (`shri` is `crates/cli`).
-fn crate_dir(krate: &str) -> PathBuf {
-    let short = match krate {
-        "shri" => "cli",
-        k => k.strip_prefix("shri-").unwrap_or(k),
-    };
-    root().join("crates").join(short)
-}
-
-/// The `[features]` of a manifest: whether `default` is non-empty, and
-/// whether there are features besides `default`.
-fn manifest_features(text: &str) -> (bool, bool) {
-    let (mut default, mut others) = (false, false);
-    let mut in_features = false;
-    for line in text.lines().map(str::trim) {
-        if line.starts_with('[') && !line.starts_with("[\"") {
-            in_features = line == "[features]";
-            continue;
-        }
-        if !in_features || line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let Some((key, value)) = line.split_once('=') else {
-            continue; // a continuation line of a multi-line list
-        };
-        if key.trim() == "default" {
-            let v = value.trim();
-            default = !(v.starts_with('[') && v[1..].trim_start().starts_with(']'));
-        } else {
-            others = true;
-        }
-    }
-    (default, others)
-}
-
-fn crate_features(krate: &str) -> Result<(bool, bool)> {
-    let path = crate_dir(krate).join("Cargo.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(manifest_features(&text))
-}
-
-/// All tests: the workspace with every feature of every crate (unit,
-/// integration, bench targets in test mode, doctests), then each crate
-/// alone, as a user who depends on it gets it: its default features (and
-/// no default features when those differ), its own dependency features,
-/// and all its features when it has optional ones (a feature missing one
-/// of its own dependencies shows only there).
-fn test() -> Result<()> {
-    run(cargo().args(["test", "--workspace", "--all-targets", "--all-features"]))?;
-    run(cargo().args(["test", "--workspace", "--doc", "--all-features"]))?;
-    for krate in CRATES {
-        let (default, optional) = crate_features(krate)?;
-        run(cargo().args(["test", "-p", krate]))?;
-        if default {
-            run(cargo().args(["test", "-p", krate, "--no-default-features"]))?;
-        } else {
-            eprintln!(
-                "xtask: {krate} has no default features: the run above is also its --no-default-features run"
-            );
-        }
-        if optional {
-            run(cargo().args(["test", "-p", krate, "--all-features"]))?;
-        }
-    }
-    Ok(())
-}
-
-/// What CI runs (`.ci/run`): fmt, clippy `-D warnings` (default and all
-/// features), every test of [`test()`], docs with `-D warnings`.
-fn ci() -> Result<()> {
-    run(cargo().args(["fmt", "--all", "--", "--check"]))?;
-    for features in [None, Some("--all-features")] {
-        let mut clippy = cargo();
-        clippy.args(["clippy", "--workspace", "--all-targets"]);
-        clippy.args(features);
-        run(clippy.args(["--", "-D", "warnings"]))?;
-    }
-    test()?;
-    run(cargo()
-        .args(["doc", "--workspace", "--no-deps", "--all-features"])
-        .env("RUSTDOCFLAGS", "-D warnings"))?;
-    Ok(())
-}
-
-/// Cargo's target folder (`CARGO_TARGET_DIR`, relative to the workspace, or
-/// `target/`).
-fn target_dir() -> PathBuf {
-    std::env::var_os("CARGO_TARGET_DIR")
-        .map(|t| root().join(t))
-        .unwrap_or_else(|| root().join("target"))
-}
-
-fn shri_release() -> Result<PathBuf> {
-    run(cargo().args(["build", "--release", "-p", "shri"]))?;
-    Ok(target_dir().join("release/shri"))
-}
-
-/// Options of `cargo xtask bench`.
-struct BenchOptions {
-    out: PathBuf,
-    compare: Option<PathBuf>,
-    save: Option<PathBuf>,
-    quick: bool,
-}
-
-fn bench_options(args: &[String]) -> Result<BenchOptions> {
-    let mut o = BenchOptions {
-        out: root().join("out/bench"),
-        compare: None,
-        save: None,
-        quick: false,
-    };
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .map(PathBuf::from)
-                .ok_or_else(|| format!("{name} needs a value"))
-        };
-        match a.as_str() {
-            "--out" => o.out = value("--out")?,
-            "--compare" => o.compare = Some(value("--compare")?),
-            "--save" => o.save = Some(value("--save")?),
-            "--quick" => o.quick = true,
-            other => {
-                return Err(format!(
-                    "bench: unknown option '{other}' (--out DIR, --compare BASELINE.json, --save BASELINE.json, --quick)"
-                ));
-            }
-        }
-    }
-    Ok(o)
-}
-
-/// One measured benchmark: its id and median (ns).
-type Medians = Vec<(String, f64)>;
-
-/// Median estimates of the criterion benchmarks under `dir` written since
-/// `since` (older results of benches that no longer exist are ignored).
-fn criterion_medians(dir: &Path, since: std::time::SystemTime) -> Result<Medians> {
-    let mut found = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let Ok(entries) = std::fs::read_dir(&d) else {
-            continue;
-        };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                if p.file_name().is_some_and(|n| n == "new") {
-                    found.push(p);
-                } else {
-                    stack.push(p);
-                }
-            }
-        }
-    }
-    let mut out = Vec::new();
-    for d in found {
-        let est = d.join("estimates.json");
-        let fresh = std::fs::metadata(&est)
-            .and_then(|m| m.modified())
-            .is_ok_and(|t| t >= since);
-        if !fresh {
-            continue;
-        }
-        let read = |p: &Path| -> Result<serde_json::Value> {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
-        };
-        let id = read(&d.join("benchmark.json"))?["full_id"]
-            .as_str()
-            .map(str::to_owned)
-            .ok_or_else(|| format!("{}: no full_id", d.display()))?;
-        let median = read(&est)?["median"]["point_estimate"]
-            .as_f64()
-            .ok_or_else(|| format!("{}: no median", est.display()))?;
-        out.push((id, median));
-    }
-    out.sort_by(|a, b| a.0.cmp(&b.0));
-    Ok(out)
-}
-
-/// A time in ns with a readable unit.
-fn human_time(ns: f64) -> (String, &'static str) {
-    if ns >= 1e9 {
-        (format!("{:.3}", ns / 1e9), "s")
-    } else if ns >= 1e6 {
-        (format!("{:.3}", ns / 1e6), "ms")
-    } else if ns >= 1e3 {
-        (format!("{:.3}", ns / 1e3), "µs")
-    } else {
-        (format!("{ns:.1}"), "ns")
-    }
-}
-
-/// The machine, for BENCH.md: CPU model and logical cores.
-fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let load = std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|l| l.split_whitespace().next().map(str::to_owned))
-        .unwrap_or_else(|| "?".into());
-    format!("{cpu}, {cores} logical cores, load average {load} at the start")
-}
-
-/// The BENCH.md table of `medians` (ns), against `baseline` if given, and
-/// the benches more than 10 % slower than their baseline.
-fn bench_table(
-    medians: &[(String, f64)],
-    baseline: Option<&std::collections::BTreeMap<String, f64>>,
-) -> (String, Vec<String>) {
-    let mut md = String::from(match baseline {
-        None => "| bench | median | unit |\n|---|---|---|\n",
-        Some(_) => "| bench | median | unit | baseline | change | |\n|---|---|---|---|---|---|\n",
-    });
-    let mut regressions = Vec::new();
-    for (id, ns) in medians {
-        let (v, unit) = human_time(*ns);
-        match baseline.map(|b| b.get(id)) {
-            None => md.push_str(&format!("| {id} | {v} | {unit} |\n")),
-            Some(None) => md.push_str(&format!("| {id} | {v} | {unit} | — | new | |\n")),
-            Some(Some(b)) => {
-                let change = ns / b - 1.0;
-                // tail latencies over loopback are too noisy for a 10 % rule
-                let flag = if change > 0.10 && !id.ends_with("(p99)") {
-                    regressions.push(format!("{id}: {:+.1} %", 100.0 * change));
-                    "⚠ regression"
-                } else {
-                    ""
-                };
-                let (bv, bu) = human_time(*b);
-                md.push_str(&format!(
-                    "| {id} | {v} | {unit} | {bv} {bu} | {:+.1} % | {flag} |\n",
-                    100.0 * change
-                ));
-            }
-        }
-    }
-    if let Some(b) = baseline {
-        for id in b.keys().filter(|k| !medians.iter().any(|(m, _)| m == *k)) {
-            md.push_str(&format!(
-                "| {id} | — | | | gone (in the baseline only) | |\n"
-            ));
-        }
-    }
-    (md, regressions)
-}
-
-/// `cargo xtask bench [--out DIR] [--compare BASELINE.json] [--save FILE] [--quick]`:
-/// every crate's criterion benches, then `DIR/BENCH.md` (bench, median,
-/// unit, machine) and `DIR/bench.json` (the medians in ns: a baseline for
-/// `--compare`, which flags benches more than 10 % slower and then fails).
-fn bench(args: &[String]) -> Result<()> {
-    let o = bench_options(args)?;
-    let baseline: Option<std::collections::BTreeMap<String, f64>> = match &o.compare {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let doc: serde_json::Value =
-                serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-            let benches = doc["median_ns"]
-                .as_object()
-                .ok_or_else(|| format!("{}: no median_ns object", p.display()))?;
-            Some(
-                benches
-                    .iter()
-                    .filter_map(|(k, v)| v.as_f64().map(|v| (k.clone(), v)))
-                    .collect(),
-            )
-        }
-        None => None,
-    };
-    let machine = machine();
-    let started = std::time::SystemTime::now();
-    let mut cmd = cargo();
-    cmd.arg("bench");
-    for krate in BENCHED {
-        cmd.args(["-p", krate]);
-    }
-    // the bench targets only: the libtest harness of lib targets knows no --noplot
-    // every feature, so feature-gated benches (shri-blf workspace-limits) run too
-    cmd.args(["--all-features", "--bench", "*", "--", "--noplot"]);
-    if o.quick {
-        cmd.args(["--warm-up-time", "0.5", "--measurement-time", "1"]);
-    }
-    run(&mut cmd)?;
-    let mut medians = criterion_medians(&target_dir().join("criterion"), started)?;
-    if medians.is_empty() {
-        return Err("no criterion results were written".into());
-    }
-    let n_criterion = medians.len();
-    // the bridge's round trip is a latency distribution over loopback, not a
-    // criterion bench: `shri bridge bench` measures it beside raw zenoh
-    let shri = shri_release()?;
-    let samples = if o.quick { "5000" } else { "20000" };
-    let mut cmd = Command::new(&shri);
-    cmd.args([
-        "bridge",
-        "bench",
-        "--json",
-        "--realtime-seconds",
-        "0",
-        "--samples",
-        samples,
-    ])
-    .current_dir(root());
-    eprintln!("$ {}", render(&cmd));
-    let out = cmd
-        .output()
-        .map_err(|e| format!("{}: {e}", shri.display()))?;
-    if !out.status.success() {
-        return Err(format!(
-            "shri bridge bench failed: {}",
-            String::from_utf8_lossy(&out.stderr)
-        ));
-    }
-    let doc: serde_json::Value =
-        serde_json::from_slice(&out.stdout).map_err(|e| format!("shri bridge bench: {e}"))?;
-    for (side, name) in [
-        ("bridge", "bridge round trip"),
-        ("raw", "raw zenoh ping-pong"),
-    ] {
-        for stat in ["median", "p99"] {
-            let us = doc["round_trip"][side][format!("{stat}_us")]
-                .as_f64()
-                .ok_or_else(|| format!("shri bridge bench: no round_trip.{side}.{stat}_us"))?;
-            medians.push((format!("zenoh/{name} ({stat})"), us * 1e3));
-        }
-    }
-    std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
-    let mut md = format!(
-        "# shri benchmarks\n\nMachine: {machine}. `cargo xtask bench{}`: {n_criterion} criterion benches \
-         ({}; seeded inputs; the median of criterion's samples), and the zenoh bridge's state→command \
-         round trip over loopback TCP beside a raw zenoh ping-pong of the same payload (`shri bridge \
-         bench`, {samples} samples; median and p99).\n\n",
-        if o.quick { " --quick" } else { "" },
-        if o.quick {
-            "--warm-up-time 0.5 --measurement-time 1"
-        } else {
-            "each bench's own settings"
-        },
-    );
-    let (table, regressions) = bench_table(&medians, baseline.as_ref());
-    if baseline.is_some() {
-        md.push_str(&format!(
-            "Compared with `{}`; ⚠ marks a median more than 10 % above the baseline's (p99 rows \
-             are shown, not flagged).\n\n",
-            o.compare.as_deref().unwrap_or(Path::new("?")).display()
-        ));
-    }
-    md.push_str(&table);
-    let doc = serde_json::json!({
-        "machine": machine,
-        "quick": o.quick,
-        "median_ns": medians.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<String, serde_json::Value>>(),
-    });
-    let json = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())? + "\n";
-    let md_path = o.out.join("BENCH.md");
-    std::fs::write(&md_path, md).map_err(|e| format!("{}: {e}", md_path.display()))?;
-    let json_path = o.out.join("bench.json");
-    std::fs::write(&json_path, &json).map_err(|e| format!("{}: {e}", json_path.display()))?;
-    if let Some(save) = &o.save {
-        std::fs::write(save, &json).map_err(|e| format!("{}: {e}", save.display()))?;
-    }
-    println!(
-        "wrote {} and {} ({} benches)",
-        md_path.display(),
-        json_path.display(),
-        medians.len()
-    );
-    if regressions.is_empty() {
-        Ok(())
-    } else {
-        Err(format!(
-            "{} regression(s) over 10 %: {}",
-            regressions.len(),
-            regressions.join(", ")
-        ))
-    }
+/// Builds the `shri` binary (release) from the member that has it.
+fn shri_release(ws: &Workspace) -> Result<PathBuf> {
+    let owner = ws.bin_owner("shri")?;
+    run(cargo().args(["build", "--release", "-p", &owner.package, "--bin", "shri"]))?;
+    Ok(ws.target_dir.join("release/shri"))
 }
 
 /// `cargo xtask repro [--out DIR] [--jobs N]`: `shri repro --all` (release
 /// build) into out/repro/ by default.
-fn repro(args: &[String]) -> Result<()> {
-    let shri = shri_release()?;
+fn repro(ws: &Workspace, args: &[String]) -> Result<()> {
+    let shri = shri_release(ws)?;
     let mut cmd = Command::new(&shri);
     cmd.args(["repro", "--all", "--scenarios"])
-        .arg(root().join("scenarios"));
+        .arg(ws.root.join("scenarios"));
     if !args.iter().any(|a| a == "--out") {
-        cmd.arg("--out").arg(root().join("out/repro"));
+        cmd.arg("--out").arg(ws.root.join("out/repro"));
     }
     run(cmd.args(args))
 }
 
-fn conformance(dir: Option<String>) -> Result<()> {
-    let shri = shri_release()?;
+fn conformance(ws: &Workspace, dir: Option<String>) -> Result<()> {
+    let shri = shri_release(ws)?;
     let dir = dir.unwrap_or_else(|| "../shared/robots".into());
     run(Command::new("bash")
         .arg("tools/conformance/run.sh")
@@ -495,84 +102,22 @@ fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
     let task = args.next().unwrap_or_default();
     let rest: Vec<String> = args.collect();
-    let r = match task.as_str() {
-        "ci" => ci(),
-        "test" => test(),
-        "bench" => bench(&rest),
-        "repro" => repro(&rest),
-        "conformance" => conformance(rest.first().cloned()),
-        _ => Err("usage: cargo xtask <ci|test|bench|repro|conformance [ROBOTS_DIR]>".into()),
-    };
+    let r = Workspace::load().and_then(|ws| match task.as_str() {
+        "ci" => ci::run_or_print(&ws, &ci::ci_plan(&ws), &rest),
+        "test" => ci::run_or_print(&ws, &ci::test_plan(&ws), &rest),
+        "bench" => bench::bench(&ws, &rest),
+        "repro" => repro(&ws, &rest),
+        "conformance" => conformance(&ws, rest.first().cloned()),
+        _ => Err(
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|conformance [ROBOTS_DIR]>"
+                .into(),
+        ),
+    });
     match r {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("xtask: {e}");
             ExitCode::FAILURE
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn benches_over_ten_percent_slower_are_flagged() {
-        let medians = vec![
-            ("a".to_string(), 1099.0),
-            ("b".to_string(), 1111.0),
-            ("c".to_string(), 500.0),
-            ("d".to_string(), 2.5e6),
-        ];
-        let baseline = [("a", 1000.0), ("b", 1000.0), ("c", 1000.0), ("e", 1.0)]
-            .into_iter()
-            .map(|(k, v)| (k.to_string(), v))
-            .collect();
-        let (md, regressions) = bench_table(&medians, Some(&baseline));
-        assert_eq!(regressions, vec!["b: +11.1 %".to_string()]);
-        assert!(
-            md.contains("| a | 1.099 | µs | 1.000 µs | +9.9 % |  |"),
-            "{md}"
-        );
-        assert!(
-            md.contains("| c | 500.0 | ns | 1.000 µs | -50.0 % |  |"),
-            "{md}"
-        );
-        assert!(md.contains("| d | 2.500 | ms | — | new | |"), "{md}");
-        assert!(
-            md.contains("| e | — | | | gone (in the baseline only) | |"),
-            "{md}"
-        );
-        let (plain, none) = bench_table(&medians, None);
-        assert!(none.is_empty() && plain.starts_with("| bench | median | unit |\n"));
-    }
-
-    #[test]
-    fn features_are_read_from_the_manifest() {
-        let m = |t: &str| manifest_features(t);
-        assert_eq!(m("[package]\nname = \"x\"\n"), (false, false));
-        assert_eq!(m("[features]\ndefault = []\n"), (false, false));
-        assert_eq!(
-            m("[features]\ndefault = [ ]\nserde = [\"dep:serde\"]\n"),
-            (false, true)
-        );
-        assert_eq!(
-            m("[features]\ndefault = [\"plot\"]\nplot = []\n"),
-            (true, true)
-        );
-        assert_eq!(
-            m("[features]\ndefault = [\n  \"a\",\n]\na = []\n[dependencies]\nb = \"1\"\n"),
-            (true, true)
-        );
-        // keys of other tables are not features
-        assert_eq!(
-            m("[dependencies]\nserde = \"1\"\n[features]\n"),
-            (false, false)
-        );
-        // the workspace's own manifests are found and read
-        for krate in CRATES {
-            crate_features(krate).unwrap();
-        }
-        assert_eq!(crate_features("shri-plant").unwrap(), (false, true));
     }
 }
