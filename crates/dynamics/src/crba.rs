@@ -49,3 +49,37 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
     }
     Ok(&data.mass)
 }
+
+/// Solves `M(q) x = b` in place: `M` by [`crba`], factorised `M = L Lᵀ`
+/// (Cholesky) in `data`'s buffers, `b` overwritten by `x`. Allocation-free:
+/// for instance the joint accelerations of a generalized force, or
+/// `M₀⁻¹(τ − M₀q̈ − C₀q̇ − G₀)`, the uncertainty of (6.8).
+///
+/// # Errors
+/// `q` or `b` of the wrong length or non-finite; a `data` of another model;
+/// [`Error::MassNotPositiveDefinite`] naming the joint whose Cholesky
+/// pivot is not positive.
+pub fn mass_matrix_solve(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    b: &mut [f64],
+) -> Result<(), Error> {
+    check_input(&model.joint_names, "b", b)?;
+    crba(model, data, q)?;
+    data.chol.copy_from(&data.mass);
+    crate::linalg::cholesky_in_place(&mut data.chol).map_err(|k| {
+        Error::MassNotPositiveDefinite {
+            joint: model.joint_names.get(k).cloned().unwrap_or_default(),
+            pivot: k,
+        }
+    })?;
+    for (r, v) in data.rhs.iter_mut().zip(b.iter()) {
+        *r = *v;
+    }
+    crate::linalg::cholesky_solve_in_place(&data.chol, &mut data.rhs);
+    for (v, r) in b.iter_mut().zip(data.rhs.iter()) {
+        *v = *r;
+    }
+    Ok(())
+}

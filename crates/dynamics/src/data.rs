@@ -43,6 +43,10 @@ pub struct Data {
     pub(crate) nle: Vec<f64>,
     pub(crate) qdd: Vec<f64>,
     pub(crate) mass: DMatrix<f64>,
+    /// The Cholesky factor of `mass` ([`crate::mass_matrix_solve`]).
+    pub(crate) chol: DMatrix<f64>,
+    /// The right-hand side of [`crate::mass_matrix_solve`].
+    pub(crate) rhs: DMatrix<f64>,
     pub(crate) coriolis: DMatrix<f64>,
     pub(crate) jac: DMatrix<f64>,
     pub(crate) jdot: DMatrix<f64>,
@@ -88,6 +92,8 @@ impl Data {
             nle: vec![0.0; n],
             qdd: vec![0.0; n],
             mass: DMatrix::zeros(n, n),
+            chol: DMatrix::zeros(n, n),
+            rhs: DMatrix::zeros(n, 1),
             coriolis: DMatrix::zeros(n, n),
             jac: DMatrix::zeros(6, n),
             jdot: DMatrix::zeros(6, n),

@@ -208,6 +208,17 @@ pub enum Error {
         /// `Sᵀ Iᴬ S`.
         value: f64,
     },
+    /// The mass matrix is not positive definite: its Cholesky factorisation
+    /// met a pivot that is not positive (or not finite).
+    #[error(
+        "M(q) is not positive definite: Cholesky pivot {pivot} (joint '{joint}') is not positive"
+    )]
+    MassNotPositiveDefinite {
+        /// The joint of the pivot.
+        joint: String,
+        /// The pivot's index.
+        pivot: usize,
+    },
     /// The task Jacobian is (near) singular.
     #[error(
         "task Jacobian of frame '{frame}' is singular: smallest singular value {sigma_min:e} < {threshold:e}"

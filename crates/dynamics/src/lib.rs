@@ -42,7 +42,7 @@ mod gravity;
 pub mod ik;
 mod jacobian;
 mod kinematics;
-pub mod linalg;
+mod linalg;
 mod model;
 mod rnea;
 pub mod robots;
@@ -55,7 +55,7 @@ pub use nalgebra;
 
 pub use aba::aba;
 pub use coriolis::coriolis_matrix;
-pub use crba::crba;
+pub use crba::{crba, mass_matrix_solve};
 pub use data::Data;
 pub use energy::{kinetic_energy, potential_energy};
 pub use error::Error;

@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 /// # Errors
 /// `Err(k)` when the `k`-th pivot is not positive (or not finite): `a` is
 /// not positive definite.
-pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
+pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
     assert_eq!(n, a.ncols(), "cholesky_in_place: matrix is not square");
     for j in 0..n {
@@ -44,7 +44,7 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
 ///
 /// # Panics
 /// If `b` has fewer rows than `l`.
-pub fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
+pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
     let n = l.nrows();
     for c in 0..b.ncols() {
         for i in 0..n {

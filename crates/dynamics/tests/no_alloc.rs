@@ -54,6 +54,10 @@ fn no_algorithm_allocates() {
         }
         check("rnea", &mut |d| rnea(&model, d, q, qd, qdd).is_ok());
         check("crba", &mut |d| crba(&model, d, q).is_ok());
+        let mut b = tau.to_vec();
+        check("mass_matrix_solve", &mut |d| {
+            mass_matrix_solve(&model, d, q, &mut b).is_ok()
+        });
         check("coriolis_matrix", &mut |d| {
             coriolis_matrix(&model, d, q, qd).is_ok()
         });

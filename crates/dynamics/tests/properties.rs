@@ -46,6 +46,46 @@ fn mass_matrix_is_symmetric_positive_definite() {
     }
 }
 
+/// `mass_matrix_solve` inverts `M(q)`: `M x = b` to rounding, and it
+/// agrees with ABA (`q̈ = M⁻¹(τ − b(q, q̇))`); a wrongly sized `b` is an
+/// error naming it.
+#[test]
+fn mass_matrix_solve_inverts_m_and_agrees_with_aba() {
+    for (name, model) in all_models() {
+        let mut data = Data::new(&model);
+        let mut rng = SplitMix64::new(5);
+        for _ in 0..10 {
+            let s = random_state(&model, &mut rng);
+            let m = crba_owned(&model, &mut data, &s.q);
+            let mut x = s.tau.clone();
+            mass_matrix_solve(&model, &mut data, &s.q, &mut x).unwrap();
+            let r = &m * DVector::from_column_slice(&x) - DVector::from_column_slice(&s.tau);
+            let scale = s.tau.iter().fold(1.0f64, |a, t| a.max(t.abs()));
+            assert!(
+                r.amax() < 1e-9 * scale * m.amax().max(1.0),
+                "{name}: {}",
+                r.amax()
+            );
+            // ABA: q̈ = M⁻¹(τ − nle)
+            let nle = nonlinear_effects(&model, &mut data, &s.q, &s.qd)
+                .unwrap()
+                .to_vec();
+            let mut rhs: Vec<f64> = s.tau.iter().zip(&nle).map(|(t, b)| t - b).collect();
+            mass_matrix_solve(&model, &mut data, &s.q, &mut rhs).unwrap();
+            let qdd = aba(&model, &mut data, &s.q, &s.qd, &s.tau).unwrap();
+            for (a, b) in rhs.iter().zip(qdd) {
+                assert!((a - b).abs() < 1e-8 * (1.0 + b.abs()), "{name}: {a} vs {b}");
+            }
+        }
+        let mut short = vec![0.0; model.nv() + 1];
+        let q = vec![0.0; model.nv()];
+        assert!(matches!(
+            mass_matrix_solve(&model, &mut data, &q, &mut short),
+            Err(Error::InputSize { .. })
+        ));
+    }
+}
+
 #[test]
 fn rnea_and_aba_are_inverse_and_match_m_c_g() {
     for (name, model) in all_models() {

@@ -67,10 +67,9 @@
 mod figures;
 mod metrics;
 
-use nalgebra::DMatrix;
 use shri_aan::{AanConfig, AanController, WeightLaw};
 use shri_core::{Analytic, Reference, ReferenceSource};
-use shri_dynamics::{Data, Model, aba, crba, rnea};
+use shri_dynamics::{Data, Model, aba, mass_matrix_solve, rnea};
 use shri_plant::patient::{ErrorNormTorque, Patient};
 use shri_plant::{Probe, RunStats, SimError, Trace};
 
@@ -341,8 +340,7 @@ fn make_probe(s: &Setup, ctrl: AanController) -> Probe {
     let mut ctrl = ctrl;
     let (mut fh, mut rhs, mut qdd, mut fhat) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut m0 = DMatrix::<f64>::zeros(n, n);
-    let mut b = DMatrix::<f64>::zeros(n, 1);
+    let mut b = vec![0.0; n];
     Box::new(move |t, x, xi, u, r, out| {
         out.fill(f64::NAN);
         let (q, qd) = (&x[..n], &x[n..2 * n]);
@@ -359,16 +357,11 @@ fn make_probe(s: &Setup, ctrl: AanController) -> Probe {
             return;
         };
         for i in 0..n {
-            b[(i, 0)] = u[i] - b0[i];
+            b[i] = u[i] - b0[i];
         }
-        let Ok(m) = crba(&nominal, &mut ndata, q) else {
-            return;
-        };
-        m0.copy_from(m);
-        if shri_dynamics::linalg::cholesky_in_place(&mut m0).is_err() {
+        if mass_matrix_solve(&nominal, &mut ndata, q, &mut b).is_err() {
             return;
         }
-        shri_dynamics::linalg::cholesky_solve_in_place(&m0, &mut b);
         if ctrl.estimate(t, xi, &x[..2 * n], r, &mut fhat).is_err() {
             fhat.fill(f64::NAN);
         }
@@ -380,7 +373,7 @@ fn make_probe(s: &Setup, ctrl: AanController) -> Probe {
             out[i] = r.vel[i];
             out[n + i] = e;
             out[2 * n + i] = ed;
-            out[3 * n + i] = b[(i, 0)];
+            out[3 * n + i] = b[i];
             out[4 * n + i] = fhat[i];
             out[5 * n + i] = fh[i];
             out[6 * n + i] = qdd[i];

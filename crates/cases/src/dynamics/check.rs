@@ -16,8 +16,8 @@ use nalgebra::DMatrix;
 use serde_json::json;
 use shri_core::rng::SplitMix64;
 use shri_dynamics::{
-    Data, Model, aba, coriolis_matrix, crba, kinetic_energy, linalg::cholesky_in_place,
-    potential_energy, rnea,
+    Data, Model, aba, coriolis_matrix, crba, kinetic_energy, mass_matrix_solve, potential_energy,
+    rnea,
 };
 
 use super::load_model;
@@ -59,11 +59,9 @@ pub fn report(model: &Model, samples: usize, seed: u64) -> Result<serde_json::Va
         let m = crba(model, &mut d, &q)?.clone();
         let eig = m.clone().symmetric_eigenvalues();
         min_ratio = min_ratio.min(eig.min() / eig.max());
-        let mut chol = m.clone();
-        if let Err(k) = cholesky_in_place(&mut chol) {
-            return Err(CaseError(format!(
-                "M(q) is not positive definite (pivot {k}) at q = {q:?}"
-            )));
+        let mut x = vec![0.0; n];
+        if let Err(e) = mass_matrix_solve(model, &mut d, &q, &mut x) {
+            return Err(CaseError(format!("{e} at q = {q:?}")));
         }
         let qdd = aba(model, &mut d, &q, &qd, &tau)?.to_vec();
         let back = rnea(model, &mut d, &q, &qd, &qdd)?;
