@@ -7,10 +7,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use shri_aan::{AanConfig, AanController, CentreLayout, NetworkConfig, WeightLaw};
+use shri_aan::{AanConfig, AanController, WeightLaw};
 use shri_core::rng::SplitMix64;
 use shri_core::{Controller, Reference};
 use shri_dynamics::{Model, robots};
+use shri_nn::{CentreLayout, NetworkConfig};
 
 fn bench(c: &mut Criterion) {
     let model = Model::from_urdf_str(robots::TWO_LINK_CH6).unwrap();

@@ -1,5 +1,5 @@
 //! The controller's configuration: [`AanConfig`], the weight law
-//! [`WeightLaw`] and the network shape [`NetworkConfig`].
+//! [`WeightLaw`] and the network shape [`NetworkConfig`] (shri-nn's).
 //!
 //! Plain data (optionally `serde::Deserialize`), validated once by
 //! [`AanConfig::validate`] — which [`AanController::new`](crate::AanController::new)
@@ -7,7 +7,7 @@
 //! any run. There is no `Default`: no gain is safe for every robot.
 
 use nalgebra::DMatrix;
-use shri_nn::{AanGains, Layout, RbfNetwork};
+use shri_nn::{AanGains, NetworkConfig, RbfNetwork};
 
 use crate::Error;
 
@@ -111,74 +111,6 @@ impl WeightLaw {
             gain("law.iota", iota, true)?;
         }
         gain("law.sigma", self.sigma(), false)
-    }
-}
-
-/// Where the Gaussian centres of the network on `Z = E = [e; ė]` go.
-///
-/// §6.6 gives neither centres nor width ("a 30 layer RBFs with the input
-/// `Z = [e₁, e₂, ė₁, ė₂]ᵀ`"): the caller chooses and documents them.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind")
-)]
-pub enum CentreLayout {
-    /// Node `j` has every component `lo + (hi − lo) j/(l − 1)` (the
-    /// "diagonal" layout of ERRATA ch. 2, [`Layout::Diagonal`]).
-    Diagonal {
-        /// First node's components.
-        lo: f64,
-        /// Last node's components.
-        hi: f64,
-    },
-    /// Seeded uniform random centres in the box `[lo, hi)` (one bound per
-    /// input of `Z`, `2n` each), [`Layout::Random`].
-    Random {
-        /// Lower corner.
-        lo: Vec<f64>,
-        /// Upper corner.
-        hi: Vec<f64>,
-        /// Generator seed.
-        seed: u64,
-    },
-}
-
-/// The RBF network `h(Z)` of (6.9) on `Z = E = [e; ė] ∈ ℝ²ⁿ`.
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-pub struct NetworkConfig {
-    /// Number of nodes `l` (§6.6: 30).
-    pub n_nodes: usize,
-    /// Common Gaussian width `ψ` of (1.2) (units of `Z`: rad and rad/s).
-    pub width: f64,
-    /// Centres.
-    pub layout: CentreLayout,
-}
-
-impl NetworkConfig {
-    /// The network on `n_inputs = 2n` inputs.
-    ///
-    /// # Errors
-    /// [`Error::Network`] with shri-nn's reason (zero nodes, bad width, bad
-    /// layout box).
-    pub fn build(&self, n_inputs: usize) -> Result<RbfNetwork, Error> {
-        let layout = match &self.layout {
-            CentreLayout::Diagonal { lo, hi } => Layout::Diagonal { lo: *lo, hi: *hi },
-            CentreLayout::Random { lo, hi, seed } => Layout::Random {
-                lo: lo.clone(),
-                hi: hi.clone(),
-                seed: *seed,
-            },
-        };
-        Ok(RbfNetwork::new(
-            n_inputs,
-            self.n_nodes,
-            &layout,
-            self.width,
-        )?)
     }
 }
 

@@ -36,7 +36,8 @@
 //! [`shri_core::ControlError`] instead of a non-finite command.
 //!
 //! ```
-//! use shri_aan::{AanConfig, AanController, CentreLayout, NetworkConfig, WeightLaw};
+//! use shri_aan::{AanConfig, AanController, WeightLaw};
+//! use shri_nn::{CentreLayout, NetworkConfig};
 //! use shri_core::{Controller, Reference};
 //! use shri_dynamics::{robots, Model};
 //!
@@ -68,7 +69,7 @@ mod config;
 mod controller;
 mod error;
 
-pub use config::{AanConfig, CentreLayout, NetworkConfig, WeightLaw, scaled_identity};
+pub use config::{AanConfig, WeightLaw, scaled_identity};
 pub use controller::AanController;
 pub use error::Error;
 

@@ -2,10 +2,11 @@
 //! with either weight law, counted by a global allocator.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shri_aan::{AanConfig, AanController, CentreLayout, NetworkConfig, WeightLaw};
+use shri_aan::{AanConfig, AanController, WeightLaw};
 use shri_core::testing::allocations;
 use shri_core::{Controller, Reference};
 use shri_dynamics::{Model, robots};
+use shri_nn::{CentreLayout, NetworkConfig};
 
 #[global_allocator]
 static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;

@@ -7,6 +7,7 @@ use proptest::prelude::*;
 use shri_aan::*;
 use shri_core::{Analytic, ControlError, Controller, Reference, Term};
 use shri_dynamics::{Model, crba, rnea, robots};
+use shri_nn::{Bound, CentreLayout, NetworkConfig};
 use shri_plant::{DormandPrinceConfig, Integrator, Mode, RigidArm, SimConfig, Simulation};
 
 fn model() -> Model {
@@ -463,8 +464,8 @@ fn bad_configurations_are_refused_naming_the_field() {
     assert!(matches!(refuse(c), Error::Network(_)));
     let mut c = cfg(plain());
     c.network.layout = CentreLayout::Random {
-        lo: vec![-1.0; 3],
-        hi: vec![1.0; 3],
+        lo: Bound::Each(vec![-1.0; 3]),
+        hi: Bound::Each(vec![1.0; 3]),
         seed: 1,
     };
     assert!(matches!(refuse(c), Error::Network(_)));

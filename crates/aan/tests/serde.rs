@@ -3,8 +3,9 @@
 #![cfg(feature = "serde")]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shri_aan::{AanConfig, AanController, CentreLayout, Error, WeightLaw};
+use shri_aan::{AanConfig, AanController, Error, WeightLaw};
 use shri_dynamics::{Model, robots};
+use shri_nn::CentreLayout;
 
 const SECTION_6_6: &str = r#"{
     "kp": [9.0, 0.0, 0.0, 9.0],

@@ -140,10 +140,10 @@ impl BoundLaw {
 
     fn validate(&self, channel: usize) -> Result<(), BlfError> {
         let bad = |field: &str, reason: &str| {
-            Err(BlfError::Config {
-                field: format!("bounds[{channel}].{field}"),
-                reason: reason.into(),
-            })
+            Err(BlfError::Config(shri_core::ConfigError::new(
+                format!("bounds[{channel}].{field}"),
+                reason,
+            )))
         };
         match *self {
             BoundLaw::Constant { lower, upper } => {

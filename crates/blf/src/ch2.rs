@@ -34,73 +34,22 @@
 //! The controller state is `ξ = [Ŵ₁ (l·n), Ŵ₂ (l·n), D̂_r (n), D̂_a (n)]`,
 //! the weights node-major (`Ŵ[j·n + i]`: node `j`, joint `i`).
 
+use shri_core::config::{Sign, check_gains};
 use shri_core::{ControlError, Controller, Reference, check_finite_output};
-use shri_nn::{Layout, RbfNetwork};
+use shri_nn::{NetworkConfig, RbfNetwork};
 
 use crate::BlfError;
 use crate::barrier::sinc;
 use crate::bounds::{BoundSource, Bounds, Interval};
 
-/// Centre layout of the two networks (their input dimensions differ, so the
-/// layouts are given as scalar boxes applied to every input).
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(
-    feature = "serde",
-    serde(deny_unknown_fields, rename_all = "snake_case", tag = "kind")
-)]
-pub enum CentreLayout {
-    /// ERRATA ch. 2: node `j` has every component `lo + (hi − lo) j/(l − 1)`
-    /// (the thesis's "uniformly distributed in [−3, 3]").
-    Diagonal {
-        /// First node's components.
-        lo: f64,
-        /// Last node's components.
-        hi: f64,
-    },
-    /// Seeded uniform random centres in `[lo, hi]^m`.
-    Random {
-        /// Lower corner (every input).
-        lo: f64,
-        /// Upper corner (every input).
-        hi: f64,
-        /// Seed.
-        seed: u64,
-    },
-}
-
-/// The two RBF networks' shape.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-pub struct NetworkConfig {
-    /// Nodes `l` per network (§2.4: 10).
-    pub n_nodes: usize,
-    /// Gaussian width `ψ` (§2.4: 10).
-    pub width: f64,
-    /// Centres.
-    pub layout: CentreLayout,
-}
-
-impl NetworkConfig {
-    /// The network for `n_inputs` inputs.
-    ///
-    /// # Errors
-    /// [`BlfError::Config`] with shri-nn's reason.
-    pub fn build(&self, n_inputs: usize) -> Result<RbfNetwork, BlfError> {
-        let layout = match self.layout {
-            CentreLayout::Diagonal { lo, hi } => Layout::Diagonal { lo, hi },
-            CentreLayout::Random { lo, hi, seed } => Layout::Random {
-                lo: vec![lo; n_inputs],
-                hi: vec![hi; n_inputs],
-                seed,
-            },
-        };
-        RbfNetwork::new(n_inputs, self.n_nodes, &layout, self.width).map_err(|e| BlfError::Config {
-            field: "network".into(),
-            reason: e.to_string(),
-        })
-    }
+/// Builds `network` on `n_inputs` inputs, the error naming the field.
+pub(crate) fn build_network(
+    network: &NetworkConfig,
+    n_inputs: usize,
+) -> Result<RbfNetwork, BlfError> {
+    network
+        .build(n_inputs)
+        .map_err(|e| BlfError::Config(shri_core::ConfigError::new("network", e.to_string())))
 }
 
 /// Gains and constants of the chapter-2 controller, one entry per joint.
@@ -173,11 +122,7 @@ impl TanBlfConfig {
             f_bar,
             torque_constant,
             current_limit,
-            network: NetworkConfig {
-                n_nodes: 10,
-                width: 10.0,
-                layout: CentreLayout::Diagonal { lo: -3.0, hi: 3.0 },
-            },
+            network: NetworkConfig::diagonal(10, 10.0, -3.0, 3.0),
             initial_estimate: 0.1,
         }
     }
@@ -214,13 +159,19 @@ impl TanBlfConfig {
             ("f_bar", &self.f_bar),
         ];
         if n == 0 {
-            return Err(BlfError::Config {
-                field: "k1".into(),
-                reason: "no joints".into(),
-            });
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "k1",
+                "no joints",
+            )));
         }
-        let check =
-            |name: &str, v: &Vec<f64>, strict: bool| crate::error::check_gains(name, v, n, strict);
+        let check = |name: &str, v: &Vec<f64>, strict: bool| {
+            let sign = if strict {
+                Sign::Positive
+            } else {
+                Sign::NonNegative
+            };
+            check_gains(name, v, n, "joints", sign)
+        };
         for (name, v) in positive {
             check(name, v, true)?;
         }
@@ -231,10 +182,10 @@ impl TanBlfConfig {
             check("current_limit", m, true)?;
         }
         if !self.initial_estimate.is_finite() {
-            return Err(BlfError::Config {
-                field: "initial_estimate".into(),
-                reason: "must be finite".into(),
-            });
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "initial_estimate",
+                "must be finite",
+            )));
         }
         Ok(())
     }
@@ -286,13 +237,13 @@ impl<B: BoundSource> TanBlfController<B> {
         cfg.validate()?;
         let n = cfg.n_joints();
         if bounds.n_channels() != n {
-            return Err(BlfError::Config {
-                field: "bounds".into(),
-                reason: format!("{} channels for {n} joints", bounds.n_channels()),
-            });
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "bounds",
+                format!("{} channels for {n} joints", bounds.n_channels()),
+            )));
         }
-        let net1 = cfg.network.build(3 * n)?;
-        let net2 = cfg.network.build(5 * n)?;
+        let net1 = build_network(&cfg.network, 3 * n)?;
+        let net2 = build_network(&cfg.network, 5 * n)?;
         let l = cfg.network.n_nodes;
         let v = || vec![0.0; n];
         Ok(Self {

@@ -53,9 +53,11 @@
 use shri_core::{ControlError, Controller, Reference, check_finite_output};
 use shri_nn::RbfNetwork;
 
+use shri_core::config::{Sign, check_gains};
+
 use crate::BlfError;
 use crate::bounds::{BoundSource, Bounds, Interval};
-use crate::ch2::NetworkConfig;
+use shri_nn::NetworkConfig;
 
 /// Which barrier bounds the velocity error `z`. With asymmetric bounds the
 /// log barrier's gain `1/(k² − z²)` jumps at `z = 0` between `1/k_hi²` and
@@ -147,11 +149,7 @@ impl SecBlfConfig {
             acceleration: Acceleration::Filtered {
                 time_constant: 1e-3,
             },
-            network: NetworkConfig {
-                n_nodes: 50,
-                width: 10.0,
-                layout: crate::ch2::CentreLayout::Diagonal { lo: -1.5, hi: 1.5 },
-            },
+            network: NetworkConfig::diagonal(50, 10.0, -1.5, 1.5),
             initial_estimate: 0.0,
         }
     }
@@ -168,13 +166,19 @@ impl SecBlfConfig {
     pub fn validate(&self) -> Result<(), BlfError> {
         let n = self.n_joints();
         if n == 0 {
-            return Err(BlfError::Config {
-                field: "k1".into(),
-                reason: "no joints".into(),
-            });
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "k1",
+                "no joints",
+            )));
         }
-        let check =
-            |name: &str, v: &Vec<f64>, strict: bool| crate::error::check_gains(name, v, n, strict);
+        let check = |name: &str, v: &Vec<f64>, strict: bool| {
+            let sign = if strict {
+                Sign::Positive
+            } else {
+                Sign::NonNegative
+            };
+            check_gains(name, v, n, "joints", sign)
+        };
         for (name, v) in [
             ("k1", &self.k1),
             ("c1", &self.c1),
@@ -192,24 +196,24 @@ impl SecBlfConfig {
             Acceleration::Filtered { time_constant }
                 if !(time_constant > 0.0 && time_constant.is_finite()) =>
             {
-                return Err(BlfError::Config {
-                    field: "acceleration.time_constant".into(),
-                    reason: "must be positive and finite".into(),
-                });
+                return Err(BlfError::Config(shri_core::ConfigError::new(
+                    "acceleration.time_constant",
+                    "must be positive and finite",
+                )));
             }
             Acceleration::InertiaWeighted { k_m } if !(k_m > 0.0 && k_m.is_finite()) => {
-                return Err(BlfError::Config {
-                    field: "acceleration.k_m".into(),
-                    reason: "must be positive and finite".into(),
-                });
+                return Err(BlfError::Config(shri_core::ConfigError::new(
+                    "acceleration.k_m",
+                    "must be positive and finite",
+                )));
             }
             _ => {}
         }
         if !self.initial_estimate.is_finite() {
-            return Err(BlfError::Config {
-                field: "initial_estimate".into(),
-                reason: "must be finite".into(),
-            });
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "initial_estimate",
+                "must be finite",
+            )));
         }
         Ok(())
     }
@@ -288,14 +292,14 @@ impl<B: BoundSource> SecBlfController<B> {
     /// An invalid configuration, or bounds with another number of channels.
     pub fn with_bounds(cfg: SecBlfConfig, bounds: B) -> Result<Self, BlfError> {
         if bounds.n_channels() != cfg.n_joints() {
-            return Err(BlfError::Config {
-                field: "bounds".into(),
-                reason: format!(
+            return Err(BlfError::Config(shri_core::ConfigError::new(
+                "bounds",
+                format!(
                     "{} channels for {} joints",
                     bounds.n_channels(),
                     cfg.n_joints()
                 ),
-            });
+            )));
         }
         Self::build(cfg, Some(bounds))
     }
@@ -303,7 +307,7 @@ impl<B: BoundSource> SecBlfController<B> {
     fn build(cfg: SecBlfConfig, bounds: Option<B>) -> Result<Self, BlfError> {
         cfg.validate()?;
         let n = cfg.n_joints();
-        let net = cfg.network.build(4 * n)?;
+        let net = crate::ch2::build_network(&cfg.network, 4 * n)?;
         let l = cfg.network.n_nodes;
         let v = || vec![0.0; n];
         Ok(Self {

@@ -27,34 +27,6 @@ pub enum BlfError {
         k: f64,
     },
     /// An invalid configuration value.
-    #[error("invalid configuration '{field}': {reason}")]
-    Config {
-        /// The field, e.g. `"bounds[1].a_o"` or `"k1[0]"`.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-}
-
-/// One gain per joint, finite, and `> 0` (`strict`) or `≥ 0`: the check every
-/// controller configuration runs, naming the field and entry.
-pub(crate) fn check_gains(name: &str, v: &[f64], n: usize, strict: bool) -> Result<(), BlfError> {
-    if v.len() != n {
-        return Err(BlfError::Config {
-            field: name.into(),
-            reason: format!("{} entries for {n} joints", v.len()),
-        });
-    }
-    for (i, &x) in v.iter().enumerate() {
-        if !x.is_finite() || x < 0.0 || (strict && x == 0.0) {
-            return Err(BlfError::Config {
-                field: format!("{name}[{i}]"),
-                reason: format!(
-                    "{x} must be finite and {}",
-                    if strict { "> 0" } else { "≥ 0" }
-                ),
-            });
-        }
-    }
-    Ok(())
+    #[error(transparent)]
+    Config(#[from] shri_core::ConfigError),
 }

@@ -36,7 +36,7 @@ pub use barrier::{
     TanBarrier,
 };
 pub use bounds::{BoundLaw, BoundSource, Bounds, Centre, Distances, Interval};
-pub use ch2::{CentreLayout, NetworkConfig, TanBlfConfig, TanBlfController, TanBlfSignals};
+pub use ch2::{TanBlfConfig, TanBlfController, TanBlfSignals};
 pub use ch3::{
     Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
 };

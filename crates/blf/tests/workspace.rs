@@ -487,7 +487,7 @@ fn a_start_outside_the_geometry_is_an_error_naming_the_body_and_distance() {
         1.0,
     );
     assert!(
-        matches!(bad, Err(WorkspaceError::Config { field, .. }) if field == "tracked[0].frame")
+        matches!(bad, Err(WorkspaceError::Config(shri_core::ConfigError { field, .. })) if field == "tracked[0].frame")
     );
     let bad = WorkspaceLimits::new(
         &model,
@@ -497,7 +497,7 @@ fn a_start_outside_the_geometry_is_an_error_naming_the_body_and_distance() {
         0.02,
         1.0,
     );
-    assert!(matches!(bad, Err(WorkspaceError::Config { .. })));
+    assert!(matches!(bad, Err(WorkspaceError::Config(_))));
     let mut ws = WorkspaceLimits::new(
         &model,
         t(),

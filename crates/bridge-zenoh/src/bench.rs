@@ -198,10 +198,8 @@ fn load_average() -> [f64; 3] {
 }
 
 fn pair(tag: &str) -> Result<(zenoh::Session, zenoh::Session, Keys), Error> {
-    let port = crate::free_local_port().map_err(|e| Error::Config {
-        field: "port".into(),
-        reason: e.to_string(),
-    })?;
+    let port = crate::free_local_port()
+        .map_err(|e| Error::Config(shri_core::ConfigError::new("port", e.to_string())))?;
     let keys = Keys::new("shri-bench", &format!("{tag}{port}"))?;
     let ep = format!("tcp/127.0.0.1:{port}");
     let a = open_session(SessionConfig::listen_on(ep.clone()).to_zenoh(&keys)?)?;

@@ -11,10 +11,7 @@ use serde::Deserialize;
 use crate::Error;
 
 fn config_err(field: impl Into<String>, reason: impl Into<String>) -> Error {
-    Error::Config {
-        field: field.into(),
-        reason: reason.into(),
-    }
+    Error::Config(shri_core::ConfigError::new(field, reason))
 }
 
 /// The key expressions of one rig, under a prefix:
@@ -502,7 +499,7 @@ mod tests {
         s.to_zenoh(&keys)
             .expect("zenoh accepts the ACL and auth keys");
         let bad = SessionConfig::listen_on("not-an-endpoint");
-        assert!(matches!(bad.to_zenoh(&keys), Err(Error::Config { .. })));
+        assert!(matches!(bad.to_zenoh(&keys), Err(Error::Config(_))));
     }
 
     #[test]

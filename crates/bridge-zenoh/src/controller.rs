@@ -123,24 +123,24 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
             });
         }
         if let Some(i) = xi0.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Config {
-                field: format!("xi0[{i}]"),
-                reason: "not finite".into(),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                format!("xi0[{i}]"),
+                "not finite",
+            )));
         }
         if !(period.is_finite() && period > 0.0) {
-            return Err(Error::Config {
-                field: "period".into(),
-                reason: format!("{period} must be positive and finite"),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                "period",
+                format!("{period} must be positive and finite"),
+            )));
         }
         let nu = controller.n_outputs();
         for (what, n) in [("y", n_outputs), ("u", nu), ("telemetry", n_telemetry)] {
             if n > msg::MAX_SIGNALS {
-                return Err(Error::Config {
-                    field: what.into(),
-                    reason: format!("{n} entries exceed the message limit {}", msg::MAX_SIGNALS),
-                });
+                return Err(Error::Config(shri_core::ConfigError::new(
+                    what,
+                    format!("{n} entries exceed the message limit {}", msg::MAX_SIGNALS),
+                )));
             }
         }
         let nr = reference.n_channels();

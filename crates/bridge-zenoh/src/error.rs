@@ -14,13 +14,8 @@ pub struct HardwareError(pub String);
 #[non_exhaustive]
 pub enum Error {
     /// A configuration field is invalid.
-    #[error("config {field}: {reason}")]
-    Config {
-        /// The field.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
+    #[error(transparent)]
+    Config(#[from] shri_core::ConfigError),
     /// zenoh refused an operation (`what`: open, declare publisher, …).
     #[error("zenoh {what}: {reason}")]
     Zenoh {

@@ -66,10 +66,10 @@ struct Parser<'a> {
 
 impl Parser<'_> {
     fn err(&self, what: &str) -> SimError {
-        SimError::Config {
-            field: "expression".into(),
-            reason: format!("{what} at column {} of '{}'", self.pos + 1, self.src),
-        }
+        SimError::Config(shri_core::ConfigError::new(
+            "expression",
+            format!("{what} at column {} of '{}'", self.pos + 1, self.src),
+        ))
     }
     fn skip_ws(&mut self) {
         while self.src[self.pos..].starts_with(|c: char| c.is_whitespace()) {

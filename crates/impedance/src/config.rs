@@ -1,42 +1,46 @@
 //! Configuration of the chapter-4 controller, validated before any run.
 
-use crate::error::{Error, check_gains, check_scalar};
+use shri_core::config::{Sign, check_gains as gains, check_scalar as scalar};
+use shri_nn::NetworkConfig;
 
-/// A Gaussian RBF network with centres evenly spaced on the diagonal of the
-/// input box `[lo, hi]ⁿ` (§4.4: "centres μ_i evenly distributed in the span
-/// of input space [−1.5, 1.5]"; the diagonal layout of ERRATA ch. 2) and one
-/// width `ρ` for every node, `h_j(Z) = exp(−‖Z − μ_j‖²/ρ²)` (1.2).
-#[derive(Debug, Clone, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-pub struct NetworkConfig {
-    /// Number of nodes `s` (§4.4: 20).
-    pub n_nodes: usize,
-    /// Width `ρ` (§4.4: `ρ₁ = 1`, `ρ₂ = 10`), in the units of the inputs.
-    pub width: f64,
-    /// Lower end of the centres' span (§4.4: −1.5).
-    pub lo: f64,
-    /// Upper end (§4.4: 1.5).
-    pub hi: f64,
+use crate::error::Error;
+
+/// One value per task coordinate, finite, and `> 0` (`strict`) or `≥ 0`.
+fn check_gains(name: &str, v: &[f64], n: usize, strict: bool) -> Result<(), Error> {
+    let sign = if strict {
+        Sign::Positive
+    } else {
+        Sign::NonNegative
+    };
+    Ok(gains(name, v, n, "task coordinates", sign)?)
 }
 
-impl NetworkConfig {
-    pub(crate) fn build(
-        &self,
-        which: &'static str,
-        n_inputs: usize,
-    ) -> Result<shri_nn::RbfNetwork, Error> {
-        shri_nn::RbfNetwork::new(
-            n_inputs,
-            self.n_nodes,
-            &shri_nn::Layout::Diagonal {
-                lo: self.lo,
-                hi: self.hi,
-            },
-            self.width,
-        )
+/// A finite (and, if `positive`, `> 0`) scalar.
+fn check_scalar(name: &str, x: f64, positive: bool) -> Result<(), Error> {
+    Ok(scalar(
+        name,
+        x,
+        if positive { Sign::Positive } else { Sign::Any },
+    )?)
+}
+
+/// §4.4's networks: 20 Gaussian nodes of width `ρ` with centres evenly
+/// spaced on the diagonal of the input box `[−1.5, 1.5]ⁿ` ("centres μ_i
+/// evenly distributed in the span of input space [−1.5, 1.5]"; the diagonal
+/// layout of ERRATA ch. 2), `h_j(Z) = exp(−‖Z − μ_j‖²/ρ²)` (1.2).
+pub fn thesis_network(width: f64) -> NetworkConfig {
+    NetworkConfig::diagonal(20, width, -1.5, 1.5)
+}
+
+/// Builds `network` on `n_inputs` inputs, naming it `which` in an error.
+pub(crate) fn build_network(
+    network: &NetworkConfig,
+    which: &'static str,
+    n_inputs: usize,
+) -> Result<shri_nn::RbfNetwork, Error> {
+    network
+        .build(n_inputs)
         .map_err(|source| Error::Network { which, source })
-    }
 }
 
 /// The inner loop of §4.3.2: the control (4.10), or its barrier form (4.20)
@@ -121,37 +125,6 @@ pub struct ImpedanceConfig {
     pub impedance: ImpedanceLaw,
 }
 
-impl NetworkConfig {
-    /// §4.4's layout: centres in [−1.5, 1.5], `s = 20` nodes, width `ρ`.
-    pub fn thesis_4_4(width: f64) -> Self {
-        Self {
-            n_nodes: 20,
-            width,
-            lo: -1.5,
-            hi: 1.5,
-        }
-    }
-
-    fn validate(&self, name: &str) -> Result<(), Error> {
-        if self.n_nodes == 0 {
-            return Err(Error::Config {
-                field: format!("{name}.n_nodes"),
-                reason: "must be at least 1".into(),
-            });
-        }
-        check_scalar(&format!("{name}.width"), self.width, true)?;
-        check_scalar(&format!("{name}.lo"), self.lo, false)?;
-        check_scalar(&format!("{name}.hi"), self.hi, false)?;
-        if self.lo > self.hi {
-            return Err(Error::Config {
-                field: format!("{name}.lo"),
-                reason: format!("lo = {} > hi = {}", self.lo, self.hi),
-            });
-        }
-        Ok(())
-    }
-}
-
 impl ImpedanceConfig {
     /// The §4.4 controller for the two task coordinates of the planar arm:
     /// `K₁ = 10`, `K_s = 200`, `Γ = 1`, `σ = 0.02`, `r₁ = 1`, `r₂ = 5`,
@@ -166,7 +139,7 @@ impl ImpedanceConfig {
                 ks: two(200.0),
                 gamma: two(1.0),
                 sigma: two(0.02),
-                network: NetworkConfig::thesis_4_4(1.0),
+                network: thesis_network(1.0),
                 w0: 0.0,
                 kappa_e,
             },
@@ -175,7 +148,7 @@ impl ImpedanceConfig {
                 r1: 1.0,
                 r2: 5.0,
                 b_min,
-                network: NetworkConfig::thesis_4_4(10.0),
+                network: thesis_network(10.0),
                 w0: 2.0,
             }),
         }
@@ -197,25 +170,25 @@ impl ImpedanceConfig {
     pub fn validate(&self) -> Result<(), Error> {
         let n = self.n_task();
         if n == 0 {
-            return Err(Error::Config {
-                field: "inner.k1".into(),
-                reason: "no task coordinates".into(),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                "inner.k1",
+                "no task coordinates",
+            )));
         }
         let i = &self.inner;
         check_gains("inner.k1", &i.k1, n, true)?;
         check_gains("inner.ks", &i.ks, n, true)?;
         for (j, &ks) in i.ks.iter().enumerate() {
             if 2.0 * ks - 1.0 <= 0.0 {
-                return Err(Error::Config {
-                    field: format!("inner.ks[{j}]"),
-                    reason: format!("2 K_s − 1 = {} must be > 0 (Theorem 4.1)", 2.0 * ks - 1.0),
-                });
+                return Err(Error::Config(shri_core::ConfigError::new(
+                    format!("inner.ks[{j}]"),
+                    format!("2 K_s − 1 = {} must be > 0 (Theorem 4.1)", 2.0 * ks - 1.0),
+                )));
             }
         }
         check_gains("inner.gamma", &i.gamma, n, true)?;
         check_gains("inner.sigma", &i.sigma, n, false)?;
-        i.network.validate("inner.network")?;
+        build_network(&i.network, "inner.network", 6 * n)?;
         check_scalar("inner.w0", i.w0, false)?;
         if let Some(k) = i.kappa_e {
             check_scalar("inner.kappa_e", k, true)?;
@@ -225,22 +198,22 @@ impl ImpedanceConfig {
                 check_gains("outer.eta", &o.eta, n, true)?;
                 for (j, &eta) in o.eta.iter().enumerate() {
                     if eta >= 1.0 {
-                        return Err(Error::Config {
-                            field: format!("outer.eta[{j}]"),
-                            reason: format!("{eta} must lie in (0, 1) (4.28)"),
-                        });
+                        return Err(Error::Config(shri_core::ConfigError::new(
+                            format!("outer.eta[{j}]"),
+                            format!("{eta} must lie in (0, 1) (4.28)"),
+                        )));
                     }
                 }
                 check_scalar("outer.r1", o.r1, false)?;
                 check_scalar("outer.r2", o.r2, false)?;
                 if o.r1 < 0.0 || o.r2 < 0.0 {
-                    return Err(Error::Config {
-                        field: if o.r1 < 0.0 { "outer.r1" } else { "outer.r2" }.into(),
-                        reason: "weights of (4.27) must be ≥ 0".into(),
-                    });
+                    return Err(Error::Config(shri_core::ConfigError::new(
+                        if o.r1 < 0.0 { "outer.r1" } else { "outer.r2" },
+                        "weights of (4.27) must be ≥ 0",
+                    )));
                 }
                 check_scalar("outer.b_min", o.b_min, true)?;
-                o.network.validate("outer.network")?;
+                build_network(&o.network, "outer.network", 5 * n)?;
                 check_scalar("outer.w0", o.w0, false)?;
             }
             ImpedanceLaw::Fixed { b, k } => {

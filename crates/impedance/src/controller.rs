@@ -132,7 +132,7 @@ impl ImpedanceController {
     pub fn new(cfg: ImpedanceConfig) -> Result<Self, Error> {
         cfg.validate()?;
         let n = cfg.n_task();
-        let net1 = cfg.inner.network.build("inner.network", 6 * n)?;
+        let net1 = crate::config::build_network(&cfg.inner.network, "inner.network", 6 * n)?;
         let law = match &cfg.impedance {
             ImpedanceLaw::Adaptive(o) => Law::Adaptive(Box::new(ImpedanceAdaptation::new(o)?)),
             ImpedanceLaw::Fixed { b, k } => Law::Fixed {

@@ -5,13 +5,8 @@
 #[non_exhaustive]
 pub enum Error {
     /// An invalid configuration value.
-    #[error("invalid configuration '{field}': {reason}")]
-    Config {
-        /// The field, e.g. `"inner.k1[0]"` or `"outer.b_min"`.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
+    #[error(transparent)]
+    Config(#[from] shri_core::ConfigError),
     /// The initial model-following error is not inside the barrier of
     /// (4.20): Theorem 4.2 needs `‖e₁(0)‖ < κ_e`.
     #[error(
@@ -40,40 +35,4 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
-}
-
-/// One value per task coordinate, finite, and `> 0` (`strict`) or `≥ 0`.
-pub(crate) fn check_gains(name: &str, v: &[f64], n: usize, strict: bool) -> Result<(), Error> {
-    if v.len() != n {
-        return Err(Error::Config {
-            field: name.into(),
-            reason: format!("{} entries for {n} task coordinates", v.len()),
-        });
-    }
-    for (i, &x) in v.iter().enumerate() {
-        if !x.is_finite() || x < 0.0 || (strict && x == 0.0) {
-            return Err(Error::Config {
-                field: format!("{name}[{i}]"),
-                reason: format!(
-                    "{x} must be finite and {}",
-                    if strict { "> 0" } else { "≥ 0" }
-                ),
-            });
-        }
-    }
-    Ok(())
-}
-
-/// A finite (and, if `positive`, `> 0`) scalar.
-pub(crate) fn check_scalar(name: &str, x: f64, positive: bool) -> Result<(), Error> {
-    if !x.is_finite() || (positive && x <= 0.0) {
-        return Err(Error::Config {
-            field: name.into(),
-            reason: format!(
-                "{x} must be finite{}",
-                if positive { " and > 0" } else { "" }
-            ),
-        });
-    }
-    Ok(())
 }

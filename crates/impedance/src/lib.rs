@@ -55,7 +55,7 @@ mod controller;
 mod error;
 mod outer;
 
-pub use config::{ImpedanceConfig, ImpedanceLaw, InnerLoopConfig, NetworkConfig, OuterLoopConfig};
+pub use config::{ImpedanceConfig, ImpedanceLaw, InnerLoopConfig, OuterLoopConfig, thesis_network};
 pub use controller::{ImpedanceController, ImpedanceSignals};
 pub use error::Error;
 pub use outer::ImpedanceAdaptation;

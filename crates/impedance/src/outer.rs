@@ -40,7 +40,7 @@ impl ImpedanceAdaptation {
     /// [`Error::Config`] or [`Error::Network`] naming the field.
     pub fn new(cfg: &OuterLoopConfig) -> Result<Self, Error> {
         let n = cfg.eta.len();
-        let net = cfg.network.build("outer.network", 5 * n)?;
+        let net = crate::config::build_network(&cfg.network, "outer.network", 5 * n)?;
         let gains =
             ImpedanceGains::new(cfg.eta.clone(), cfg.r1, cfg.r2, cfg.b_min).map_err(|source| {
                 Error::Network {

@@ -263,7 +263,7 @@ fn bad_inputs_give_errors_and_never_a_non_finite_command() {
 #[test]
 fn configurations_are_checked_and_name_the_field() {
     let field = |cfg: ImpedanceConfig| match ImpedanceController::new(cfg) {
-        Err(Error::Config { field, .. }) => field,
+        Err(Error::Config(shri_core::ConfigError { field, .. })) => field,
         other => panic!("{other:?}"),
     };
     let base = ImpedanceConfig::thesis_4_4(Some(0.8), 0.5);
@@ -292,9 +292,19 @@ fn configurations_are_checked_and_name_the_field() {
         k: vec![1.0, 1.0],
     };
     assert_eq!(field(c), "impedance.b[1]");
+    // an empty centre box is refused by shri-nn, naming the network
     let mut c = base;
-    c.inner.network.lo = 2.0;
-    assert_eq!(field(c), "inner.network.lo");
+    c.inner.network.layout = shri_nn::CentreLayout::Diagonal { lo: 2.0, hi: 1.5 };
+    match ImpedanceController::new(c) {
+        Err(Error::Network { which, source }) => {
+            assert_eq!(which, "inner.network");
+            assert!(
+                matches!(source, shri_nn::Error::EmptyBox { .. }),
+                "{source}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]

@@ -9,6 +9,17 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
+    /// A size above what the network accepts (a file asking for 10⁸ nodes
+    /// is refused before anything is allocated).
+    #[error("{what} = {value} is above the limit {max}")]
+    TooLarge {
+        /// `"n_nodes"`, or `"n_nodes × n_inputs"`.
+        what: &'static str,
+        /// The size asked for.
+        value: usize,
+        /// The limit.
+        max: usize,
+    },
     /// A count that must be at least 1 was 0.
     #[error("{what} must be at least 1, got 0")]
     Zero {

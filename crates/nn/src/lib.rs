@@ -48,12 +48,14 @@
 // numerical kernels index several arrays in step; iterators would obscure them
 #![allow(clippy::needless_range_loop)]
 
+pub mod config;
 mod error;
 pub mod laws;
 mod layout;
 mod network;
 mod norm_bound;
 
+pub use config::{Bound, CentreLayout, NetworkConfig};
 pub use error::Error;
 pub use laws::{
     AanGains, ImpedanceGains, aan_learning_signal, assist_as_needed, basis_projection,

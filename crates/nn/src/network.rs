@@ -34,6 +34,10 @@ pub struct RbfNetwork {
     inv_width_sq: Vec<f64>,
 }
 
+/// The most centre components (`n_nodes × n_inputs`) a network may have:
+/// 80 MB of centres.
+pub const MAX_CENTRE_ENTRIES: usize = 10_000_000;
+
 impl RbfNetwork {
     /// `n_nodes` Gaussian nodes on `n_inputs` inputs, centres from `layout`,
     /// the same width `ψ = width` for every node.
@@ -41,6 +45,8 @@ impl RbfNetwork {
     /// # Errors
     /// * [`Error::Zero`] when `n_inputs` or `n_nodes` is 0;
     /// * [`Error::Width`] when `width` is not finite and positive;
+    /// * [`Error::TooLarge`] when `n_nodes × n_inputs` exceeds
+    ///   [`MAX_CENTRE_ENTRIES`];
     /// * the layout's errors: [`Error::Size`] (`lo`/`hi` not of length
     ///   `n_inputs`, or not `n_nodes` explicit centres),
     ///   [`Error::NonFiniteBound`], [`Error::EmptyBox`] (`lo > hi`),
@@ -61,6 +67,14 @@ impl RbfNetwork {
         }
         if !(width.is_finite() && width > 0.0) {
             return Err(Error::Width { value: width });
+        }
+        let entries = n_nodes.saturating_mul(n_inputs);
+        if entries > MAX_CENTRE_ENTRIES {
+            return Err(Error::TooLarge {
+                what: "n_nodes × n_inputs",
+                value: entries,
+                max: MAX_CENTRE_ENTRIES,
+            });
         }
         let centres = layout.centres(n_inputs, n_nodes)?;
         debug_assert_eq!(centres.len(), n_inputs * n_nodes);

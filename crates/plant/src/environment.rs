@@ -99,10 +99,10 @@ impl Environment {
         stiffness: Analytic,
     ) -> Result<Self, SimError> {
         if n == 0 {
-            return Err(SimError::Config {
-                field: "environment.n".into(),
-                reason: "the dimension must be at least 1".into(),
-            });
+            return Err(SimError::Config(shri_core::ConfigError::new(
+                "environment.n",
+                "the dimension must be at least 1",
+            )));
         }
         for (name, m) in [
             ("mass", &mass),
@@ -110,14 +110,14 @@ impl Environment {
             ("stiffness", &stiffness),
         ] {
             if m.channels.len() != n * n {
-                return Err(SimError::Config {
-                    field: format!("environment.{name}"),
-                    reason: format!(
+                return Err(SimError::Config(shri_core::ConfigError::new(
+                    format!("environment.{name}"),
+                    format!(
                         "{} entries, expected {} ({n} × {n}, row-major)",
                         m.channels.len(),
                         n * n
                     ),
-                });
+                )));
             }
             for (k, (c, terms)) in m.channels.iter().enumerate() {
                 let finite = c.is_finite()
@@ -128,10 +128,10 @@ impl Environment {
                             && t.rate.is_finite()
                     });
                 if !finite {
-                    return Err(SimError::Config {
-                        field: format!("environment.{name}[{}][{}]", k / n, k % n),
-                        reason: "non-finite coefficient".into(),
-                    });
+                    return Err(SimError::Config(shri_core::ConfigError::new(
+                        format!("environment.{name}[{}][{}]", k / n, k % n),
+                        "non-finite coefficient",
+                    )));
                 }
             }
         }
@@ -219,10 +219,10 @@ impl Environment {
             }
             let pivot = self.lu[p * n + k];
             if pivot.is_nan() || pivot.abs() <= SINGULAR_PIVOT * scale || !pivot.is_finite() {
-                return Err(SimError::Config {
-                    field: "environment.mass".into(),
-                    reason: format!("M_e(t) is singular at t = {t} s (pivot {pivot:e})"),
-                });
+                return Err(SimError::Config(shri_core::ConfigError::new(
+                    "environment.mass",
+                    format!("M_e(t) is singular at t = {t} s (pivot {pivot:e})"),
+                )));
             }
             self.piv[k] = p;
             if p != k {
@@ -268,16 +268,16 @@ impl Environment {
     pub fn state_space(&mut self, t: f64, a: &mut [f64], b: &mut [f64]) -> Result<(), SimError> {
         let n = self.n;
         if a.len() != 4 * n * n || b.len() != 2 * n * n {
-            return Err(SimError::Config {
-                field: "environment.state_space".into(),
-                reason: format!(
+            return Err(SimError::Config(shri_core::ConfigError::new(
+                "environment.state_space",
+                format!(
                     "buffers of {} and {} entries, expected {} and {}",
                     a.len(),
                     b.len(),
                     4 * n * n,
                     2 * n * n
                 ),
-            });
+            )));
         }
         self.matrices(t);
         self.factor(t)?;
@@ -330,23 +330,22 @@ impl Environment {
             .iter()
             .all(|(c, terms)| *c == 0.0 && terms.iter().all(|t| t.amplitude == 0.0));
         if !massless {
-            return Err(SimError::Config {
-                field: "environment.mass".into(),
-                reason: "an environment with inertia cannot act on an arm as a force law \
-                         (its mass adds Jᵀ M_e J to M(q)); use M_e = 0 for a contact"
-                    .into(),
-            });
+            return Err(SimError::Config(shri_core::ConfigError::new(
+                "environment.mass",
+                "an environment with inertia cannot act on an arm as a force law \
+                         (its mass adds Jᵀ M_e J to M(q)); use M_e = 0 for a contact",
+            )));
         }
         if n > 3 || axes.len() != n || axes.iter().any(|&a| a > 2) || rest.len() != n {
-            return Err(SimError::Config {
-                field: "environment.axes".into(),
-                reason: format!(
+            return Err(SimError::Config(shri_core::ConfigError::new(
+                "environment.axes",
+                format!(
                     "{} axes and {} rest positions for a {n}-dimensional environment \
                      (at most 3 axes, each 0, 1 or 2)",
                     axes.len(),
                     rest.len()
                 ),
-            });
+            )));
         }
         let env = self;
         Ok(Box::new(move |t: f64, m: &FrameMotion| {

@@ -40,13 +40,8 @@ pub enum SimError {
         h_min: f64,
     },
     /// An invalid configuration value.
-    #[error("invalid configuration '{field}': {reason}")]
-    Config {
-        /// The field, e.g. `"period"`.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
+    #[error(transparent)]
+    Config(#[from] shri_core::ConfigError),
     /// The dynamics refused the state (e.g. a singular mass matrix).
     #[error("dynamics error at t = {t} s: {source}")]
     Dynamics {

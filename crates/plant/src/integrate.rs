@@ -91,9 +91,11 @@ impl DormandPrinceConfig {
     }
 
     fn validate(&self) -> Result<(), SimError> {
-        let bad = |field: &str, v: f64| SimError::Config {
-            field: field.into(),
-            reason: format!("{v} must be positive and finite"),
+        let bad = |field: &str, v: f64| {
+            SimError::Config(shri_core::ConfigError::new(
+                field,
+                format!("{v} must be positive and finite"),
+            ))
         };
         for (field, v) in [
             ("rtol", self.rtol),
@@ -107,10 +109,10 @@ impl DormandPrinceConfig {
             }
         }
         if self.h_min > self.h_max {
-            return Err(SimError::Config {
-                field: "h_min".into(),
-                reason: format!("{} > h_max {}", self.h_min, self.h_max),
-            });
+            return Err(SimError::Config(shri_core::ConfigError::new(
+                "h_min",
+                format!("{} > h_max {}", self.h_min, self.h_max),
+            )));
         }
         Ok(())
     }
@@ -363,7 +365,7 @@ mod tests {
         ));
         assert!(matches!(
             DormandPrince54::new(1, DormandPrinceConfig::with_tolerances(-1.0, 1e-8)),
-            Err(SimError::Config { .. })
+            Err(SimError::Config(_))
         ));
     }
 }

@@ -76,7 +76,9 @@ impl MotorArm {
         limiter: Vec<Saturation>,
     ) -> Result<Self, SimError> {
         let n = arm.model().n_joints();
-        let cfg = |field: String, reason: String| SimError::Config { field, reason };
+        let cfg = |field: String, reason: String| {
+            SimError::Config(shri_core::ConfigError::new(field, reason))
+        };
         if motors.len() != n || limiter.len() != n {
             return Err(cfg(
                 "motors".into(),

@@ -47,16 +47,16 @@ impl Saturation {
         field: &str,
     ) -> Result<(), crate::SimError> {
         if limits.len() != n {
-            return Err(crate::SimError::Config {
-                field: field.into(),
-                reason: format!("{} limits for {n} channels", limits.len()),
-            });
+            return Err(crate::SimError::Config(shri_core::ConfigError::new(
+                field,
+                format!("{} limits for {n} channels", limits.len()),
+            )));
         }
         if let Some(i) = limits.iter().position(|l| !l.is_valid()) {
-            return Err(crate::SimError::Config {
-                field: format!("{field}[{i}]"),
-                reason: "a limit must be positive and finite".into(),
-            });
+            return Err(crate::SimError::Config(shri_core::ConfigError::new(
+                format!("{field}[{i}]"),
+                "a limit must be positive and finite",
+            )));
         }
         Ok(())
     }

@@ -127,10 +127,7 @@ impl<P: Plant, C: Controller, R: ReferenceSource> std::fmt::Debug for Simulation
 }
 
 fn cfg_err(field: &str, reason: String) -> SimError {
-    SimError::Config {
-        field: field.into(),
-        reason,
-    }
+    SimError::Config(shri_core::ConfigError::new(field, reason))
 }
 
 fn positive(field: &str, v: f64) -> Result<(), SimError> {

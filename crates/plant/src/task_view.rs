@@ -48,10 +48,7 @@ impl TaskSpaceArm {
     /// # Errors
     /// [`SimError::Config`] for an unknown frame, no rows, or rows outside 0..=2.
     pub fn new(arm: RigidArm, frame: FrameId, rows: Vec<usize>) -> Result<Self, SimError> {
-        let cfg = |reason: String| SimError::Config {
-            field: "task".into(),
-            reason,
-        };
+        let cfg = |reason: String| SimError::Config(shri_core::ConfigError::new("task", reason));
         if frame.0 >= arm.model().frames().len() {
             return Err(cfg(format!("no frame #{}", frame.0)));
         }
@@ -83,10 +80,7 @@ impl TaskSpaceArm {
     /// [`SimError::Config`] (field `human`) when the limb's intention does not
     /// have one channel per task coordinate, or its parameters are not finite.
     pub fn with_human(mut self, limb: HumanLimb) -> Result<Self, SimError> {
-        let cfg = |reason: String| SimError::Config {
-            field: "human".into(),
-            reason,
-        };
+        let cfg = |reason: String| SimError::Config(shri_core::ConfigError::new("human", reason));
         let m = self.rows.len();
         if limb.intention.channels.len() != m {
             return Err(cfg(format!(

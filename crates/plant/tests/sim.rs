@@ -277,22 +277,22 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
         .unwrap()
     };
     assert!(
-        matches!(bad(SimConfig { x0: vec![0.0; 3], ..cfg.clone() }), SimError::Config { ref field, .. } if field == "x0")
+        matches!(bad(SimConfig { x0: vec![0.0; 3], ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "x0")
     );
     assert!(
-        matches!(bad(SimConfig { duration: -1.0, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "duration")
+        matches!(bad(SimConfig { duration: -1.0, ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "duration")
     );
     assert!(
-        matches!(bad(SimConfig { mode: Mode::Sampled { period: 0.0, substeps: 1 }, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "period")
+        matches!(bad(SimConfig { mode: Mode::Sampled { period: 0.0, substeps: 1 }, ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "period")
     );
     assert!(
-        matches!(bad(SimConfig { mode: Mode::Sampled { period: 1e-3, substeps: 0 }, ..cfg.clone() }), SimError::Config { ref field, .. } if field == "substeps")
+        matches!(bad(SimConfig { mode: Mode::Sampled { period: 1e-3, substeps: 0 }, ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "substeps")
     );
     assert!(
-        matches!(bad(SimConfig { x0: vec![0.0, f64::NAN, 0.0, 0.0], ..cfg.clone() }), SimError::Config { ref field, .. } if field == "x0[1]")
+        matches!(bad(SimConfig { x0: vec![0.0, f64::NAN, 0.0, 0.0], ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "x0[1]")
     );
     assert!(
-        matches!(bad(SimConfig { noise: Some(Noise { sigma: vec![0.1], seed: 1 }), ..cfg.clone() }), SimError::Config { ref field, .. } if field == "noise.sigma")
+        matches!(bad(SimConfig { noise: Some(Noise { sigma: vec![0.1], seed: 1 }), ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "noise.sigma")
     );
     let m = MotorParams {
         inductance: 0.0,
@@ -304,7 +304,7 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
         .err()
         .unwrap();
     assert!(
-        matches!(e, SimError::Config { ref field, .. } if field == "motors[0].inductance"),
+        matches!(e, SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "motors[0].inductance"),
         "{e}"
     );
 }

@@ -5,13 +5,8 @@
 #[non_exhaustive]
 pub enum WorkspaceError {
     /// An invalid configuration value.
-    #[error("invalid workspace configuration '{field}': {reason}")]
-    Config {
-        /// The field, e.g. `"tracked[1].frame"`.
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
+    #[error("workspace: {0}")]
+    Config(#[from] shri_core::ConfigError),
     /// A tracked body at `q_d` is not inside the allowed set by more than
     /// its radius plus the margin.
     #[error(

@@ -71,11 +71,12 @@ impl Region {
     /// none).
     pub fn convex_hull(name: &str, points: &[[f64; 3]]) -> Result<Self, WorkspaceError> {
         let pts: Vec<Vector> = points.iter().map(|&p| v3(p)).collect();
-        let hull =
-            ConvexPolyhedron::from_convex_hull(&pts).ok_or_else(|| WorkspaceError::Config {
-                field: format!("region '{name}'"),
-                reason: "the convex hull of the points is degenerate".into(),
-            })?;
+        let hull = ConvexPolyhedron::from_convex_hull(&pts).ok_or_else(|| {
+            WorkspaceError::Config(shri_core::ConfigError::new(
+                format!("region '{name}'"),
+                "the convex hull of the points is degenerate",
+            ))
+        })?;
         Ok(Self {
             name: name.into(),
             shape: RegionShape::ConvexHull(hull),

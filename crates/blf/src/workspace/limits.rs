@@ -89,7 +89,9 @@ impl WorkspaceLimits {
         margin: f64,
         max_room: f64,
     ) -> Result<Self, WorkspaceError> {
-        let cfg = |field: String, reason: String| WorkspaceError::Config { field, reason };
+        let cfg = |field: String, reason: String| {
+            WorkspaceError::Config(shri_core::ConfigError::new(field, reason))
+        };
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(cfg(
                 "margin".into(),

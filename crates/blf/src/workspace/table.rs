@@ -29,9 +29,8 @@ impl WorkspaceLimits {
         funnel: Option<Vec<BoundLaw>>,
     ) -> Result<WorkspaceBounds, WorkspaceError> {
         let n = self.n_joints();
-        let cfg = |field: &str, reason: String| WorkspaceError::Config {
-            field: field.into(),
-            reason,
+        let cfg = |field: &str, reason: String| {
+            WorkspaceError::Config(shri_core::ConfigError::new(field, reason))
         };
         if !(t0.is_finite() && tf.is_finite() && tf > t0 && dt.is_finite() && dt > 0.0) {
             return Err(cfg("grid", format!("t0 = {t0}, tf = {tf}, dt = {dt}")));

@@ -75,16 +75,16 @@ impl<P: Plant> Simulated<P> {
             });
         }
         if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Config {
-                field: format!("x0[{i}]"),
-                reason: "not finite".into(),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                format!("x0[{i}]"),
+                "not finite",
+            )));
         }
         if substeps == 0 {
-            return Err(Error::Config {
-                field: "substeps".into(),
-                reason: "must be at least 1".into(),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                "substeps",
+                "must be at least 1",
+            )));
         }
         Ok(Self {
             plant,

@@ -96,17 +96,17 @@ impl<B: Backend> PlantCore<B> {
         cfg.validate(ny, nu)?;
         for (what, n) in [("y", ny), ("u", nu), ("telemetry", nt)] {
             if n > msg::MAX_SIGNALS {
-                return Err(Error::Config {
-                    field: what.into(),
-                    reason: format!("{n} entries exceed the message limit {}", msg::MAX_SIGNALS),
-                });
+                return Err(Error::Config(shri_core::ConfigError::new(
+                    what,
+                    format!("{n} entries exceed the message limit {}", msg::MAX_SIGNALS),
+                )));
             }
         }
         if cfg.mode == LoopMode::Lockstep && !backend.simulated() {
-            return Err(Error::Config {
-                field: "mode".into(),
-                reason: "lockstep needs a simulated plant (hardware runs in real time)".into(),
-            });
+            return Err(Error::Config(shri_core::ConfigError::new(
+                "mode",
+                "lockstep needs a simulated plant (hardware runs in real time)",
+            )));
         }
         Ok(Self {
             deadline: cfg.deadline(),

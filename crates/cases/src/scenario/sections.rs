@@ -206,7 +206,7 @@ pub struct AanSpec {
     /// σ-modification leakage (ERRATA ch. 6; not in the thesis).
     pub sigma: f64,
     /// The RBF network on `Z = [e; ė]`.
-    pub network: shri_aan::NetworkConfig,
+    pub network: shri_nn::NetworkConfig,
 }
 
 /// `[constraints]`.
