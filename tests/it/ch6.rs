@@ -241,7 +241,7 @@ fn bad_configurations_are_refused_before_the_run() {
     let _cpu = crate::common::shared();
     let good = text("ch6");
     let patient = text("ch6-patient");
-    let variants: [(&str, &str, &str, &str); 12] = [
+    let variants: [(&str, &str, &str, &str); 14] = [
         ("k = 3.0", "k = -3.0", "Hurwitz", "thesis"),
         ("k = 3.0", "k = 0.0", "Hurwitz", "thesis"),
         (
@@ -283,6 +283,19 @@ fn bad_configurations_are_refused_before_the_run() {
             "kp = [100.0]",
             "kp has 1 entries",
             "patient",
+        ),
+        // sizes read from a file are bounded before anything is allocated
+        (
+            "network = { n_nodes = 30,",
+            "network = { n_nodes = 100000000,",
+            "n_nodes = 100000000 is above the limit",
+            "thesis",
+        ),
+        (
+            "duration = 20.0",
+            "duration = 2e7",
+            "more than 100000000 values",
+            "thesis",
         ),
     ];
     for (from, to, says, which) in variants {

@@ -111,6 +111,8 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
     rng: SplitMix64,
     trace: Trace,
     probe: Option<(usize, Probe)>,
+    /// The probe's columns would have made the trace too large.
+    oversize: Option<SimError>,
 }
 
 /// Extra trace columns computed at every recorded row from
@@ -128,6 +130,24 @@ impl<P: Plant, C: Controller, R: ReferenceSource> std::fmt::Debug for Simulation
 
 fn cfg_err(field: &str, reason: String) -> SimError {
     SimError::Config(shri_core::ConfigError::new(field, reason))
+}
+
+/// The most values (rows × columns) a run's trace may hold: 800 MB. A file
+/// asking for more (a long duration at a fine output period) is refused
+/// before anything is allocated, naming the fields to change.
+pub const MAX_TRACE_VALUES: usize = 100_000_000;
+
+fn check_trace_size(rows: usize, columns: usize) -> Result<(), SimError> {
+    let values = rows.saturating_mul(columns);
+    if values > MAX_TRACE_VALUES {
+        return Err(SimError::Config(shri_core::ConfigError::new(
+            "duration",
+            format!(
+                "the trace would hold {rows} rows × {columns} columns, more than {MAX_TRACE_VALUES} values: shorten the run or raise output_period (or period)"
+            ),
+        )));
+    }
+    Ok(())
 }
 
 fn positive(field: &str, v: f64) -> Result<(), SimError> {
@@ -252,6 +272,7 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         columns.extend(names(&cfg.input_names, nu, "u", "input_names")?);
         columns.extend((0..nr).map(|i| (format!("r[{i}]"), "-".to_string())));
         let n_cols = columns.len();
+        check_trace_size(rows, n_cols)?;
         let seed = cfg.noise.as_ref().map(|n| n.seed).unwrap_or(0);
         Ok(Self {
             plant,
@@ -270,6 +291,7 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             rng: SplitMix64::new(seed),
             trace: Trace::new(columns, rows),
             probe: None,
+            oversize: None,
             cfg,
         })
     }
@@ -311,6 +333,12 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             .collect();
         all.extend(columns);
         let rows = self.trace.capacity_rows();
+        if let Err(e) = check_trace_size(rows, all.len()) {
+            // the probe's columns would make the trace too large: keep the run
+            // as it was (its own size was accepted) and say so at `run`
+            self.oversize = Some(e);
+            return self;
+        }
         self.row = vec![0.0; all.len()];
         self.trace = Trace::new(all, rows);
         self.probe = Some((extra, probe));
@@ -336,8 +364,13 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
     ///
     /// # Errors
     /// [`SimError::Control`] when the controller refuses (with the time),
-    /// [`SimError::NonFinite`] naming the signal, [`SimError::StepTooSmall`].
+    /// [`SimError::NonFinite`] naming the signal, [`SimError::StepTooSmall`];
+    /// [`SimError::Config`] when a probe's columns made the trace larger than
+    /// [`MAX_TRACE_VALUES`].
     pub fn run(&mut self) -> Result<RunStats, SimError> {
+        if let Some(e) = &self.oversize {
+            return Err(e.clone());
+        }
         self.trace.clear();
         self.rng = SplitMix64::new(self.cfg.noise.as_ref().map(|n| n.seed).unwrap_or(0));
         let nx = self.nx;

@@ -294,6 +294,20 @@ fn non_finite_commands_and_bad_configurations_are_errors() {
     assert!(
         matches!(bad(SimConfig { noise: Some(Noise { sigma: vec![0.1], seed: 1 }), ..cfg.clone() }), SimError::Config(shri_core::ConfigError { ref field, .. }) if field == "noise.sigma")
     );
+    // a year at 1 kHz: 3·10¹⁰ rows, refused before anything is allocated
+    let year = SimConfig {
+        duration: 3.2e7,
+        mode: Mode::Sampled {
+            period: 1e-3,
+            substeps: 1,
+        },
+        ..cfg.clone()
+    };
+    let e = bad(year);
+    assert!(
+        matches!(&e, SimError::Config(shri_core::ConfigError { field, reason }) if field == "duration" && reason.contains("output_period")),
+        "{e}"
+    );
     let m = MotorParams {
         inductance: 0.0,
         resistance: 1.6,
