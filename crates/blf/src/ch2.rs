@@ -34,7 +34,6 @@
 //! The controller state is `ξ = [Ŵ₁ (l·n), Ŵ₂ (l·n), D̂_r (n), D̂_a (n)]`,
 //! the weights node-major (`Ŵ[j·n + i]`: node `j`, joint `i`).
 
-use shri_core::config::{Sign, check_gains};
 use shri_core::{ControlError, Controller, Reference, check_finite_output};
 use shri_nn::{NetworkConfig, RbfNetwork};
 
@@ -164,14 +163,8 @@ impl TanBlfConfig {
                 "no joints",
             )));
         }
-        let check = |name: &str, v: &Vec<f64>, strict: bool| {
-            let sign = if strict {
-                Sign::Positive
-            } else {
-                Sign::NonNegative
-            };
-            check_gains(name, v, n, "joints", sign)
-        };
+        let check =
+            |name: &str, v: &Vec<f64>, strict: bool| crate::error::joint_gains(name, v, n, strict);
         for (name, v) in positive {
             check(name, v, true)?;
         }

@@ -53,8 +53,6 @@
 use shri_core::{ControlError, Controller, Reference, check_finite_output};
 use shri_nn::RbfNetwork;
 
-use shri_core::config::{Sign, check_gains};
-
 use crate::BlfError;
 use crate::bounds::{BoundSource, Bounds, Interval};
 use shri_nn::NetworkConfig;
@@ -171,14 +169,8 @@ impl SecBlfConfig {
                 "no joints",
             )));
         }
-        let check = |name: &str, v: &Vec<f64>, strict: bool| {
-            let sign = if strict {
-                Sign::Positive
-            } else {
-                Sign::NonNegative
-            };
-            check_gains(name, v, n, "joints", sign)
-        };
+        let check =
+            |name: &str, v: &Vec<f64>, strict: bool| crate::error::joint_gains(name, v, n, strict);
         for (name, v) in [
             ("k1", &self.k1),
             ("c1", &self.c1),

@@ -30,3 +30,20 @@ pub enum BlfError {
     #[error(transparent)]
     Config(#[from] shri_core::ConfigError),
 }
+
+/// One gain per joint, finite, and `> 0` (`strict`) or `≥ 0`: the check of
+/// every controller configuration of the crate ([`shri_core::config`]).
+pub(crate) fn joint_gains(
+    name: &str,
+    v: &[f64],
+    n: usize,
+    strict: bool,
+) -> Result<(), shri_core::ConfigError> {
+    use shri_core::config::{Sign, check_gains};
+    let sign = if strict {
+        Sign::Positive
+    } else {
+        Sign::NonNegative
+    };
+    check_gains(name, v, n, "joints", sign)
+}
