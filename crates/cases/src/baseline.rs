@@ -67,7 +67,7 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
 /// Runs the baseline (see the module docs).
 ///
 /// # Errors
-/// As [`system`].
+/// As [`system()`].
 pub fn run(sc: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
     let mut sim = system(sc, model)?.simulation()?;
     let outcome = sim.run();

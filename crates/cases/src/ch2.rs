@@ -566,7 +566,7 @@ fn voltage_limits(scenario: &Scenario) -> Vec<Option<f64>> {
 /// (the laws, or the workspace-derived table), to judge a trace by.
 ///
 /// # Errors
-/// As [`system`].
+/// As [`system()`].
 pub fn bound_source(sc: &Scenario, model: &Model) -> Result<Box<dyn BoundSource>, CaseError> {
     let (_, centre, laws) = config(sc, model)?;
     if sc

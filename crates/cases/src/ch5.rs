@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use shri_core::reference::Tabulated;
-use shri_dynamics::{Data, Model, ReferenceFrame, frame_jacobian_time_variation};
+use shri_dynamics::{Data, FrameId, Model, ReferenceFrame, frame_jacobian_time_variation};
 use shri_plant::{Environment, FrameMotion, Metrics, RigidArm};
 use shri_riccati::tracking::{PositionController, PositionGains};
 use shri_riccati::{FixedEndpointProblem, FnSystem, Weights};
@@ -28,6 +28,8 @@ use crate::system::{self, System};
 /// The plan in joint space: `q_d`, `q̇_d`, `q̈_d` on the planning grid, and
 /// the planned force `f_e` (linear between the nodes).
 struct JointPlan {
+    /// The end-effector frame the plan is for.
+    frame: FrameId,
     table: Arc<Tabulated>,
     fe: Arc<Vec<[f64; 2]>>,
     /// Cost, end-point error, `λ(t₀)`, max `|f_e|` and max `‖f_e‖` of the plan.
@@ -190,6 +192,7 @@ fn plan(sc: &Scenario, model: &Model) -> Result<(JointPlan, PositionGains), Case
     );
     Ok((
         JointPlan {
+            frame,
             table: Arc::new(table),
             fe: Arc::new(fe),
             summary,
@@ -208,14 +211,7 @@ fn system_of(
     plan: &JointPlan,
     gains: PositionGains,
 ) -> Result<System, CaseError> {
-    let frame = model
-        .require_frame(
-            &sc.task
-                .as_ref()
-                .map_or("ee", |t| t.frame.as_str())
-                .to_owned(),
-        )
-        .map_err(|e| sc.err(e))?;
+    let frame = plan.frame;
     // 3. the arm feels the planned force at its end effector (w = −f_e in RigidArm's convention)
     let (ft, ff) = (plan.table.clone(), plan.fe.clone());
     let arm = RigidArm::new(system::truth(sc, model)?).with_wrench(
@@ -288,14 +284,7 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
 pub fn run(sc: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
     let name = sc.name.clone();
     let (plan, gains) = plan(sc, model)?;
-    let frame = model
-        .require_frame(
-            &sc.task
-                .as_ref()
-                .map_or("ee", |t| t.frame.as_str())
-                .to_owned(),
-        )
-        .map_err(|e| sc.err(e))?;
+    let frame = plan.frame;
     let sys = system_of(sc, model, &plan, gains)?;
     let names = model.joint_names().to_vec();
     let (ptable, pfe) = (plan.table.clone(), plan.fe.clone());

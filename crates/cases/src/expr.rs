@@ -1,5 +1,5 @@
-//! Small arithmetic expressions of time and state for scenario files
-//! (feature `scenario`): the thesis's disturbances and forces, e.g. §2.4's
+//! Small arithmetic expressions of time and state for scenario files:
+//! the thesis's disturbances and forces, e.g. §2.4's
 //! `d_r = [2 sin(t), 3‖q‖, 6‖q̇‖]` is `["2*sin(t)", "3*norm(q)", "6*norm(qd)"]`.
 //!
 //! Grammar (usual precedence, `^` right-associative, unary minus):

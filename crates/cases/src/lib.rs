@@ -4,20 +4,32 @@
 //! `shri repro`, the bridge nodes and the end-to-end tests all run.
 //!
 //! * [`scenario`]: the scenario files (TOML, one per case under
-//!   `scenarios/`) and their schema, with [`expr`] for disturbances written
-//!   as expressions of `t`, `q`, `q̇`;
-//! * the runners, by controller kind: [`ch2`] (the tangent-BLF controller of
-//!   chapter 2 and its robustness sweep), [`ch3`] (the secant-BLF controller
-//!   of chapter 3 and the barrier comparison), [`ch4`] (neural adaptive
-//!   impedance and its fixed-impedance twin), [`ch5`] (plan with the inverse
-//!   differential Riccati equation, then track), [`ch6`] (assist-as-needed,
-//!   the patient cases and the ι sweep), [`workspace`] (chapter 2 with joint
-//!   intervals derived from workspace geometry);
-//! * [`run`]: a finished run ([`CaseRun`]: trace, metrics, figures, how it
-//!   ended), loading a file ([`load`]) and writing a run's folder
-//!   ([`write`]: `trace.csv`, `metrics.json`, PNGs);
-//! * [`claims`]: what the thesis claims of each case, checked on the metrics;
-//! * [`sweep`]: seeded Monte-Carlo sweeps on all cores.
+//!   `scenarios/`) and their one schema — the controller's `kind` picks the
+//!   runner — with [`expr`] for disturbances written as expressions of `t`,
+//!   `q`, `q̇`; [`load`] and [`parse`] read a file or a string with its robot;
+//! * [`system`]: the system builder, [`build`]: a scenario turned into its
+//!   closed loop ([`System`]: plant, controller, reference, initial states,
+//!   mode, signal names), written once for every use;
+//! * the runners, by controller kind: [`baseline`] (computed-torque PD),
+//!   [`ch2`] (the tangent-BLF controller of chapter 2 and its robustness
+//!   sweep), [`ch3`] (the secant-BLF controller of chapter 3 and the barrier
+//!   comparison; [`feasibility`], the §3.4 design check of a file),
+//!   [`ch4`] (neural adaptive impedance and its fixed-impedance twin),
+//!   [`ch5`] (plan with the inverse differential Riccati equation, then
+//!   track), [`ch6`] (assist-as-needed, the patient cases and the ι sweep),
+//!   [`workspace`] (chapter 2 with joint intervals derived from workspace
+//!   geometry);
+//! * [`run`](mod@run): a finished run ([`CaseRun`]: trace, metrics, figures,
+//!   how it ended), [`run()`] and [`run_file`] (any scenario, by its kind),
+//!   and [`write()`] (a run's folder: `trace.csv`, `metrics.json`, PNGs);
+//! * [`claims`]: what the thesis claims of each case, checked on the
+//!   metrics; [`repro`]: the main job (`shri repro --all`, `REPORT.md`);
+//! * [`sweep`]: seeded Monte-Carlo sweeps on all cores; [`dynamics`]: the
+//!   dynamics tools of the command line and the reproduction's dynamics
+//!   stage;
+//! * `bridge` (feature `bridge`): any case across zenoh, its plant and
+//!   controller nodes built by the same [`build`], remote traces judged by
+//!   the case's own constraint.
 
 // numerical kernels index several arrays in step; iterators would obscure them
 #![allow(clippy::needless_range_loop)]

@@ -1,6 +1,6 @@
 //! A finished run ([`CaseRun`]), the one entry point that runs any
 //! scenario ([`run`], dispatching on the controller's `kind`), writing a
-//! run's folder ([`write`]), and the metric helpers the runners share.
+//! run's folder ([`write()`]), and the metric helpers the runners share.
 
 use std::path::{Path, PathBuf};
 

@@ -21,8 +21,9 @@
 //! ```
 //!
 //! Exit status: 0 on success, 1 on any error (printed on stderr as
-//! `error: …`, naming the file and the element at fault). The binary is
-//! `fn main() { shri::main() }`.
+//! `error: …`, naming the file and the element at fault), 2 for a command
+//! line clap refuses (with its usage). The binary is
+//! `fn main() -> ExitCode { shri::main() }`.
 
 mod args;
 mod commands;

@@ -194,7 +194,7 @@ impl Tabulated {
         use crate::config::{Sign, check_entries, check_scalar};
         check_scalar("t0", t0, Sign::Any)?;
         check_scalar("dt", dt, Sign::Positive)?;
-        if n_channels == 0 || pos.len() % n_channels != 0 || pos.len() / n_channels < 2 {
+        if n_channels == 0 || !pos.len().is_multiple_of(n_channels) || pos.len() / n_channels < 2 {
             return Err(crate::ConfigError::new(
                 "pos",
                 format!(

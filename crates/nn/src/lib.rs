@@ -55,7 +55,7 @@ mod layout;
 mod network;
 mod norm_bound;
 
-pub use config::{Bound, CentreLayout, NetworkConfig};
+pub use config::{Bound, CentreLayout, MAX_NODES, NetworkConfig};
 pub use error::Error;
 pub use laws::{
     AanGains, ImpedanceGains, aan_learning_signal, assist_as_needed, basis_projection,
@@ -63,7 +63,7 @@ pub use laws::{
     sigma_modification_matrix_gain,
 };
 pub use layout::Layout;
-pub use network::RbfNetwork;
+pub use network::{MAX_CENTRE_ENTRIES, RbfNetwork};
 pub use norm_bound::kurdila_bound;
 
 #[cfg(doctest)]

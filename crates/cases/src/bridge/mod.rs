@@ -7,7 +7,7 @@
 //! Outputs of a remote run (`out`): `trace.csv` with the columns the local
 //! sampled run has for `t`, the plant state, the commands and the reference
 //! (same names and units), and `metrics.json` with the bridge's counters,
-//! the case's own constraint judged on the remote trace ([`judge`]) and,
+//! the case's own constraint judged on the remote trace ([`constraint_metrics`]) and,
 //! for the demo in lockstep, `max_abs_diff_vs_local` against the local
 //! sampled run of the same scenario at the same rate.
 
@@ -213,10 +213,10 @@ pub fn local_sampled(
     Ok((sim.trace().clone(), outcome))
 }
 
-fn plant_core(
-    case: &Case,
-    opts: &BridgeOptions,
-) -> Result<(PlantCore<Simulated<Box<dyn Plant>>>, f64, usize), CaseError> {
+/// The plant node's core of a simulated case.
+type SimulatedCore = PlantCore<Simulated<Box<dyn Plant>>>;
+
+fn plant_core(case: &Case, opts: &BridgeOptions) -> Result<(SimulatedCore, f64, usize), CaseError> {
     let (period, substeps) = opts.period(case)?;
     let p = case.system(period, substeps)?;
     let mut cfg = PlantConfig::new(opts.mode, period, substeps);
