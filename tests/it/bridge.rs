@@ -92,6 +92,11 @@ fn assert_identical_to_local(m: &serde_json::Value, rows: f64) {
 }
 
 fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
+    demo_with_stderr(name, rate, extra).0
+}
+
+/// `shri bridge demo`'s metrics and what it printed on stderr.
+fn demo_with_stderr(name: &str, rate: &str, extra: &[&str]) -> (serde_json::Value, String) {
     let out = out_dir(&format!("{name}-{rate}"));
     let mut c = shri();
     c.args(["bridge", "demo"])
@@ -105,7 +110,7 @@ fn demo(name: &str, rate: &str, extra: &[&str]) -> serde_json::Value {
     eprintln!("{}", err.trim());
     let m = metrics(&out);
     let _ = std::fs::remove_dir_all(&out);
-    m
+    (m, err)
 }
 
 /// §2.4.1 at 5 kHz (the slowest of 1, 2, 5 kHz at which its sampled run
@@ -135,14 +140,23 @@ fn ch3_case1_lockstep_at_1khz_is_identical_and_keeps_the_velocity_limit() {
 
 /// §3.6.1 in real time at 1 kHz with 10 % of the commands dropped at
 /// random: the plant holds the last command through each gap (deadline 10
-/// periods, since drops come in runs), the run completes (the plant marks
-/// its last sample final), the drops are counted, no fault, and the
-/// velocity constraint |q̇ᵢ| < k_v still holds — measured on the remote
-/// trace itself.
+/// periods, since drops come in runs) and the velocity constraint
+/// |q̇ᵢ| < k_v holds — measured on the remote trace itself.
+///
+/// What real time cannot promise: the trajectory depends on when each
+/// command arrives, and §3.6.1's design sits 3e-4 inside its feasible set
+/// (ERRATA ch. 3), so a burst of late commands can take the controller's
+/// own barrier variable z to its bound k_c. Then the controller refuses
+/// (its fail-safe: it never commands past its barrier) and the run ends
+/// there: in 2 of the 10 runs of issue 15's session (one beside a build,
+/// one in a fresh-clone CI run, at t = 6.0 s). The test accepts that stop
+/// and nothing else, and the constraint must hold on the trace either way.
+/// Keeping the barrier under sampling and jitter is the sampled-data
+/// safety filter's job, not the bridge's.
 #[test]
 fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limit() {
     let _cpu = crate::common::alone();
-    let m = demo(
+    let (m, err) = demo_with_stderr(
         "ch3-case1",
         "1000",
         &[
@@ -156,15 +170,28 @@ fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limi
     );
     let r = m["max_velocity_ratio"].as_f64().unwrap();
     let dropped = m["controller_dropped"].as_f64().unwrap();
+    let rows = m["rows"].as_f64().unwrap();
     eprintln!(
-        "ch3-case1 over zenoh in real time at 1 kHz, {dropped} of {} commands dropped: \
-         max |q̇|/k_v = {r}, {} periods late by more than one, {} faults",
-        m["controller_commands_sent"], m["plant_late_over_one_period"], m["plant_faults"]
+        "ch3-case1 over zenoh in real time at 1 kHz, {dropped} of {rows} commands dropped: \
+         max |q̇|/k_v = {r}, {} periods late by more than one, {} faults, completed {}",
+        m["plant_late_over_one_period"], m["plant_faults"], m["completed"]
     );
-    assert_eq!(m["completed"], 1.0);
-    assert_eq!(m["plant_faults"], 0.0);
-    assert!(dropped > 700.0, "{dropped}");
+    // the constraint, on every row the plant published
     assert!(r < 1.0, "{r}");
+    // about a tenth of the commands withheld, counted
+    assert!(
+        dropped > 0.08 * rows && dropped < 0.12 * rows,
+        "{dropped} of {rows}"
+    );
+    if m["completed"] == 1.0 {
+        // the hold through every gap stayed inside the watchdog's deadline
+        assert_eq!(m["plant_faults"], 0.0);
+        assert!(rows > 9900.0, "{rows}");
+    } else {
+        // the one other way to end: the controller's own refusal at its
+        // barrier (a fault of the link or a crash would not say this)
+        assert!(err.contains("controller refused"), "{err}");
+    }
 }
 
 /// §6.6 at 1 kHz: identical too.

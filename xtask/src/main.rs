@@ -69,17 +69,33 @@ fn cargo() -> Command {
     Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
 }
 
-/// Builds the `shri` binary (release) from the member that has it.
-fn shri_release(ws: &Workspace) -> Result<PathBuf> {
+/// Builds the `shri` binary with cargo profile `profile` from the member
+/// that has it; its path.
+fn shri_binary(ws: &Workspace, profile: &str) -> Result<PathBuf> {
     let owner = ws.bin_owner("shri")?;
-    run(cargo().args(["build", "--release", "-p", &owner.package, "--bin", "shri"]))?;
-    Ok(ws.target_dir.join("release/shri"))
+    run(cargo().args([
+        "build",
+        "--profile",
+        profile,
+        "-p",
+        &owner.package,
+        "--bin",
+        "shri",
+    ]))?;
+    Ok(ws.target_dir.join(profile).join("shri"))
 }
 
-/// `cargo xtask repro [--out DIR] [--jobs N]`: `shri repro --all` (release
-/// build) into out/repro/ by default.
+/// The `shri` binary of the benchmarks: the release profile.
+pub(crate) fn shri_release(ws: &Workspace) -> Result<PathBuf> {
+    shri_binary(ws, "release")
+}
+
+/// `cargo xtask repro [--out DIR] [--jobs N]`: `shri repro --all` into
+/// out/repro/ by default, built with the `repro` profile (the release
+/// optimisations without debug info: the workspace's `Cargo.toml` says
+/// why).
 fn repro(ws: &Workspace, args: &[String]) -> Result<()> {
-    let shri = shri_release(ws)?;
+    let shri = shri_binary(ws, "repro")?;
     let mut cmd = Command::new(&shri);
     cmd.args(["repro", "--all", "--scenarios"])
         .arg(ws.root.join("scenarios"));
@@ -90,7 +106,7 @@ fn repro(ws: &Workspace, args: &[String]) -> Result<()> {
 }
 
 fn conformance(ws: &Workspace, dir: Option<String>) -> Result<()> {
-    let shri = shri_release(ws)?;
+    let shri = shri_binary(ws, "repro")?;
     let dir = dir.unwrap_or_else(|| "../shared/robots".into());
     run(Command::new("bash")
         .arg("tools/conformance/run.sh")

@@ -56,6 +56,8 @@ pub mod workspace;
 
 pub use run::{CaseError, CaseRun, run, run_file, write};
 pub use scenario::{Scenario, load, parse};
+/// The serde_json version of this crate's API (re-exported so that callers use the same one).
+pub use serde_json;
 pub use system::{System, build};
 
 #[cfg(doctest)]

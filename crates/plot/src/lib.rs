@@ -42,7 +42,8 @@ mod render;
 mod ticks;
 
 pub use render::plot_png;
-pub use shri_plant::Trace;
+
+use shri_plant::Trace;
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

@@ -424,9 +424,10 @@ pub fn demo(
     m.insert("rows", run.trace.n_rows() as f64);
     let completed = matches!(&run.report, Ok(r) if r.finished);
     m.insert("completed", if completed { 1.0 } else { 0.0 });
+    // withheld on purpose: known whether or not the controller finished
+    m.insert("controller_dropped", run.dropped as f64);
     if let Ok(r) = &run.report {
         judge::counters_metrics(&mut m, &r.counters);
-        m.insert("controller_dropped", run.dropped as f64);
     }
     if let Ok(p) = &plant_report {
         let c = &p.status.counters;
