@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use crate::workspace::{Features, Workspace};
+use crate::workspace::{Features, Member, Workspace};
 use crate::{Result, cargo};
 
 /// One command of the plan: `cargo <args>` with `env`, in a named stage.
@@ -77,7 +77,10 @@ const TEST_DEFAULT: &str = "test (each crate, default features)";
 ///   test that fails (or does not compile) without an optional feature
 ///   never shows there. A member without optional features was already run
 ///   as it is; compiling every member alone with each of its feature sets
-///   is the job of clippy in [`ci_plan`].
+///   is the job of clippy in [`ci_plan`]. Members that do not widen each
+///   other's features ([`Member::widens`]) share one `cargo test -p A -p B
+///   …` (one build of what they share), each still with its own default
+///   features.
 pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
     let mut plan = vec![
         Step::cargo(
@@ -89,23 +92,47 @@ pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
             &["test", "--workspace", "--all-features", "--doc"],
         ),
     ];
-    for m in &ws.members {
-        if m.default_features() != m.all_features() {
-            plan.push(Step::cargo(TEST_DEFAULT, &["test", "-p", &m.package]));
+    for group in default_groups(ws) {
+        let mut args = vec!["test"];
+        for m in group {
+            args.extend(["-p", m.package.as_str()]);
         }
+        plan.push(Step::cargo(TEST_DEFAULT, &args));
     }
     plan
+}
+
+/// The members whose default features are not all of their features, in
+/// groups that can be tested in one run: no member of a group asks another
+/// for features beyond its default (greedily, in path order).
+fn default_groups(ws: &Workspace) -> Vec<Vec<&Member>> {
+    let mut groups: Vec<Vec<&Member>> = Vec::new();
+    for m in ws
+        .members
+        .iter()
+        .filter(|m| m.default_features() != m.all_features())
+    {
+        let fits = |g: &Vec<&Member>| g.iter().all(|o| !o.widens(m) && !m.widens(o));
+        match groups.iter_mut().find(|g| fits(g)) {
+            Some(g) => g.push(m),
+            None => groups.push(vec![m]),
+        }
+    }
+    groups
 }
 
 /// What CI runs (`.ci/run`):
 ///
 /// * `cargo fmt --check`;
 /// * clippy `-D warnings` on the workspace with all features;
-/// * clippy `-D warnings` on every member alone, once per distinct feature
-///   set among default, `--no-default-features` and `--all-features`: check
-///   mode, which finds what the workspace's feature unification hides (a
-///   `#[cfg(feature)]` item used without its feature, a dependency feature a
-///   crate needs but does not ask for) without building test binaries;
+/// * clippy `-D warnings` on every member alone — its library and
+///   binaries, what a user who depends on it compiles — once per distinct
+///   feature set among default, `--no-default-features` and
+///   `--all-features`: check mode, which finds what the workspace's feature
+///   unification hides (a `#[cfg(feature)]` item used without its feature,
+///   a dependency feature a crate needs but does not ask for) without
+///   building test binaries (its tests and benches are linted, with all
+///   features, by the workspace run above);
 /// * [`test_plan`];
 /// * `cargo doc` with `RUSTDOCFLAGS=-D warnings`.
 pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
@@ -126,7 +153,7 @@ pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
     ];
     for m in &ws.members {
         for set in m.feature_sets() {
-            let mut args = vec!["clippy", "-p", &m.package, "--all-targets"];
+            let mut args = vec!["clippy", "-p", &m.package];
             args.extend(set.flags());
             args.extend(["--", "-D", "warnings"]);
             let stage = match set {
@@ -262,21 +289,42 @@ mod tests {
         let expected = [
             "cargo fmt --all -- --check",
             "cargo clippy --workspace --all-targets --all-features -- -D warnings",
-            "cargo clippy -p plain --all-targets -- -D warnings",
-            "cargo clippy -p opt --all-targets -- -D warnings",
-            "cargo clippy -p opt --all-targets --all-features -- -D warnings",
-            "cargo clippy -p full --all-targets -- -D warnings",
-            "cargo clippy -p full --all-targets --no-default-features -- -D warnings",
-            "cargo clippy -p full --all-targets --all-features -- -D warnings",
+            "cargo clippy -p plain -- -D warnings",
+            "cargo clippy -p opt -- -D warnings",
+            "cargo clippy -p opt --all-features -- -D warnings",
+            "cargo clippy -p full -- -D warnings",
+            "cargo clippy -p full --no-default-features -- -D warnings",
+            "cargo clippy -p full --all-features -- -D warnings",
             "cargo test --workspace --all-features --all-targets",
             "cargo test --workspace --all-features --doc",
-            "cargo test -p opt",
-            "cargo test -p full",
+            "cargo test -p opt -p full",
             "RUSTDOCFLAGS='-D warnings' cargo doc --workspace --no-deps --all-features",
         ];
         assert_eq!(plan, expected);
         let tests: Vec<String> = test_plan(&synthetic()).iter().map(Step::render).collect();
-        assert_eq!(tests, expected[8..12]);
+        assert_eq!(tests, expected[8..11]);
+    }
+
+    /// A member that asks another for a non-default feature is not tested
+    /// in the same run (the other would be tested with that feature on).
+    #[test]
+    fn members_that_widen_each_other_are_tested_apart() {
+        let mut ws = synthetic();
+        let dep = |package: &str, features: &[&str]| crate::workspace::Dep {
+            package: package.into(),
+            key: package.into(),
+            kind: crate::workspace::DepKind::Normal,
+            optional: false,
+            default_features: true,
+            features: features.iter().map(|f| f.to_string()).collect(),
+        };
+        ws.members[2].deps.push(dep("opt", &["serde"]));
+        let tests: Vec<String> = test_plan(&ws).iter().map(Step::render).collect();
+        assert_eq!(tests[2..], ["cargo test -p opt", "cargo test -p full"]);
+        // asking only for what the default gives does not widen
+        ws.members[2].deps[0].features.clear();
+        let tests: Vec<String> = test_plan(&ws).iter().map(Step::render).collect();
+        assert_eq!(tests[2..], ["cargo test -p opt -p full"]);
     }
 
     #[test]
@@ -284,7 +332,7 @@ mod tests {
         let ws = Workspace::load().unwrap();
         let plan: Vec<String> = ci_plan(&ws).iter().map(Step::render).collect();
         for m in &ws.members {
-            let alone = format!("cargo clippy -p {} --all-targets -- -D warnings", m.package);
+            let alone = format!("cargo clippy -p {} -- -D warnings", m.package);
             assert!(plan.contains(&alone), "{alone} is not in {plan:#?}");
         }
         assert!(

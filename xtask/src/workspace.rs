@@ -45,27 +45,35 @@ pub(crate) struct Member {
     /// dependencies included).
     pub(crate) features: BTreeMap<String, Vec<String>>,
     /// Dependencies on other members.
-    #[cfg_attr(
-        not(test),
-        allow(dead_code, reason = "read by the tidy checks (tests)")
-    )]
     pub(crate) deps: Vec<Dep>,
 }
 
 /// A dependency of a member on another member.
-#[cfg_attr(
-    not(test),
-    allow(dead_code, reason = "read by the tidy checks (tests)")
-)]
 #[derive(Clone, Debug)]
 pub(crate) struct Dep {
     /// The package depended on.
     pub(crate) package: String,
     /// The name the dependent uses for it (its `rename`, or the package),
     /// which is what its `[features]` name.
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) key: String,
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) kind: DepKind,
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "read by the tidy checks (tests)")
+    )]
     pub(crate) optional: bool,
+    /// Whether the dependent keeps the dependency's default features.
+    pub(crate) default_features: bool,
+    /// The features the dependent turns on in it.
+    pub(crate) features: Vec<String>,
 }
 
 /// `[dependencies]`, `[dev-dependencies]` or `[build-dependencies]`.
@@ -150,6 +158,8 @@ impl Workspace {
                         _ => DepKind::Normal,
                     },
                     optional: d.optional,
+                    default_features: d.uses_default_features,
+                    features: d.features.clone(),
                 })
                 .collect();
             members.push(Member {
@@ -222,6 +232,17 @@ impl Member {
             features: BTreeMap::new(),
             deps: Vec::new(),
         }
+    }
+
+    /// Whether this member asks `other` (through a normal or dev
+    /// dependency) for features `other`'s default does not give: then a
+    /// run that builds both tests `other` with those features on.
+    pub(crate) fn widens(&self, other: &Member) -> bool {
+        let default = other.default_features();
+        self.deps.iter().any(|d| {
+            d.package == other.package
+                && (!d.default_features || d.features.iter().any(|f| !default.contains(f.as_str())))
+        })
     }
 
     /// The last component of the member's path (`core` for `crates/core`).

@@ -15,7 +15,7 @@
 //! lengths against what the receiver expects (≤ [`MAX_SIGNALS`]), no
 //! trailing bytes, and every value finite. Each failure is a [`MsgError`]
 //! naming what was wrong; nothing panics on any input (fuzzed in
-//! `tests/messages.rs`). Ordering and staleness depend on the receiver's
+//! `tests/it/messages.rs`). Ordering and staleness depend on the receiver's
 //! state and are checked by the nodes.
 //!
 //! Encoding into and decoding from caller buffers allocates nothing: the

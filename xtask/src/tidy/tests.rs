@@ -65,6 +65,8 @@ fn dep(package: &str, kind: DepKind, optional: bool) -> Dep {
         key: package.into(),
         kind,
         optional,
+        default_features: true,
+        features: Vec::new(),
     }
 }
 

@@ -57,7 +57,7 @@
 //! then along asymmetric directions that spare the sides the binding
 //! certificate penalises; the box of largest log-volume `Σ ln(a_i b_i)` is
 //! kept (a side shrunk to almost nothing costs as much as it gives), clipped
-//! to the URDF limits and to `max_room`. Sampling is only the test (`tests/workspace.rs`: 10⁵
+//! to the URDF limits and to `max_room`. Sampling is only the test (`tests/it/workspace.rs`: 10⁵
 //! samples per box, seeded robots and regions).
 //!
 //! Along a trajectory the geometry is static, so any `q` in a certified box

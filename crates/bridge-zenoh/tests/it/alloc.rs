@@ -8,9 +8,6 @@ use shri_bridge_zenoh::msg::{
 };
 use shri_core::testing::allocations;
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 #[test]
 fn encoding_and_decoding_allocate_nothing() {
     let mut buf = [0u8; MAX_MESSAGE];

@@ -8,9 +8,6 @@ use shri_core::{Controller, Reference};
 use shri_dynamics::{Model, robots};
 use shri_nn::{CentreLayout, NetworkConfig};
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 #[test]
 fn a_control_step_allocates_nothing() {
     let model = Model::from_urdf_str(robots::TWO_LINK_CH6).unwrap();

@@ -3,9 +3,9 @@
 //! exponential of G, in λ(t₀), the cost and the trajectories.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
-mod common;
-
-use common::{controllable_pair, hamiltonian, random_vec, random_weights, rel, shooting_lambda0};
+use crate::common::{
+    controllable_pair, hamiltonian, random_vec, random_weights, rel, shooting_lambda0,
+};
 use shri_core::rng::SplitMix64;
 use shri_riccati::nalgebra::DVector;
 use shri_riccati::{FixedEndpointProblem, Lti, SolveOptions, expm, solve_fixed_endpoint};

@@ -3,9 +3,7 @@
 //! closed forms, transition matrices and the ordered Schur form.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
-mod common;
-
-use common::{random_matrix, random_weights};
+use crate::common::{random_matrix, random_weights};
 use shri_core::rng::SplitMix64;
 use shri_riccati::nalgebra::DMatrix;
 use shri_riccati::{

@@ -4,9 +4,7 @@
 //! `W = ∫₀^T e^{As}BR⁻¹Bᵀe^{Aᵀs} ds` (Van Loan), and `Ξ(t₀) = e^{−AT}We^{−AᵀT}`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
-mod common;
-
-use common::{controllable_pair, random_matrix, random_vec};
+use crate::common::{controllable_pair, random_matrix, random_vec};
 use shri_core::rng::SplitMix64;
 use shri_riccati::nalgebra::{DMatrix, DVector};
 use shri_riccati::{

@@ -12,9 +12,6 @@ use shri_core::testing::allocations;
 use shri_core::{Analytic, Reference, ReferenceSource, Term};
 use shri_dynamics::{Data, Model, forward_kinematics, frame_placement};
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 /// A random serial robot: 3–7 joints, random placements and axes, some
 /// prismatic joints, a `tip` frame.
 fn random_robot(rng: &mut SplitMix64) -> Model {

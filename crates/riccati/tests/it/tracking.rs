@@ -2,18 +2,16 @@
 //! trajectory while the arm feels the planned force, because the force is
 //! fed forward with the right sign (`−Jᵀf_e`); a step allocates nothing;
 //! bad gains and axes are refused.
+#![cfg(feature = "tracking")]
 #![allow(clippy::unwrap_used)]
 
-use shri_core::testing::{CountingAllocator, allocations};
+use shri_core::testing::allocations;
 use shri_core::{Analytic, Controller, Reference, ReferenceSource, Term};
 use shri_dynamics::{Model, robots};
 use shri_plant::{
     DormandPrinceConfig, FrameMotion, Integrator, Mode, RigidArm, SimConfig, Simulation,
 };
 use shri_riccati::tracking::{PositionController, PositionGains};
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
 
 const GAINS: PositionGains = PositionGains {
     mu: 100.0,

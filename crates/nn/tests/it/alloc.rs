@@ -5,9 +5,6 @@
 use shri_core::testing::allocations;
 use shri_nn::*;
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 #[test]
 fn control_path_allocates_nothing() {
     let (m, l, n) = (15, 10, 3);

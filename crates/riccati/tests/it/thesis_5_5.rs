@@ -3,9 +3,7 @@
 //! X_f = [−0.5, 0.866, 0, 0], t ∈ [0, 2π].
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::needless_range_loop)]
 
-mod common;
-
-use common::{environment_5_5, problem_5_5, rel};
+use crate::common::{environment_5_5, problem_5_5, rel};
 use shri_riccati::nalgebra::{DMatrix, DVector};
 use shri_riccati::{FnSystem, LtvSystem, SolveOptions, solve_fixed_endpoint, transition_matrix};
 

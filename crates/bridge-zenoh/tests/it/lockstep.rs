@@ -2,8 +2,7 @@
 //! `shri_plant::Simulation`'s sampled mode on the same systems.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
+use crate::common;
 use std::time::Duration;
 
 use shri_bridge_zenoh::bench::{PidController, Sines, UnitMasses};

@@ -7,9 +7,6 @@ use shri_blf::*;
 use shri_core::testing::allocations;
 use shri_core::{ControlError, Controller, Reference};
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 /// The §2.4.1 controller with its (2.45) bounds.
 pub fn ch2() -> TanBlfController {
     let cfg = TanBlfConfig::thesis_2_4(

@@ -3,17 +3,12 @@
 //! zero allocations inside every call.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use shri_core::rng::SplitMix64;
 use shri_core::testing::allocations_with as allocations;
 use shri_dynamics::ik::{DlsConfig, DlsIk, IkTarget};
 use shri_dynamics::task_space::TaskSpace;
 use shri_dynamics::*;
-
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 #[test]
 fn the_counter_counts() {

@@ -6,9 +6,6 @@ use shri_core::{ControlError, Controller, Reference, ReferenceSource};
 use shri_dynamics::{Data, Model, kinetic_energy, potential_energy, robots};
 use shri_plant::*;
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 /// `q_d,i(t) = a_i + b_i sin(w t)`, with exact derivatives.
 struct Sines {
     a: Vec<f64>,

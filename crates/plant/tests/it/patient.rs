@@ -8,9 +8,6 @@ use shri_dynamics::{Data, Model, aba, gravity, robots};
 use shri_plant::patient::{ErrorNormTorque, Patient, PatientArm, PatientError};
 use shri_plant::*;
 
-#[global_allocator]
-static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
-
 fn sines() -> Analytic {
     let s = Term {
         sine: true,

@@ -1,0 +1,15 @@
+//! The integration tests of shri-bridge-zenoh, one test binary (`tests/it/`): each
+//! module a subject, the helpers in `common.rs`.
+
+/// Counts allocations per thread, for the allocation-free tests; every
+/// other test runs under it unchanged (it forwards to the system allocator).
+#[global_allocator]
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
+
+mod common;
+
+mod access;
+mod alloc;
+mod faults;
+mod lockstep;
+mod messages;

@@ -1,0 +1,11 @@
+//! The integration tests of shri-nn, one test binary (`tests/it/`): each
+//! module a subject, the helpers in `common.rs`.
+
+/// Counts allocations per thread, for the allocation-free tests; every
+/// other test runs under it unchanged (it forwards to the system allocator).
+#[global_allocator]
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
+
+mod alloc;
+mod laws;
+mod network;

@@ -1,0 +1,19 @@
+//! The integration tests of shri-riccati, one test binary (`tests/it/`): each
+//! module a subject, the helpers in `common.rs`.
+
+/// Counts allocations per thread, for the allocation-free tests; every
+/// other test runs under it unchanged (it forwards to the system allocator).
+#[global_allocator]
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
+
+mod common;
+
+mod classical;
+mod errors;
+#[cfg(feature = "json")]
+mod json;
+mod min_energy;
+mod shooting;
+mod thesis_5_5;
+#[cfg(feature = "tracking")]
+mod tracking;
