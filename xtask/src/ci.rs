@@ -68,8 +68,11 @@ const TEST_DEFAULT: &str = "test (each crate, default features)";
 /// Every test, once with all features and once more under default features
 /// where those differ:
 ///
-/// * the workspace with `--all-features --all-targets` (unit, integration
-///   and example tests, bench targets in test mode), then its doctests;
+/// * the workspace with `--all-features` (unit, integration and binary
+///   tests), then its doctests. Bench targets are compiled and linted by
+///   the clippy stages (`--all-targets`), not run: a criterion bench in
+///   test mode only checks that it starts, and building the eight bench
+///   binaries again with code generation cost more than that is worth;
 /// * `cargo test -p X` for each member whose default features are not all
 ///   of its features. Needed because in the workspace run Cargo unifies
 ///   features: every member is built with all its features, and a
@@ -85,7 +88,7 @@ pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
     let mut plan = vec![
         Step::cargo(
             TEST_WORKSPACE,
-            &["test", "--workspace", "--all-features", "--all-targets"],
+            &["test", "--workspace", "--all-features", "--lib", "--bins", "--tests"],
         ),
         Step::cargo(
             TEST_DOC,
@@ -295,7 +298,7 @@ mod tests {
             "cargo clippy -p full -- -D warnings",
             "cargo clippy -p full --no-default-features -- -D warnings",
             "cargo clippy -p full --all-features -- -D warnings",
-            "cargo test --workspace --all-features --all-targets",
+            "cargo test --workspace --all-features --lib --bins --tests",
             "cargo test --workspace --all-features --doc",
             "cargo test -p opt -p full",
             "RUSTDOCFLAGS='-D warnings' cargo doc --workspace --no-deps --all-features",
