@@ -88,7 +88,14 @@ pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
     let mut plan = vec![
         Step::cargo(
             TEST_WORKSPACE,
-            &["test", "--workspace", "--all-features", "--lib", "--bins", "--tests"],
+            &[
+                "test",
+                "--workspace",
+                "--all-features",
+                "--lib",
+                "--bins",
+                "--tests",
+            ],
         ),
         Step::cargo(
             TEST_DOC,
