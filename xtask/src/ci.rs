@@ -26,6 +26,12 @@ impl Step {
         }
     }
 
+    /// The same command with `var=value` in its environment.
+    fn with(mut self, var: (&'static str, &'static str)) -> Step {
+        self.env.push(var);
+        self
+    }
+
     /// The command as a shell would take it (`RUSTDOCFLAGS='-D warnings' cargo doc …`).
     pub(crate) fn render(&self) -> String {
         let mut parts: Vec<String> = self
@@ -60,7 +66,8 @@ fn quote(s: &str) -> String {
     }
 }
 
-/// The stages of [`test_plan`].
+/// The stages of [`ci_plan`] and [`test_plan`].
+const BUILD_WORKSPACE: &str = "build and lint (workspace, all features, all targets)";
 const TEST_WORKSPACE: &str = "test (workspace, all features)";
 const TEST_DOC: &str = "doctest (workspace, all features)";
 const TEST_DEFAULT: &str = "test (each crate, default features)";
@@ -69,10 +76,8 @@ const TEST_DEFAULT: &str = "test (each crate, default features)";
 /// where those differ:
 ///
 /// * the workspace with `--all-features` (unit, integration and binary
-///   tests), then its doctests. Bench targets are compiled and linted by
-///   the clippy stages (`--all-targets`), not run: a criterion bench in
-///   test mode only checks that it starts, and building the eight bench
-///   binaries again with code generation cost more than that is worth;
+///   tests), then its doctests. Bench targets are not run (in CI they are
+///   built and linted by the first stage of [`ci_plan`]);
 /// * `cargo test -p X` for each member whose default features are not all
 ///   of its features. Needed because in the workspace run Cargo unifies
 ///   features: every member is built with all its features, and a
@@ -131,36 +136,59 @@ fn default_groups(ws: &Workspace) -> Vec<Vec<&Member>> {
     groups
 }
 
+/// The compiler wrapper under which CI builds the workspace's own crates:
+/// Clippy's driver is rustc with Clippy's lints added, and it compiles as
+/// rustc does (code generation included) when it is not asked to stop after
+/// checking — the Linux kernel builds its Rust this way (`make CLIPPY=1`).
+/// Cargo applies `RUSTC_WORKSPACE_WRAPPER` to workspace members only, so
+/// the dependencies are the same artifacts as without it.
+const LINT_WRAPPER: (&str, &str) = ("RUSTC_WORKSPACE_WRAPPER", "clippy-driver");
+
+/// Warnings are errors in every CI command: lints of our crates (rustc's
+/// and, under [`LINT_WRAPPER`], Clippy's); dependencies are compiled with
+/// `--cap-lints allow` whatever the flags. The same flags for every command,
+/// so that none rebuilds what another built.
+const DENY_WARNINGS: (&str, &str) = ("RUSTFLAGS", "-D warnings");
+
 /// What CI runs (`.ci/run`):
 ///
 /// * `cargo fmt --check`;
-/// * clippy `-D warnings` on the workspace with all features;
+/// * the workspace with all features, every target (libraries, binaries,
+///   tests, benches), built once for testing under Clippy's driver
+///   ([`LINT_WRAPPER`]): one compilation both lints our crates and
+///   produces the test binaries. (A separate `cargo clippy --workspace
+///   --all-targets` would type-check every crate a second time, in check
+///   mode, beside the build.) Benches are built, not run: a criterion
+///   bench in test mode only checks that it starts;
+/// * [`test_plan`], under the same wrapper (nothing is rebuilt; the
+///   default-feature runs lint what they compile);
 /// * clippy `-D warnings` on every member alone — its library and
 ///   binaries, what a user who depends on it compiles — once per distinct
 ///   feature set among default, `--no-default-features` and
 ///   `--all-features`: check mode, which finds what the workspace's feature
 ///   unification hides (a `#[cfg(feature)]` item used without its feature,
 ///   a dependency feature a crate needs but does not ask for) without
-///   building test binaries (its tests and benches are linted, with all
-///   features, by the workspace run above);
-/// * [`test_plan`];
-/// * `cargo doc` with `RUSTDOCFLAGS=-D warnings`.
+///   building test binaries;
+/// * `cargo doc` with `RUSTDOCFLAGS=-D warnings` (it shares the checked
+///   dependencies of the clippy runs before it).
+///
+/// Every command has [`DENY_WARNINGS`].
 pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
     let mut plan = vec![
         Step::cargo("fmt", &["fmt", "--all", "--", "--check"]),
         Step::cargo(
-            "clippy (workspace, all features)",
+            BUILD_WORKSPACE,
             &[
-                "clippy",
+                "test",
                 "--workspace",
-                "--all-targets",
                 "--all-features",
-                "--",
-                "-D",
-                "warnings",
+                "--all-targets",
+                "--no-run",
             ],
-        ),
+        )
+        .with(LINT_WRAPPER),
     ];
+    plan.extend(test_plan(ws).into_iter().map(|s| s.with(LINT_WRAPPER)));
     for m in &ws.members {
         for set in m.feature_sets() {
             let mut args = vec!["clippy", "-p", &m.package];
@@ -174,13 +202,16 @@ pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
             plan.push(Step::cargo(stage, &args));
         }
     }
-    plan.extend(test_plan(ws));
-    let mut doc = Step::cargo(
-        "doc",
-        &["doc", "--workspace", "--no-deps", "--all-features"],
+    plan.push(
+        Step::cargo(
+            "doc",
+            &["doc", "--workspace", "--no-deps", "--all-features"],
+        )
+        .with(("RUSTDOCFLAGS", "-D warnings")),
     );
-    doc.env.push(("RUSTDOCFLAGS", "-D warnings"));
-    plan.push(doc);
+    for step in &mut plan[1..] {
+        step.env.insert(0, DENY_WARNINGS);
+    }
     plan
 }
 
@@ -296,23 +327,32 @@ mod tests {
     #[test]
     fn the_ci_plan_covers_each_crate_with_each_distinct_feature_set() {
         let plan: Vec<String> = ci_plan(&synthetic()).iter().map(Step::render).collect();
+        let deny = "RUSTFLAGS='-D warnings'";
+        let lint = "RUSTC_WORKSPACE_WRAPPER=clippy-driver";
         let expected = [
-            "cargo fmt --all -- --check",
-            "cargo clippy --workspace --all-targets --all-features -- -D warnings",
-            "cargo clippy -p plain -- -D warnings",
-            "cargo clippy -p opt -- -D warnings",
-            "cargo clippy -p opt --all-features -- -D warnings",
-            "cargo clippy -p full -- -D warnings",
-            "cargo clippy -p full --no-default-features -- -D warnings",
-            "cargo clippy -p full --all-features -- -D warnings",
-            "cargo test --workspace --all-features --lib --bins --tests",
-            "cargo test --workspace --all-features --doc",
-            "cargo test -p opt -p full",
-            "RUSTDOCFLAGS='-D warnings' cargo doc --workspace --no-deps --all-features",
+            "cargo fmt --all -- --check".to_string(),
+            format!("{deny} {lint} cargo test --workspace --all-features --all-targets --no-run"),
+            format!("{deny} {lint} cargo test --workspace --all-features --lib --bins --tests"),
+            format!("{deny} {lint} cargo test --workspace --all-features --doc"),
+            format!("{deny} {lint} cargo test -p opt -p full"),
+            format!("{deny} cargo clippy -p plain -- -D warnings"),
+            format!("{deny} cargo clippy -p opt -- -D warnings"),
+            format!("{deny} cargo clippy -p opt --all-features -- -D warnings"),
+            format!("{deny} cargo clippy -p full -- -D warnings"),
+            format!("{deny} cargo clippy -p full --no-default-features -- -D warnings"),
+            format!("{deny} cargo clippy -p full --all-features -- -D warnings"),
+            format!(
+                "{deny} RUSTDOCFLAGS='-D warnings' cargo doc --workspace --no-deps --all-features"
+            ),
         ];
         assert_eq!(plan, expected);
+        // `cargo xtask test` alone: the same test commands, as a user runs them
         let tests: Vec<String> = test_plan(&synthetic()).iter().map(Step::render).collect();
-        assert_eq!(tests, expected[8..11]);
+        let bare: Vec<String> = expected[2..5]
+            .iter()
+            .map(|s| s.replace(&format!("{deny} {lint} "), ""))
+            .collect();
+        assert_eq!(tests, bare);
     }
 
     /// A member that asks another for a non-default feature is not tested
@@ -343,13 +383,16 @@ mod tests {
         let plan: Vec<String> = ci_plan(&ws).iter().map(Step::render).collect();
         for m in &ws.members {
             let alone = format!("cargo clippy -p {} -- -D warnings", m.package);
-            assert!(plan.contains(&alone), "{alone} is not in {plan:#?}");
+            assert!(
+                plan.iter().any(|s| s.ends_with(&alone)),
+                "{alone} is not in {plan:#?}"
+            );
         }
         assert!(
             plan.iter()
-                .filter(|s| s.starts_with("cargo test --workspace"))
+                .filter(|s| s.contains("cargo test --workspace"))
                 .count()
-                == 2
+                == 3
         );
     }
 

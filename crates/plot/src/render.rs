@@ -305,292 +305,315 @@ pub fn plot_png(trace: &Trace, spec: &PlotSpec, path: &Path) -> Result<(), PlotE
         plot: plot.clone(),
         message: e,
     };
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| backend_err(e.to_string()))?;
-    // the title, shrunk to fit
-    let mut title_size = 22;
-    while title_size > 13
-        && root
-            .estimate_text_size(
-                &spec.title,
-                &("sans-serif", title_size).into_text_style(&root),
-            )
-            .map_or(0, |s| s.0)
-            + 24
-            > size.0
+    // drawn into memory and written by `png` (plotters' own file output
+    // goes through the `image` crate and its decoders, which a plot writer
+    // does not need)
+    let mut pixels = vec![0u8; size.0 as usize * size.1 as usize * 3];
     {
-        title_size -= 1;
-    }
-    let area = root
-        .titled(&spec.title, ("sans-serif", title_size))
-        .map_err(|e| backend_err(e.to_string()))?;
-    // ticks
-    let x_ticks = nice_ticks(t0, t1, 10);
-    let x_fmt = tick_format(&x_ticks.0, x_ticks.2);
-    let panel_h = |p: &Panel| {
-        let total = f64::from(area.dim_in_pixel().1);
-        let h = if panels.len() == 2 {
-            if p.caption.is_some() {
-                total * 0.58 - 26.0
-            } else {
-                total * 0.42
-            }
-        } else {
-            total
-        };
-        h - if p.x_desc { 64.0 } else { 46.0 }
-    };
-    let y_ticks: Vec<(Vec<f64>, Vec<f64>, f64)> = panels
-        .iter()
-        .map(|p| nice_ticks(p.y.0, p.y.1, ((panel_h(p) / 42.0) as usize).clamp(3, 10)))
-        .collect();
-    let y_fmts: Vec<TickFormat> = y_ticks.iter().map(|t| tick_format(&t.0, t.2)).collect();
-    let tick_style = ("sans-serif", 14).into_text_style(&root);
-    let mut tick_w = 0;
-    for (t, f) in y_ticks.iter().zip(&y_fmts) {
-        for v in &t.0 {
-            let s = format_tick(*v, t.2, *f);
-            tick_w = tick_w.max(root.estimate_text_size(&s, &tick_style).map_or(0, |s| s.0));
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| backend_err(e.to_string()))?;
+        // the title, shrunk to fit
+        let mut title_size = 22;
+        while title_size > 13
+            && root
+                .estimate_text_size(
+                    &spec.title,
+                    &("sans-serif", title_size).into_text_style(&root),
+                )
+                .map_or(0, |s| s.0)
+                + 24
+                > size.0
+        {
+            title_size -= 1;
         }
-    }
-    let y_area = tick_w + 36;
-    // the legend's entries and size
-    let mut entries: Vec<(String, Sample)> = Vec::new();
-    for g in groups.iter().filter(|g| !g.label.is_empty()) {
-        let off = g.values.iter().all(|v| *v < full.0 || *v > full.1);
-        let label = if off {
-            format!("{} (off scale)", g.label)
-        } else {
-            g.label.clone()
+        let area = root
+            .titled(&spec.title, ("sans-serif", title_size))
+            .map_err(|e| backend_err(e.to_string()))?;
+        // ticks
+        let x_ticks = nice_ticks(t0, t1, 10);
+        let x_fmt = tick_format(&x_ticks.0, x_ticks.2);
+        let panel_h = |p: &Panel| {
+            let total = f64::from(area.dim_in_pixel().1);
+            let h = if panels.len() == 2 {
+                if p.caption.is_some() {
+                    total * 0.58 - 26.0
+                } else {
+                    total * 0.42
+                }
+            } else {
+                total
+            };
+            h - if p.x_desc { 64.0 } else { 46.0 }
         };
-        entries.push((label, Sample::Line(g.color, 1, Some(DASH_HLINE))));
-    }
-    // coincident solid series: the later one dashed over the earlier one;
-    // "coincident" = within 1.5 px for half of the samples, at the finest
-    // panel's scale
-    {
-        let p = panels.last().map_or(full, |p| p.y);
-        let h = panel_h(panels.last().unwrap_or(&panels[0])).max(50.0);
-        let w = f64::from(size.0) - f64::from(y_area) - 30.0;
-        let (tx, ty) = (1.5 * (t1 - t0) / w, 1.5 * (p.1 - p.0) / h);
-        for k in 1..solid.len() {
-            for j in 0..k {
-                let (a, b) = (&curves[j].pts, &curves[k].pts);
-                if a.len() != b.len() || a.is_empty() || curves[j].dash.is_some() {
+        let y_ticks: Vec<(Vec<f64>, Vec<f64>, f64)> = panels
+            .iter()
+            .map(|p| nice_ticks(p.y.0, p.y.1, ((panel_h(p) / 42.0) as usize).clamp(3, 10)))
+            .collect();
+        let y_fmts: Vec<TickFormat> = y_ticks.iter().map(|t| tick_format(&t.0, t.2)).collect();
+        let tick_style = ("sans-serif", 14).into_text_style(&root);
+        let mut tick_w = 0;
+        for (t, f) in y_ticks.iter().zip(&y_fmts) {
+            for v in &t.0 {
+                let s = format_tick(*v, t.2, *f);
+                tick_w = tick_w.max(root.estimate_text_size(&s, &tick_style).map_or(0, |s| s.0));
+            }
+        }
+        let y_area = tick_w + 36;
+        // the legend's entries and size
+        let mut entries: Vec<(String, Sample)> = Vec::new();
+        for g in groups.iter().filter(|g| !g.label.is_empty()) {
+            let off = g.values.iter().all(|v| *v < full.0 || *v > full.1);
+            let label = if off {
+                format!("{} (off scale)", g.label)
+            } else {
+                g.label.clone()
+            };
+            entries.push((label, Sample::Line(g.color, 1, Some(DASH_HLINE))));
+        }
+        // coincident solid series: the later one dashed over the earlier one;
+        // "coincident" = within 1.5 px for half of the samples, at the finest
+        // panel's scale
+        {
+            let p = panels.last().map_or(full, |p| p.y);
+            let h = panel_h(panels.last().unwrap_or(&panels[0])).max(50.0);
+            let w = f64::from(size.0) - f64::from(y_area) - 30.0;
+            let (tx, ty) = (1.5 * (t1 - t0) / w, 1.5 * (p.1 - p.0) / h);
+            for k in 1..solid.len() {
+                for j in 0..k {
+                    let (a, b) = (&curves[j].pts, &curves[k].pts);
+                    if a.len() != b.len() || a.is_empty() || curves[j].dash.is_some() {
+                        continue;
+                    }
+                    let close = a
+                        .iter()
+                        .zip(b)
+                        .filter(|(p, q)| (p.0 - q.0).abs() <= tx && (p.1 - q.1).abs() <= ty)
+                        .count();
+                    if 2 * close >= a.len() {
+                        let over = curves[j].label.clone();
+                        curves[j].width = 4;
+                        let c = &mut curves[k];
+                        c.dash = Some(DASH_OVER);
+                        if !c.label.is_empty() {
+                            c.label = format!("{} (dashed: overlaps {over})", c.label);
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        let mut curve_entries: Vec<(String, Sample)> = curves
+            .iter()
+            .filter(|c| !c.label.is_empty())
+            .map(|c| {
+                (
+                    c.label.clone(),
+                    Sample::Line(c.color, c.width.min(3), c.dash),
+                )
+            })
+            .collect();
+        curve_entries.append(&mut entries);
+        let mut entries = curve_entries;
+        if is_path && !solid.is_empty() {
+            entries.push(("start of each path".into(), Sample::Marker));
+        }
+        let legend_style = ("sans-serif", LEGEND_FONT).into_text_style(&root);
+        let text_w = entries
+            .iter()
+            .map(|(l, _)| root.estimate_text_size(l, &legend_style).map_or(0, |s| s.0))
+            .max()
+            .unwrap_or(0);
+        let lw = 8.0 + f64::from(LEGEND_SAMPLE) + 8.0 + f64::from(text_w) + 10.0;
+        let lh = 8.0 + f64::from(LEGEND_ROW) * entries.len() as f64;
+        let mut charts = build_charts(&area, &panels, (t0, t1), &x_ticks, &y_ticks, y_area)
+            .map_err(&backend_err)?;
+        let maps = |charts: &[(Chart<'_>, Option<DrawingArea<BitMapBackend<'_>, Shift>>)]| {
+            charts
+                .iter()
+                .zip(&panels)
+                .map(|((c, _), p)| Mapping::of(c, (t0, t1), p.y))
+                .collect::<Vec<_>>()
+        };
+        let mut mappings = maps(&charts);
+        // where the legend hides the fewest samples
+        let mut legend_at: Option<(f64, f64)> = None;
+        if !entries.is_empty() {
+            let mut best: Option<(usize, (f64, f64))> = None;
+            let mut total = 0;
+            for m in &mappings {
+                let mut s = Vec::new();
+                for c in &curves {
+                    samples(m, &c.pts, &mut s);
+                }
+                // reference lines are constant: the legend may cover a piece
+                total += s.len();
+                let r = m.rect;
+                if lw > r.2 - r.0 - 12.0 || lh > r.3 - r.1 - 12.0 {
                     continue;
                 }
-                let close = a
-                    .iter()
-                    .zip(b)
-                    .filter(|(p, q)| (p.0 - q.0).abs() <= tx && (p.1 - q.1).abs() <= ty)
-                    .count();
-                if 2 * close >= a.len() {
-                    let over = curves[j].label.clone();
-                    curves[j].width = 4;
-                    let c = &mut curves[k];
-                    c.dash = Some(DASH_OVER);
-                    if !c.label.is_empty() {
-                        c.label = format!("{} (dashed: overlaps {over})", c.label);
+                let mid = 0.5 * (r.0 + r.2 - lw);
+                for pos in [
+                    (r.2 - lw - 6.0, r.1 + 6.0),
+                    (r.0 + 6.0, r.1 + 6.0),
+                    (r.2 - lw - 6.0, r.3 - lh - 6.0),
+                    (r.0 + 6.0, r.3 - lh - 6.0),
+                    (mid, r.1 + 6.0),
+                    (mid, r.3 - lh - 6.0),
+                    // the middle (the inside of a closed path)
+                    (mid, 0.5 * (r.1 + r.3 - lh)),
+                ] {
+                    let hidden = s
+                        .iter()
+                        .filter(|p| {
+                            p.0 >= pos.0 - 3.0
+                                && p.0 <= pos.0 + lw + 3.0
+                                && p.1 >= pos.1 - 3.0
+                                && p.1 <= pos.1 + lh + 3.0
+                        })
+                        .count();
+                    if best.is_none_or(|(b, _)| hidden < b) {
+                        best = Some((hidden, pos));
                     }
-                    break;
                 }
             }
-        }
-    }
-    let mut curve_entries: Vec<(String, Sample)> = curves
-        .iter()
-        .filter(|c| !c.label.is_empty())
-        .map(|c| {
-            (
-                c.label.clone(),
-                Sample::Line(c.color, c.width.min(3), c.dash),
-            )
-        })
-        .collect();
-    curve_entries.append(&mut entries);
-    let mut entries = curve_entries;
-    if is_path && !solid.is_empty() {
-        entries.push(("start of each path".into(), Sample::Marker));
-    }
-    let legend_style = ("sans-serif", LEGEND_FONT).into_text_style(&root);
-    let text_w = entries
-        .iter()
-        .map(|(l, _)| root.estimate_text_size(l, &legend_style).map_or(0, |s| s.0))
-        .max()
-        .unwrap_or(0);
-    let lw = 8.0 + f64::from(LEGEND_SAMPLE) + 8.0 + f64::from(text_w) + 10.0;
-    let lh = 8.0 + f64::from(LEGEND_ROW) * entries.len() as f64;
-    let mut charts =
-        build_charts(&area, &panels, (t0, t1), &x_ticks, &y_ticks, y_area).map_err(&backend_err)?;
-    let maps = |charts: &[(Chart<'_>, Option<DrawingArea<BitMapBackend<'_>, Shift>>)]| {
-        charts
-            .iter()
-            .zip(&panels)
-            .map(|((c, _), p)| Mapping::of(c, (t0, t1), p.y))
-            .collect::<Vec<_>>()
-    };
-    let mut mappings = maps(&charts);
-    // where the legend hides the fewest samples
-    let mut legend_at: Option<(f64, f64)> = None;
-    if !entries.is_empty() {
-        let mut best: Option<(usize, (f64, f64))> = None;
-        let mut total = 0;
-        for m in &mappings {
-            let mut s = Vec::new();
-            for c in &curves {
-                samples(m, &c.pts, &mut s);
-            }
-            // reference lines are constant: the legend may cover a piece
-            total += s.len();
-            let r = m.rect;
-            if lw > r.2 - r.0 - 12.0 || lh > r.3 - r.1 - 12.0 {
-                continue;
-            }
-            let mid = 0.5 * (r.0 + r.2 - lw);
-            for pos in [
-                (r.2 - lw - 6.0, r.1 + 6.0),
-                (r.0 + 6.0, r.1 + 6.0),
-                (r.2 - lw - 6.0, r.3 - lh - 6.0),
-                (r.0 + 6.0, r.3 - lh - 6.0),
-                (mid, r.1 + 6.0),
-                (mid, r.3 - lh - 6.0),
-                // the middle (the inside of a closed path)
-                (mid, 0.5 * (r.1 + r.3 - lh)),
-            ] {
-                let hidden = s
-                    .iter()
-                    .filter(|p| {
-                        p.0 >= pos.0 - 3.0
-                            && p.0 <= pos.0 + lw + 3.0
-                            && p.1 >= pos.1 - 3.0
-                            && p.1 <= pos.1 + lh + 3.0
-                    })
-                    .count();
-                if best.is_none_or(|(b, _)| hidden < b) {
-                    best = Some((hidden, pos));
+            match best {
+                Some((hidden, pos)) if hidden as f64 <= 0.004 * total as f64 => {
+                    legend_at = Some(pos);
                 }
-            }
-        }
-        match best {
-            Some((hidden, pos)) if hidden as f64 <= 0.004 * total as f64 => {
-                legend_at = Some(pos);
-            }
-            _ => {
-                // beside the plot: rebuild the panels narrower
-                let w = area.dim_in_pixel().0;
-                let keep = (f64::from(w) - lw - 14.0).max(f64::from(w) * 0.5);
-                let (left, _) = area.split_horizontally(keep as i32);
-                charts = build_charts(&left, &panels, (t0, t1), &x_ticks, &y_ticks, y_area)
-                    .map_err(&backend_err)?;
-                mappings = maps(&charts);
-                legend_at = Some((keep + 2.0, mappings[0].rect.1));
-            }
-        }
-    }
-    // axes, grid and captions
-    let fx = move |v: &f64| format_tick(*v, x_ticks.2, x_fmt);
-    for (((chart, cap), p), (yt, yf)) in charts
-        .iter_mut()
-        .zip(&panels)
-        .zip(y_ticks.iter().zip(&y_fmts))
-    {
-        let (step, f) = (yt.2, *yf);
-        let fy = move |v: &f64| format_tick(*v, step, f);
-        let mut mesh = chart.configure_mesh();
-        mesh.y_desc(spec.y_label.as_str())
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 15))
-            .x_label_formatter(&fx)
-            .y_label_formatter(&fy)
-            .light_line_style(RGBColor(232, 232, 232))
-            .bold_line_style(RGBColor(200, 200, 200));
-        if p.x_desc {
-            mesh.x_desc(x_label);
-        }
-        mesh.draw().map_err(|e| backend_err(e.to_string()))?;
-        if let (Some(cap), Some(text)) = (cap, &p.caption) {
-            cap.titled(text, ("sans-serif", 15))
-                .map_err(|e| backend_err(e.to_string()))?;
-        }
-    }
-    // curves, then reference lines, then markers
-    for m in &mappings {
-        for c in &curves {
-            let px: Vec<(f64, f64)> = c.pts.iter().map(|p| m.px(*p)).collect();
-            stroke(&root, &px, m.rect, c.color.stroke_width(c.width), c.dash)
-                .map_err(&backend_err)?;
-        }
-        for g in &groups {
-            for v in &g.values {
-                let px = [m.px((t0, *v)), m.px((t1, *v))];
-                stroke(
-                    &root,
-                    &px,
-                    m.rect,
-                    g.color.stroke_width(1),
-                    Some(DASH_HLINE),
-                )
-                .map_err(&backend_err)?;
-            }
-        }
-        for c in curves.iter().filter(|c| c.start_marker) {
-            if let Some(p) = c.pts.first().map(|p| m.px(*p)) {
-                let q = (p.0.round() as i32, p.1.round() as i32);
-                root.draw(&Circle::new(q, 5, c.color.filled()))
-                    .map_err(|e| backend_err(e.to_string()))?;
-                root.draw(&Circle::new(q, 5, BLACK.stroke_width(1)))
-                    .map_err(|e| backend_err(e.to_string()))?;
-            }
-        }
-    }
-    // the legend
-    if let Some((x, y)) = legend_at {
-        let (xi, yi) = (x.round() as i32, y.round() as i32);
-        let (wi, hi) = (lw.round() as i32, lh.round() as i32);
-        root.draw(&Rectangle::new(
-            [(xi, yi), (xi + wi, yi + hi)],
-            WHITE.mix(0.9).filled(),
-        ))
-        .map_err(|e| backend_err(e.to_string()))?;
-        root.draw(&Rectangle::new(
-            [(xi, yi), (xi + wi, yi + hi)],
-            RGBColor(80, 80, 80).stroke_width(1),
-        ))
-        .map_err(|e| backend_err(e.to_string()))?;
-        let everywhere = (0.0, 0.0, f64::from(size.0), f64::from(size.1));
-        for (i, (label, sample)) in entries.iter().enumerate() {
-            let cy = yi + 4 + LEGEND_ROW * i as i32 + LEGEND_ROW / 2;
-            let sx = xi + 8;
-            match sample {
-                Sample::Line(color, w, dash) => {
-                    let px = [
-                        (f64::from(sx), f64::from(cy)),
-                        (f64::from(sx + LEGEND_SAMPLE), f64::from(cy)),
-                    ];
-                    stroke(&root, &px, everywhere, color.stroke_width(*w), *dash)
+                _ => {
+                    // beside the plot: rebuild the panels narrower
+                    let w = area.dim_in_pixel().0;
+                    let keep = (f64::from(w) - lw - 14.0).max(f64::from(w) * 0.5);
+                    let (left, _) = area.split_horizontally(keep as i32);
+                    charts = build_charts(&left, &panels, (t0, t1), &x_ticks, &y_ticks, y_area)
                         .map_err(&backend_err)?;
+                    mappings = maps(&charts);
+                    legend_at = Some((keep + 2.0, mappings[0].rect.1));
                 }
-                Sample::Marker => {
-                    let q = (sx + LEGEND_SAMPLE / 2, cy);
-                    root.draw(&Circle::new(q, 5, RGBColor(150, 150, 150).filled()))
+            }
+        }
+        // axes, grid and captions
+        let fx = move |v: &f64| format_tick(*v, x_ticks.2, x_fmt);
+        for (((chart, cap), p), (yt, yf)) in charts
+            .iter_mut()
+            .zip(&panels)
+            .zip(y_ticks.iter().zip(&y_fmts))
+        {
+            let (step, f) = (yt.2, *yf);
+            let fy = move |v: &f64| format_tick(*v, step, f);
+            let mut mesh = chart.configure_mesh();
+            mesh.y_desc(spec.y_label.as_str())
+                .label_style(("sans-serif", 14))
+                .axis_desc_style(("sans-serif", 15))
+                .x_label_formatter(&fx)
+                .y_label_formatter(&fy)
+                .light_line_style(RGBColor(232, 232, 232))
+                .bold_line_style(RGBColor(200, 200, 200));
+            if p.x_desc {
+                mesh.x_desc(x_label);
+            }
+            mesh.draw().map_err(|e| backend_err(e.to_string()))?;
+            if let (Some(cap), Some(text)) = (cap, &p.caption) {
+                cap.titled(text, ("sans-serif", 15))
+                    .map_err(|e| backend_err(e.to_string()))?;
+            }
+        }
+        // curves, then reference lines, then markers
+        for m in &mappings {
+            for c in &curves {
+                let px: Vec<(f64, f64)> = c.pts.iter().map(|p| m.px(*p)).collect();
+                stroke(&root, &px, m.rect, c.color.stroke_width(c.width), c.dash)
+                    .map_err(&backend_err)?;
+            }
+            for g in &groups {
+                for v in &g.values {
+                    let px = [m.px((t0, *v)), m.px((t1, *v))];
+                    stroke(
+                        &root,
+                        &px,
+                        m.rect,
+                        g.color.stroke_width(1),
+                        Some(DASH_HLINE),
+                    )
+                    .map_err(&backend_err)?;
+                }
+            }
+            for c in curves.iter().filter(|c| c.start_marker) {
+                if let Some(p) = c.pts.first().map(|p| m.px(*p)) {
+                    let q = (p.0.round() as i32, p.1.round() as i32);
+                    root.draw(&Circle::new(q, 5, c.color.filled()))
                         .map_err(|e| backend_err(e.to_string()))?;
                     root.draw(&Circle::new(q, 5, BLACK.stroke_width(1)))
                         .map_err(|e| backend_err(e.to_string()))?;
                 }
             }
-            root.draw(&Text::new(
-                label.clone(),
-                (sx + LEGEND_SAMPLE + 8, cy),
-                ("sans-serif", LEGEND_FONT)
-                    .into_font()
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Left, VPos::Center)),
+        }
+        // the legend
+        if let Some((x, y)) = legend_at {
+            let (xi, yi) = (x.round() as i32, y.round() as i32);
+            let (wi, hi) = (lw.round() as i32, lh.round() as i32);
+            root.draw(&Rectangle::new(
+                [(xi, yi), (xi + wi, yi + hi)],
+                WHITE.mix(0.9).filled(),
             ))
             .map_err(|e| backend_err(e.to_string()))?;
+            root.draw(&Rectangle::new(
+                [(xi, yi), (xi + wi, yi + hi)],
+                RGBColor(80, 80, 80).stroke_width(1),
+            ))
+            .map_err(|e| backend_err(e.to_string()))?;
+            let everywhere = (0.0, 0.0, f64::from(size.0), f64::from(size.1));
+            for (i, (label, sample)) in entries.iter().enumerate() {
+                let cy = yi + 4 + LEGEND_ROW * i as i32 + LEGEND_ROW / 2;
+                let sx = xi + 8;
+                match sample {
+                    Sample::Line(color, w, dash) => {
+                        let px = [
+                            (f64::from(sx), f64::from(cy)),
+                            (f64::from(sx + LEGEND_SAMPLE), f64::from(cy)),
+                        ];
+                        stroke(&root, &px, everywhere, color.stroke_width(*w), *dash)
+                            .map_err(&backend_err)?;
+                    }
+                    Sample::Marker => {
+                        let q = (sx + LEGEND_SAMPLE / 2, cy);
+                        root.draw(&Circle::new(q, 5, RGBColor(150, 150, 150).filled()))
+                            .map_err(|e| backend_err(e.to_string()))?;
+                        root.draw(&Circle::new(q, 5, BLACK.stroke_width(1)))
+                            .map_err(|e| backend_err(e.to_string()))?;
+                    }
+                }
+                root.draw(&Text::new(
+                    label.clone(),
+                    (sx + LEGEND_SAMPLE + 8, cy),
+                    ("sans-serif", LEGEND_FONT)
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(Pos::new(HPos::Left, VPos::Center)),
+                ))
+                .map_err(|e| backend_err(e.to_string()))?;
+            }
         }
+        root.present().map_err(|e| backend_err(e.to_string()))?;
     }
-    root.present().map_err(|e| backend_err(e.to_string()))?;
-    Ok(())
+    write_png(path, size, &pixels).map_err(backend_err)
+}
+
+/// `rgb` (8-bit RGB rows, top first) as a PNG file at `path`.
+fn write_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder
+        .write_header()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    writer
+        .write_image_data(rgb)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    writer
+        .finish()
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

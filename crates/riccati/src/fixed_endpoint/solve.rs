@@ -51,6 +51,14 @@ pub fn solve_fixed_endpoint<S: LtvSystem + ?Sized>(
             requirement: "> 0 (infinity: no refinement)",
         });
     }
+    // The solver proper is compiled once, for `dyn LtvSystem` (one indirect
+    // call per evaluation of A(t), B(t)), not once per system type and n:
+    // its inner loops come in nine const-n versions, and instantiating them
+    // for every caller's system type cost half a minute of compile time per
+    // test binary (43 → 22 s for shri-riccati's tests, one job). The price,
+    // measured with the `section_5_5_solve_2000_points` bench (release,
+    // AMD EPYC 2-core VM): 1.96 ms against 1.89 ms, +4 %.
+    let system: &dyn LtvSystem = &system;
     let c = Consts::new(&problem.weights);
     let layout = Layout::new(n, m, problem.n_steps);
     let factor = if options.richardson { 2 } else { 1 };
@@ -196,8 +204,8 @@ impl Layout {
 
 /// Solves with `substeps`, doubling them (up to `max_substeps`) while the
 /// estimated relative error of λ(t₀) exceeds `tolerance`.
-fn solve_refined<S: LtvSystem + ?Sized>(
-    sys: &S,
+fn solve_refined(
+    sys: &dyn LtvSystem,
     c: &Consts,
     p: &FixedEndpointProblem,
     layout: &Layout,
@@ -206,15 +214,15 @@ fn solve_refined<S: LtvSystem + ?Sized>(
     tolerance: f64,
 ) -> Result<FixedEndpointSolution, Error> {
     match c.n {
-        1 => refined_n::<1, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        2 => refined_n::<2, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        3 => refined_n::<3, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        4 => refined_n::<4, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        5 => refined_n::<5, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        6 => refined_n::<6, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        7 => refined_n::<7, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        8 => refined_n::<8, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
-        _ => refined_n::<0, S>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        1 => refined_n::<1, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        2 => refined_n::<2, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        3 => refined_n::<3, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        4 => refined_n::<4, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        5 => refined_n::<5, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        6 => refined_n::<6, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        7 => refined_n::<7, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        8 => refined_n::<8, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
+        _ => refined_n::<0, dyn LtvSystem>(sys, c, p, layout, substeps, max_substeps, tolerance),
     }
 }
 
