@@ -29,6 +29,16 @@ pub enum BlfError {
     /// An invalid configuration value.
     #[error(transparent)]
     Config(#[from] shri_core::ConfigError),
+    /// A run-time input of the safety filter ([`crate::sampled`]) that is
+    /// non-finite, of the wrong length, or beyond what the filter was
+    /// configured for.
+    #[error("safety filter: {what} (joint {joint})")]
+    FilterInput {
+        /// What is wrong.
+        what: &'static str,
+        /// The joint (or, for a length, the expected length).
+        joint: usize,
+    },
 }
 
 /// One gain per joint, finite, and `> 0` (`strict`) or `≥ 0`: the check of

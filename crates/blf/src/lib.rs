@@ -14,7 +14,10 @@
 //!   velocity error, constant or time-varying bounds, two acceleration
 //!   options), [`SecBlfController`];
 //! * [`feasibility`]: the design-parameter feasibility problem of §3.4,
-//!   solved with a constrained optimiser.
+//!   solved with a constrained optimiser;
+//! * [`sampled`]: a sampled-data safety filter that keeps position and
+//!   velocity bounds between samples, under a zero-order hold and model
+//!   error, on top of any controller ([`SafetyFilter`]).
 //!
 //! The equations are the thesis's as corrected in its errata; each item
 //! cites the equation it implements.
@@ -28,6 +31,7 @@ pub mod ch2;
 pub mod ch3;
 mod error;
 pub mod feasibility;
+pub mod sampled;
 #[cfg(feature = "workspace-limits")]
 pub mod workspace;
 
@@ -41,6 +45,7 @@ pub use ch3::{
     Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
 };
 pub use error::BlfError;
+pub use sampled::{JointBounds, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound};
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

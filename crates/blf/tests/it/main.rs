@@ -9,5 +9,6 @@ static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::Count
 mod barriers;
 mod controllers;
 mod feasibility;
+mod sampled;
 #[cfg(feature = "workspace-limits")]
 mod workspace;
