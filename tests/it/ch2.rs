@@ -105,6 +105,41 @@ fn case1_sampled_needs_a_fast_loop() {
     );
 }
 
+/// §2.4.1 started where it cannot stay inside (q(0) = [−1.9, 0.9, −0.7],
+/// q̇(0) = [−20, 20, −10]): the run stops at its barrier within
+/// milliseconds, and its metrics and claims say so — the constraint metric
+/// includes the value that stopped the run, the window after 2 s that it
+/// never reached has no metric, and no claim of the case holds.
+#[test]
+fn a_run_stopped_at_its_barrier_never_reads_as_holding() {
+    let _cpu = crate::common::shared();
+    let (mut s, model) = load("ch2-case1");
+    s.initial.q = vec![-1.9, 0.9, -0.7];
+    s.initial.qd = vec![-20.0, 20.0, -10.0];
+    let r = run(&s, &model);
+    assert!(r.outcome.is_err(), "the run was expected to stop");
+    let m = &r.metrics;
+    assert_eq!(m.get("completed"), Some(0.0));
+    let stopped_at = metric(&r, "stopped_at");
+    let xi = metric(&r, "max_abs_xi");
+    eprintln!(
+        "ch2-case1 from a non-viable start: stopped at t = {stopped_at:.4} s, max |ξ| = {xi:.6}"
+    );
+    assert!(stopped_at < 2.0);
+    assert!(
+        xi >= 1.0,
+        "max |ξ| = {xi} leaves out the value that stopped the run"
+    );
+    assert_eq!(m.get("max_abs_e1_after_2s"), None);
+    let spec = shri_cases::claims::case_specs()
+        .into_iter()
+        .find(|c| c.name == "ch2-case1")
+        .unwrap();
+    let (_, tally) = shri_cases::claims::claims_table(&spec.claims, &m.0);
+    assert_eq!(tally.held, 0, "{tally:?}");
+    assert!(!tally.failed.is_empty());
+}
+
 /// 200 seeded runs of §2.4.1: initial states inside Ω_q, disturbances and
 /// the interaction force scaled by [0, 1.5], ±20 % link inertias. Within
 /// the thesis's assumptions (force within the known bound f̄: factor ≤ 1)
@@ -120,17 +155,15 @@ fn case1_robustness_sweep() {
     let (inside, outside): (Vec<_>, Vec<_>) = runs.iter().partition(|r| r.within_assumptions);
     let stats = |v: &[&shri_cases::ch2::RobustRun]| {
         let crossed = v.iter().filter(|r| !r.completed).count();
-        let worst = v
-            .iter()
-            .filter(|r| r.completed)
-            .map(|r| r.max_abs_xi)
-            .fold(0.0f64, f64::max);
+        // over every run, stopped ones included (their max |ξ| holds the
+        // value that stopped them)
+        let worst = v.iter().map(|r| r.max_abs_xi).fold(0.0f64, f64::max);
         (v.len(), crossed, worst)
     };
     let (ni, ci, wi) = stats(&inside);
     let (no, co, wo) = stats(&outside);
     eprintln!(
-        "ch2-case1 robustness (seed {}): within the assumptions {ni} runs, {ci} crossed, largest |ξ| {wi:.6}; outside (force beyond f̄) {no} runs, {co} crossed, largest |ξ| of the completed {wo:.6}",
+        "ch2-case1 robustness (seed {}): within the assumptions {ni} runs, {ci} crossed, largest |ξ| {wi:.6}; outside (force beyond f̄) {no} runs, {co} crossed, largest |ξ| {wo:.6} (stopped runs included)",
         cfg.seed
     );
     for r in runs.iter().filter(|r| !r.completed) {

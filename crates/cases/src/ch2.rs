@@ -216,6 +216,7 @@ fn metrics(
     let mut m = Metrics::default();
     let names = model.joint_names();
     let t = column(trace, "t");
+    let reached_2s = t.last().is_some_and(|&t| t >= 2.0);
     outcome_metrics(&mut m, trace, outcome);
     let (mut xi_all, mut e_all, mut u_all, mut tau_all, mut dr, mut da) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
@@ -234,9 +235,13 @@ fn metrics(
         if margin.is_finite() {
             m.insert(format!("min_margin_{j}"), margin);
         }
-        let e = max_abs_from(trace, &format!("e1[{name}]"), 2.0);
-        m.insert(format!("max_abs_e1_after_2s_{j}"), e);
-        e_all = e_all.max(e);
+        // a window the run never reached has no maximum (the metric is
+        // left out, and a claim on it is missing, not held)
+        if reached_2s {
+            let e = max_abs_from(trace, &format!("e1[{name}]"), 2.0);
+            m.insert(format!("max_abs_e1_after_2s_{j}"), e);
+            e_all = e_all.max(e);
+        }
         if let Some(BoundLaw::Relaxed { a_o, .. }) = laws.get(j) {
             // the last time |e₁| ≥ a_o (0 if never)
             let e1 = column(trace, &format!("e1[{name}]"));
@@ -257,8 +262,26 @@ fn metrics(
         dr = dr.max(max_abs_from(trace, &format!("dr_hat[{name}]"), 0.0));
         da = da.max(max_abs_from(trace, &format!("da_hat[{name}]"), 0.0));
     }
+    // the value that stopped the run is part of the constraint metric: the
+    // rows before the stop are all inside, the barrier was crossed after
+    if let Err(shri_plant::SimError::Control {
+        source: shri_core::ControlError::Infeasible { what, value, .. },
+        ..
+    }) = outcome
+        && let Some(j) = what
+            .strip_prefix("xi[")
+            .and_then(|r| r.split(']').next())
+            .and_then(|i| i.parse::<usize>().ok())
+    {
+        let key = format!("max_abs_xi_{j}");
+        let prev = m.get(&key).unwrap_or(0.0);
+        m.insert(key, prev.max(value.abs()));
+        xi_all = xi_all.max(value.abs());
+    }
     m.insert("max_abs_xi", xi_all);
-    m.insert("max_abs_e1_after_2s", e_all);
+    if reached_2s {
+        m.insert("max_abs_e1_after_2s", e_all);
+    }
     m.insert("peak_input", u_all);
     m.insert("peak_torque", tau_all);
     m.insert("max_dr_hat", dr);

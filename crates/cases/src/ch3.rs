@@ -448,6 +448,23 @@ fn metrics(
         m.insert(format!("max_abs_e_last_20pct_{j}"), et);
         e_tail = e_tail.max(et);
     }
+    // the value that stopped the run belongs to the constraint metrics:
+    // z = q̇ − α at its barrier (|z|/k), or the inertia-weighted ratio
+    if let Err(shri_plant::SimError::Control {
+        source: shri_core::ControlError::Infeasible {
+            what, value, bound, ..
+        },
+        ..
+    }) = outcome
+        && *bound != 0.0
+        && (what.starts_with("z[") || what.starts_with("√(zᵀMz)"))
+    {
+        let r = (value / bound).abs();
+        zr = zr.max(r);
+        if time_varying || cons.velocity_limit.is_none() {
+            ratio = ratio.max(r);
+        }
+    }
     m.insert("max_velocity_ratio", ratio);
     m.insert("max_abs_z_ratio", zr);
     m.insert("peak_input", u);

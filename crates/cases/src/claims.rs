@@ -110,9 +110,17 @@ pub fn format_value(v: f64) -> String {
 pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (String, Tally) {
     let mut md = String::from("| claim | metric | measured | holds |\n|---|---|---|---|\n");
     let mut tally = Tally::default();
+    // a run that stopped holds no claim: its metrics cover only the rows
+    // before the stop, and what it claims was to hold for the whole run
+    let stopped = metrics.get("completed") == Some(&0.0);
     for c in claims {
         let v = metrics.get(c.metric).copied();
         let holds = match (v, c.check) {
+            (Some(_), Check::Reported) if stopped => {
+                tally.reported += 1;
+                "reported"
+            }
+            (Some(_), _) if stopped => "✗ (the run stopped)",
             (None, _) => {
                 tally.missing.push(c.metric.to_string());
                 "missing"
@@ -134,7 +142,7 @@ pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (Strin
         };
         match holds {
             "✓" => tally.held += 1,
-            "✗" => tally.failed.push(c.text.to_string()),
+            "✗" | "✗ (the run stopped)" => tally.failed.push(c.text.to_string()),
             _ => {}
         }
         md.push_str(&format!(
@@ -603,6 +611,21 @@ mod tests {
         assert_eq!(tally.reported, 1);
         assert!(md.contains("| b below 1 | `b` | 1 | ✗ |"), "{md}");
         assert!(md.contains("| e below 1 | `e` | — | missing |"), "{md}");
+    }
+
+    /// A run that stopped holds no claim, whatever its metrics say; its
+    /// reported values stay reported.
+    #[test]
+    fn a_stopped_run_holds_no_claim() {
+        let claims = [below("a below 1", "a", 1.0), reported("d", "d")];
+        let m = metrics(&[("a", 0.5), ("d", 3.0), ("completed", 0.0)]);
+        let (md, tally) = claims_table(&claims, &m);
+        assert_eq!(tally.held, 0);
+        assert_eq!(tally.failed, vec!["a below 1".to_string()]);
+        assert_eq!(tally.reported, 1);
+        assert!(md.contains("| ✗ (the run stopped) |"), "{md}");
+        let m = metrics(&[("a", 0.5), ("d", 3.0), ("completed", 1.0)]);
+        assert_eq!(claims_table(&claims, &m).1.held, 1);
     }
 
     #[test]
