@@ -57,6 +57,12 @@
 //!   voltage-driven motors, the current lag. Not checkable by the filter:
 //!   the Monte-Carlo classes of `shri sim --monte-carlo` draw inside and
 //!   outside it.
+//! * **Non-conflicting bounds**: where a joint has both a position and a
+//!   velocity bound, the filter intersects their boxes but does not prove
+//!   offline that they can never conflict (a position bound approached at
+//!   a speed its velocity bound does not let the joint shed in time). A
+//!   conflict shows as an empty box ([`Status::NotViable`]). Not checked
+//!   yet, and not covered by the tests, which bound position or velocity.
 //! * **A viable start**: the initial state can stop inside its bounds
 //!   ([`SafetyFilter::viable`]). When a state is not viable (an assumption
 //!   failed) the box is empty; the filter then commands the box's midpoint
