@@ -1,0 +1,82 @@
+//! One step of the sampled-data safety filter for 3 joints with position
+//! bounds that move (as (2.45)), on 64 seeded states near their bounds so
+//! that the clamp is active in most of them. Target (issue 16): ≤ 1 µs
+//! given `M(q)` and the bias forces (`filter_torque`, which also factors
+//! `M`), and the acceleration path alone.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use shri_blf::{JointBounds, PositionBound, SafetyConfig, SafetyFilter};
+use shri_core::rng::SplitMix64;
+
+struct Sample {
+    q: [f64; 3],
+    qd: [f64; 3],
+    bounds: [JointBounds; 3],
+    tau: [f64; 3],
+}
+
+fn bench(c: &mut Criterion) {
+    let mut rng = SplitMix64::new(16);
+    let mut f = SafetyFilter::new(SafetyConfig {
+        period: 1e-3,
+        authority: vec![40.0; 3],
+        relative_margin: 0.25,
+        absolute_margin: vec![0.5; 3],
+        bound_accel_max: vec![1.0; 3],
+        torque_limits: vec![(-200.0, 200.0); 3],
+    })
+    .unwrap();
+    let samples: Vec<Sample> = (0..64)
+        .map(|_| {
+            let mut s = Sample {
+                q: [0.0; 3],
+                qd: [0.0; 3],
+                bounds: [JointBounds::default(); 3],
+                tau: [0.0; 3],
+            };
+            for i in 0..3 {
+                let (lo, hi) = (rng.range(-1.0, -0.5), rng.range(0.5, 1.0));
+                s.q[i] = rng.range(0.3, 0.49);
+                s.qd[i] = rng.range(0.0, 3.0);
+                s.bounds[i].position = Some(PositionBound {
+                    lower: lo,
+                    upper: hi,
+                    d_lower: rng.range(-0.3, 0.3),
+                    d_upper: rng.range(-0.3, 0.3),
+                    accel_bound: 1.0,
+                });
+                s.tau[i] = rng.range(-100.0, 100.0);
+            }
+            s
+        })
+        .collect();
+    let m = [2.0, 0.3, 0.1, 0.3, 1.5, 0.2, 0.1, 0.2, 0.8];
+    let h = [1.0, -3.0, 0.5];
+    let mut k = 0;
+    let mut tau = [0.0; 3];
+    c.bench_function("safety_filter_torque_n3", |b| {
+        b.iter(|| {
+            let s = &samples[k % samples.len()];
+            k += 1;
+            let st = f
+                .filter_torque(&s.q, &s.qd, &s.bounds, &m, &h, &s.tau, &mut tau)
+                .unwrap();
+            std::hint::black_box((st, &tau));
+        })
+    });
+    let mut a = [0.0; 3];
+    c.bench_function("safety_filter_acceleration_n3", |b| {
+        b.iter(|| {
+            let s = &samples[k % samples.len()];
+            k += 1;
+            let st = f
+                .filter_acceleration(&s.q, &s.qd, &s.bounds, &s.tau, &mut a)
+                .unwrap();
+            std::hint::black_box((st, &a));
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
