@@ -148,28 +148,26 @@ fn an_adversarial_controller_filtered_at_1khz_never_crosses() {
 /// realised acceleration is 25 % above the command: the margin is needed.
 #[test]
 fn without_the_margin_model_error_crosses() {
-    let mut f = SafetyFilter::new(config(1, 0.0, 0.0, 0.0)).unwrap();
-    let b = [constant(-0.5, 0.5)];
-    let mut j = Joint { q: 0.0, v: 0.0 };
-    let mut worst = f64::INFINITY;
-    for k in 0..2000 {
-        let mut a = [0.0];
-        f.filter_acceleration(&[j.q], &[j.v], &b, &[40.0], &mut a)
-            .unwrap();
-        worst = worst.min(j.advance(1.25 * a[0], k as f64 * T, &|_| (-0.5, 0.5), 50));
-    }
-    assert!(worst < 0.0, "expected a crossing, smallest gap {worst}");
+    // the smallest gap over 2 s of the adversary, realised 25 % above the
+    // command, under a filter with relative margin `rel`
+    let smallest_gap = |rel: f64| {
+        let mut f = SafetyFilter::new(config(1, rel, 0.0, 0.0)).unwrap();
+        let b = [constant(-0.5, 0.5)];
+        let mut j = Joint { q: 0.0, v: 0.0 };
+        let mut worst = f64::INFINITY;
+        for k in 0..2000 {
+            let mut a = [0.0];
+            f.filter_acceleration(&[j.q], &[j.v], &b, &[40.0], &mut a)
+                .unwrap();
+            worst = worst.min(j.advance(1.25 * a[0], k as f64 * T, &|_| (-0.5, 0.5), 50));
+        }
+        worst
+    };
+    let without = smallest_gap(0.0);
+    assert!(without < 0.0, "expected a crossing, smallest gap {without}");
     // and with the margin that covers the 25 %, none
-    let mut f = SafetyFilter::new(config(1, 0.25, 0.0, 0.0)).unwrap();
-    let mut j = Joint { q: 0.0, v: 0.0 };
-    let mut worst = f64::INFINITY;
-    for k in 0..2000 {
-        let mut a = [0.0];
-        f.filter_acceleration(&[j.q], &[j.v], &b, &[40.0], &mut a)
-            .unwrap();
-        worst = worst.min(j.advance(1.25 * a[0], k as f64 * T, &|_| (-0.5, 0.5), 50));
-    }
-    assert!(worst >= -1e-12, "{worst}");
+    let with = smallest_gap(0.25);
+    assert!(with >= -1e-12, "{with}");
 }
 
 /// A velocity bound (chapter 3) is kept over the period with the margin.
