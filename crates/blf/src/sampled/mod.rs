@@ -368,16 +368,10 @@ impl SafetyFilter {
     /// Whether every joint has an admissible command at `(q, qd)`: the state
     /// can stop inside its bounds (the check of a start).
     pub fn viable(&self, q: &[f64], qd: &[f64], bounds: &[JointBounds]) -> Result<bool, BlfError> {
-        let mut lo = [0.0; 16];
-        let mut hi = [0.0; 16];
-        if self.n > lo.len() {
-            let (mut lo, mut hi) = (vec![0.0; self.n], vec![0.0; self.n]);
-            self.admissible(q, qd, bounds, &mut lo, &mut hi)?;
-            return Ok(lo.iter().zip(&hi).all(|(l, h)| l <= h));
-        }
-        let (lo, hi) = (&mut lo[..self.n], &mut hi[..self.n]);
-        self.admissible(q, qd, bounds, lo, hi)?;
-        Ok(lo.iter().zip(hi.iter()).all(|(l, h)| l <= h))
+        // a check of a start, not of a control step: it may allocate
+        let (mut lo, mut hi) = (vec![0.0; self.n], vec![0.0; self.n]);
+        self.admissible(q, qd, bounds, &mut lo, &mut hi)?;
+        Ok(lo.iter().zip(&hi).all(|(l, h)| l <= h))
     }
 
     /// Filters a nominal joint-acceleration command `a_nominal` into `a`.
@@ -510,7 +504,10 @@ fn project(
     })
 }
 
-/// The lower Cholesky factor of the n×n row-major `m` into `l`.
+/// The lower Cholesky factor of the n×n row-major `m` into `l`. Written
+/// here on slices because the filter has no model (shri-dynamics'
+/// `mass_matrix_solve` needs one and is an optional dependency of this
+/// crate) and must not allocate (nalgebra's `DMatrix` factorisation does).
 fn cholesky(m: &[f64], n: usize, l: &mut [f64]) -> Result<(), BlfError> {
     for i in 0..n {
         for j in 0..=i {
