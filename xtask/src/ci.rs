@@ -120,7 +120,7 @@ pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
 /// The members whose default features are not all of their features, in
 /// groups that can be tested in one run: no member of a group asks another
 /// for features beyond its default (greedily, in path order).
-fn default_groups(ws: &Workspace) -> Vec<Vec<&Member>> {
+pub(crate) fn default_groups(ws: &Workspace) -> Vec<Vec<&Member>> {
     let mut groups: Vec<Vec<&Member>> = Vec::new();
     for m in ws
         .members

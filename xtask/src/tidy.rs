@@ -8,7 +8,9 @@
 //!   members, optional ones with the feature that enables them;
 //! * no `.rs` file is longer than [`MAX_LINES`];
 //! * every member has a README, and every library's README has a Rust
-//!   example compiled as a doctest of the library.
+//!   example compiled as a doctest of the library;
+//! * the default-feature test runs of CI compile no dependency that the
+//!   all-features build did not ([`feature_union`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -21,6 +23,10 @@ const MAX_LINES: usize = 800;
 /// Files exempt from [`MAX_LINES`], relative to the workspace root: only
 /// generated code belongs here (none today); hand-written code is split.
 const GENERATED: &[&str] = &[];
+
+/// Libraries without items, whose README has nothing to show in an
+/// example: only `workspace-hack` (a crate for its dependencies' features).
+const NO_EXAMPLE: &[&str] = &["workspace-hack"];
 
 /// The lines of the markdown section `## {title}`, up to the next heading of
 /// level one or two (headings inside fenced blocks do not count).
@@ -438,6 +444,9 @@ fn readme_problems(members: &[Member], read: &dyn Fn(&Path) -> Option<String>) -
             continue;
         };
         let Some(lib) = &m.lib else { continue };
+        if NO_EXAMPLE.contains(&m.package.as_str()) {
+            continue;
+        }
         if !has_rust_example(&readme) {
             problems.push(format!(
                 "{}/README.md has no ```rust example (the library `{}` has one to show)",
@@ -478,6 +487,8 @@ fn readme_problems(members: &[Member], read: &dyn Fn(&Path) -> Option<String>) -
     }
     problems
 }
+
+mod feature_union;
 
 #[cfg(test)]
 mod tests;

@@ -330,3 +330,41 @@ fn the_readme_check_wants_a_readme_and_a_doctest() {
     no_xtask_readme.remove(Path::new("/ws/xtask/README.md"));
     assert_eq!(check(no_xtask_readme), ["xtask: no README.md"]);
 }
+
+#[test]
+fn default_feature_tests_reuse_the_workspace_dependencies() {
+    let problems = feature_union::problems(&workspace()).expect("cargo tree");
+    assert_none("default-feature test runs", problems);
+}
+
+#[test]
+fn the_feature_union_check_names_a_package_built_twice() {
+    let set =
+        |lines: &[&str]| -> BTreeSet<String> { lines.iter().map(|l| l.to_string()).collect() };
+    let all = set(&[
+        "syn v2.0.1 (proc-macro) [derive,full]",
+        "serde v1.0.2 [std]",
+        "serde v1.0.2 [alloc]",
+    ]);
+    // the same packages, a subset of the host/target variants: fine
+    let run = "cargo test -p a";
+    assert_eq!(
+        feature_union::unshared(&all, &set(&["serde v1.0.2 [std]"]), run),
+        Vec::<String>::new()
+    );
+    let problems = feature_union::unshared(
+        &all,
+        &set(&["syn v2.0.1 (proc-macro) [derive]", "libm v0.2.0 []"]),
+        run,
+    );
+    assert_eq!(
+        problems,
+        [
+            "`cargo test -p a` compiles `libm v0.2.0 []`, the all-features workspace has no such \
+             package: add the missing features to crates/workspace-hack/Cargo.toml",
+            "`cargo test -p a` compiles `syn v2.0.1 (proc-macro) [derive]`, the all-features \
+             workspace has `syn v2.0.1 (proc-macro) [derive,full]`: add the missing features to \
+             crates/workspace-hack/Cargo.toml",
+        ]
+    );
+}
