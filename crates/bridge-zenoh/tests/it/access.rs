@@ -40,6 +40,14 @@ fn attempt(who: Option<(&str, &str)>) -> (Counters, u64, bool) {
 
     let mut cfg = PlantConfig::new(LoopMode::RealTime, 0.002, 1);
     cfg.duration = Some(0.8);
+    // This test is about who may command, not about timing: a watchdog of
+    // 0.25 s and commands up to 50 periods old accepted, so that a loaded
+    // machine's scheduling gaps do not latch a fault. With the defaults (a
+    // two-period, 4 ms deadline) a fresh-clone CI run tripped the watchdog
+    // after 25 applied commands and ignored the other 324. The watchdog
+    // and staleness have their own tests (faults.rs, messages.rs).
+    cfg.deadline = Some(0.25);
+    cfg.max_age = Some(50);
     let mut core = PlantCore::new(
         Simulated::new(
             UnitMasses {
