@@ -218,6 +218,27 @@ impl DormandPrince54 {
     where
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>,
     {
+        self.integrate_observed(f, t0, t1, x, &mut |_, _| {})
+    }
+
+    /// As [`integrate`](Self::integrate), calling `on_step(t, x)` after
+    /// every accepted step (the state between output times, e.g. to judge
+    /// a constraint between samples).
+    ///
+    /// # Errors
+    /// As [`integrate`](Self::integrate).
+    pub fn integrate_observed<F, O>(
+        &mut self,
+        f: &mut F,
+        t0: f64,
+        t1: f64,
+        x: &mut [f64],
+        on_step: &mut O,
+    ) -> Result<(), SimError>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>,
+        O: FnMut(f64, &[f64]),
+    {
         let n = x.len();
         let mut t = t0;
         f(t, x, &mut self.k[0])?;
@@ -265,6 +286,7 @@ impl DormandPrince54 {
                 x.copy_from_slice(&self.x5);
                 self.k.swap(0, 6);
                 self.stats.accepted += 1;
+                on_step(t, x);
                 if !last {
                     self.h = h * factor;
                 }

@@ -111,6 +111,7 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
     rng: SplitMix64,
     trace: Trace,
     probe: Option<(usize, Probe)>,
+    monitor: Option<Monitor>,
     /// The probe's columns would have made the trace too large.
     oversize: Option<SimError>,
 }
@@ -119,6 +120,13 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
 /// `(t, x, ξ, u, r)` into the columns' slice (e.g. an adaptive controller's
 /// weight norms, or the constraint bounds for a plot). Must not allocate.
 pub type Probe = Box<dyn FnMut(f64, &[f64], &[f64], &[f64], &Reference, &mut [f64]) + Send>;
+
+/// Called with `(t, x)` at the start of a run and after **every integrator
+/// step of the plant**: each RK4 substep in sampled mode, each step of
+/// continuous RK4, each accepted Dormand–Prince step. The trace holds a row
+/// per sample (or output period); a constraint crossed and left again
+/// between two rows shows only here. Must not allocate.
+pub type Monitor = Box<dyn FnMut(f64, &[f64]) + Send>;
 
 impl<P: Plant, C: Controller, R: ReferenceSource> std::fmt::Debug for Simulation<P, C, R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -291,6 +299,7 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             rng: SplitMix64::new(seed),
             trace: Trace::new(columns, rows),
             probe: None,
+            monitor: None,
             oversize: None,
             cfg,
         })
@@ -345,6 +354,13 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         self
     }
 
+    /// Calls `monitor` with the plant state after every integrator step
+    /// (see [`Monitor`]).
+    pub fn with_monitor(mut self, monitor: Monitor) -> Self {
+        self.monitor = Some(monitor);
+        self
+    }
+
     fn record(&mut self, t: f64) {
         let (nx, nu, nr) = (self.nx, self.u.len(), self.r.len());
         self.row[0] = t;
@@ -376,6 +392,9 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         let nx = self.nx;
         self.z[..nx].copy_from_slice(&self.cfg.x0);
         self.z[nx..].copy_from_slice(&self.cfg.xi0);
+        if let Some(m) = &mut self.monitor {
+            m(0.0, &self.z[..nx]);
+        }
         let mut stats = RunStats::default();
         match self.cfg.mode {
             Mode::Sampled { period, substeps } => self.run_sampled(period, substeps, &mut stats)?,
@@ -436,6 +455,9 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             for s in 0..substeps {
                 self.rk_plant
                     .step(&mut f, t + s as f64 * h, h, &mut self.z[..nx])?;
+                if let Some(m) = &mut self.monitor {
+                    m(t + (s + 1) as f64 * h, &self.z[..nx]);
+                }
             }
         }
         let t_end = n_periods as f64 * period;
@@ -493,11 +515,20 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
                         for s in 0..steps {
                             self.rk_all
                                 .step(&mut f, t0 + s as f64 * hh, hh, &mut self.z)?;
+                            if let Some(m) = &mut self.monitor {
+                                m(t0 + (s + 1) as f64 * hh, &self.z[..nx]);
+                            }
                         }
                     }
                     Integrator::DormandPrince(_) => {
                         if let Some(dp) = self.dp.as_mut() {
-                            dp.integrate(&mut f, t0, t1, &mut self.z)?;
+                            let monitor = &mut self.monitor;
+                            let mut on_step = |t: f64, z: &[f64]| {
+                                if let Some(m) = monitor {
+                                    m(t, &z[..nx]);
+                                }
+                            };
+                            dp.integrate_observed(&mut f, t0, t1, &mut self.z, &mut on_step)?;
                         }
                     }
                 }

@@ -405,3 +405,78 @@ fn a_run_allocates_nothing_after_setup() {
     });
     assert_eq!(n, 0, "environment: {n} allocations in run()");
 }
+
+/// The monitor sees the plant after every integrator step: in sampled mode
+/// each substep (so a swing between two trace rows shows), in continuous
+/// mode each accepted step, the last at the end of the run.
+#[test]
+fn the_monitor_sees_every_integrator_step() {
+    use std::sync::{Arc, Mutex};
+    let model = Model::from_urdf_str(robots::TWO_LINK_CH4).unwrap();
+    let run = |mode: Mode| -> (usize, f64, f64, f64) {
+        let cfg = SimConfig {
+            duration: 3.0,
+            mode,
+            x0: vec![0.3, 1.0, 0.0, 0.0],
+            xi0: vec![],
+            noise: None,
+            state_names: None,
+            input_names: None,
+        };
+        // (calls, last t, largest |q̇₁| seen, time never decreasing)
+        let seen = Arc::new(Mutex::new((0usize, f64::NEG_INFINITY, 0.0f64, true)));
+        let s = Arc::clone(&seen);
+        let monitor: Monitor = Box::new(move |t, x| {
+            let mut g = s.lock().unwrap();
+            g.3 &= t >= g.1;
+            g.0 += 1;
+            g.1 = t;
+            g.2 = g.2.max(x[2].abs());
+        });
+        let mut sim = Simulation::new(
+            RigidArm::new(model.clone()),
+            Passive { n_outputs: 2 },
+            still(2),
+            cfg,
+        )
+        .unwrap()
+        .with_monitor(monitor);
+        let (n, _) = allocations_with(|| sim.run().unwrap());
+        assert_eq!(n, 0, "{mode:?}: the monitored run allocated {n} times");
+        let trace_max = (0..sim.trace().n_rows())
+            .map(|k| sim.trace().row(k)[3].abs())
+            .fold(0.0, f64::max);
+        let g = *seen.lock().unwrap();
+        assert!(g.3, "{mode:?}: the monitor's time went backwards");
+        (g.0, g.1, g.2, trace_max)
+    };
+    // a 10 Hz loop with 25 substeps: 1 + 30 × 25 calls, the last at 3 s
+    let (calls, last, seen, rows) = run(Mode::Sampled {
+        period: 0.1,
+        substeps: 25,
+    });
+    assert_eq!(calls, 1 + 30 * 25);
+    assert!((last - 3.0).abs() < 1e-12, "last call at {last}");
+    eprintln!(
+        "free swing, 10 Hz rows: largest |q̇₁| {rows:.4} at the rows, {seen:.4} over the substeps"
+    );
+    assert!(
+        seen > rows * 1.01,
+        "the substeps show a faster swing than the rows: {seen} vs {rows}"
+    );
+    for mode in [
+        Mode::Continuous {
+            integrator: Integrator::Rk4 { h: 1e-3 },
+            output_period: 0.1,
+        },
+        Mode::Continuous {
+            integrator: Integrator::DormandPrince(DormandPrinceConfig::with_tolerances(1e-9, 1e-9)),
+            output_period: 0.1,
+        },
+    ] {
+        let (calls, last, seen, rows) = run(mode);
+        assert!(calls > 31, "{mode:?}: {calls} calls");
+        assert!((last - 3.0).abs() < 1e-12, "{mode:?}: last call at {last}");
+        assert!(seen >= rows, "{mode:?}: {seen} < {rows}");
+    }
+}
