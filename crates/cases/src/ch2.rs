@@ -12,7 +12,7 @@
 //! and `w1_norm`, `w2_norm` (Frobenius norms of Ŵ₁, Ŵ₂).
 
 use shri_blf::{BoundLaw, BoundSource, Bounds, Centre, Interval, TanBlfConfig, TanBlfController};
-use shri_core::Controller;
+use shri_core::{Controller, ReferenceSource};
 use shri_dynamics::Model;
 use shri_plant::{Metrics, Probe};
 use shri_plot::PlotSpec;
@@ -21,6 +21,7 @@ use crate::CaseError;
 use crate::figures::{figure, per_joint, with_limits};
 use crate::run::{CaseRun, column, max_abs_from, outcome_metrics};
 use crate::scenario::{ControllerSpec, JOINT_PLANT, Scenario, Section};
+use crate::substeps::Worst;
 use crate::system::{self, System};
 
 /// The scenario's controller configuration and `[constraints]` laws,
@@ -188,10 +189,25 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
         out[COLS * n] = norm(&xi[..w]);
         out[COLS * n + 1] = norm(&xi[o_w2..o_w2 + w]);
     });
-    let mut sim = sim.with_probe(columns, probe);
+    // |ξ| at every integrator step of the plant, not only at the rows
+    let worst = Worst::new(n);
+    let (step_bounds, step_reference) = (bounds.clone(), scenario.analytic_reference()?);
+    let mut r = shri_core::Reference::new(n);
+    let mut step_intervals = vec![Interval::default(); n];
+    let monitor = worst.monitor(move |t, x, out| {
+        step_reference.eval(t, &mut r);
+        step_bounds.eval(t, &r, &mut step_intervals);
+        for j in 0..n {
+            let d = step_intervals[j].distances(r.pos[j], r.vel[j]);
+            let e1 = x[j] - r.pos[j];
+            out[j] = e1 / if e1 >= 0.0 { d.k_hi } else { d.k_lo };
+        }
+    });
+    let mut sim = sim.with_probe(columns, probe).with_monitor(monitor);
     let outcome = sim.run();
     let trace = sim.trace().clone();
-    let metrics = metrics(&trace, model, laws, &outcome);
+    let mut metrics = metrics(&trace, model, laws, &outcome);
+    worst.fold_into(&mut metrics, "max_abs_xi");
     let figures = figures(scenario, model, &cfg);
     Ok(CaseRun {
         name: scenario.name.clone(),
@@ -203,7 +219,9 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
 }
 
 /// The chapter-2 metrics: constraint margins (`max_abs_xi`, per joint and
-/// overall; `min_margin_*` in joint units), errors (`max_abs_e1_after_2s`),
+/// overall, over the rows and the value that stopped the run, then
+/// [`Worst::fold_into`] adds every integrator step; `min_margin_*` in joint
+/// units, over the rows), errors (`max_abs_e1_after_2s`),
 /// when the error enters `a_o` for good (`settle_time_*`, (2.45) laws only),
 /// adaptive-parameter sizes (`max_weight_norm`, `max_dr_hat`, `max_da_hat`)
 /// and efforts (`peak_input` = largest |u| commanded, `peak_torque`).

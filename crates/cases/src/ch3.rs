@@ -23,6 +23,7 @@ use crate::CaseError;
 use crate::figures::{figure, per_joint, with_limits};
 use crate::run::{CaseRun, column, max_abs_from, outcome_metrics};
 use crate::scenario::{ControllerSpec, JOINT_PLANT, Scenario, Section};
+use crate::substeps::Worst;
 use crate::system::{self, System};
 
 /// The `[constraints]` of a chapter-3 scenario.
@@ -387,9 +388,28 @@ fn run_one(
         out[10 * n] = xi[..w].iter().map(|v| v * v).sum::<f64>().sqrt();
     });
     let mut sim = sim.with_probe(columns, probe);
+    // with a constant velocity limit, |q̇|/k_v at every integrator step of
+    // the plant too (time-varying bounds are judged on z, a controller
+    // signal: at the rows)
+    let worst = match (&cons.velocity_limit, time_varying) {
+        (Some(kv), false) => {
+            let w = Worst::new(n);
+            let kv = kv.clone();
+            sim = sim.with_monitor(w.monitor(move |_, x, out| {
+                for j in 0..n {
+                    out[j] = x[n + j] / kv[j];
+                }
+            }));
+            Some(w)
+        }
+        _ => None,
+    };
     let outcome = sim.run();
     let trace = sim.trace().clone();
     let mut metrics = metrics(&trace, model, &cons, &outcome);
+    if let Some(w) = &worst {
+        w.fold_into(&mut metrics, "max_velocity_ratio");
+    }
     metrics.insert("time_varying_bounds", if time_varying { 1.0 } else { 0.0 });
     let figures = figures(
         scenario,

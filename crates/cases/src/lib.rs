@@ -24,6 +24,8 @@
 //!   and [`write()`] (a run's folder: `trace.csv`, `metrics.json`, PNGs);
 //! * [`claims`]: what the thesis claims of each case, checked on the
 //!   metrics; [`repro`]: the main job (`shri repro --all`, `REPORT.md`);
+//! * [`substeps`]: constraint metrics over every integrator step of the
+//!   plant, not only the trace's rows;
 //! * [`sweep`]: seeded Monte-Carlo sweeps on all cores; [`dynamics`]: the
 //!   dynamics tools of the command line and the reproduction's dynamics
 //!   stage;
@@ -50,6 +52,7 @@ mod figures;
 pub mod repro;
 pub mod run;
 pub mod scenario;
+pub mod substeps;
 pub mod sweep;
 pub mod system;
 pub mod workspace;
