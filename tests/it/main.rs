@@ -1,6 +1,12 @@
 //! The end-to-end tests of shri, one test binary (see the crate docs).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+/// Counts allocations per thread, for the allocation-free test of the
+/// filtered loop (`safety`); every other test runs under it unchanged (it
+/// forwards to the system allocator).
+#[global_allocator]
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
+
 mod common;
 
 mod bridge;
@@ -11,4 +17,5 @@ mod ch5;
 mod ch6;
 mod cli;
 mod riccati;
+mod safety;
 mod workspace;

@@ -6,7 +6,10 @@
 //!
 //! Metrics ([`tracking_metrics`]): per joint the largest tracking error,
 //! the largest over the last 20 % of the run, the RMS error and the largest
-//! command; figures: positions against references, and the commands.
+//! command; with finite URDF position limits, `max_joint_limit_ratio`
+//! (`|q − c|/w` for the limits' centre `c` and half-width `w`, over every
+//! integrator step: above 1 is outside); with `[safety]`, the filter's
+//! counters ([`crate::safety::FilterStats`]); figures: positions against references, and the commands.
 
 use shri_core::Controller;
 use shri_dynamics::{JointType, Model};
@@ -16,6 +19,7 @@ use shri_plot::PlotSpec;
 use crate::CaseError;
 use crate::run::{CaseRun, outcome_metrics};
 use crate::scenario::{ControllerSpec, JOINT_PLANT, Scenario};
+use crate::substeps::Worst;
 use crate::system::{self, System, sized};
 
 /// The baseline's closed loop.
@@ -69,10 +73,42 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
 /// # Errors
 /// As [`system()`].
 pub fn run(sc: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
-    let mut sim = system(sc, model)?.simulation()?;
+    let n = model.n_joints();
+    let sys = system(sc, model)?;
+    let safety = sys.safety.clone();
+    // |q − c|/w over every integrator step for each joint with finite
+    // URDF position limits (centre c, half-width w: 1 is the limit)
+    let limits: Vec<(f64, f64)> = model
+        .joints()
+        .iter()
+        .map(|j| {
+            let l = j.limits;
+            if l.lower.is_finite() && l.upper.is_finite() {
+                (0.5 * (l.lower + l.upper), 0.5 * (l.upper - l.lower))
+            } else {
+                (0.0, f64::INFINITY)
+            }
+        })
+        .collect();
+    let limited = limits.iter().any(|(_, w)| w.is_finite());
+    let worst = Worst::new(n);
+    let mut sim = sys.simulation()?;
+    if limited {
+        sim = sim.with_monitor(worst.monitor(move |_, x, out| {
+            for (j, (c, w)) in limits.iter().enumerate() {
+                out[j] = (x[j] - c) / w;
+            }
+        }));
+    }
     let outcome = sim.run();
     let trace = sim.trace().clone();
-    let mut metrics = tracking_metrics(&trace, model.n_joints());
+    let mut metrics = tracking_metrics(&trace, n);
+    if limited {
+        worst.fold_into(&mut metrics, "max_joint_limit_ratio");
+    }
+    if let Some(s) = &safety {
+        s.insert_into(&mut metrics);
+    }
     if let Ok(stats) = &outcome {
         metrics.insert("controller_calls", stats.controller_calls as f64);
     }

@@ -332,7 +332,9 @@ fn run_one(
 ) -> Result<CaseRun, CaseError> {
     let n = model.n_joints();
     let setup = Ch3Setup::new(scenario, model, barrier)?;
-    let sim = setup.system(scenario, model)?.simulation()?;
+    let sys = setup.system(scenario, model)?;
+    let safety = sys.safety.clone();
+    let sim = sys.simulation()?;
     let Ch3Setup { cfg, cons, bounds } = setup;
     // the probe re-evaluates a twin controller to read its internal signals
     let mut twin = controller(&cfg, &bounds, model).map_err(|e| scenario.err(e))?;
@@ -409,6 +411,9 @@ fn run_one(
     let mut metrics = metrics(&trace, model, &cons, &outcome);
     if let Some(w) = &worst {
         w.fold_into(&mut metrics, "max_velocity_ratio");
+    }
+    if let Some(s) = &safety {
+        s.insert_into(&mut metrics);
     }
     metrics.insert("time_varying_bounds", if time_varying { 1.0 } else { 0.0 });
     let figures = figures(

@@ -201,6 +201,7 @@ impl Setup {
             noise: None,
             state_names,
             input_names: input_names(self.axes),
+            safety: None,
         })
     }
 }

@@ -249,6 +249,7 @@ fn system_of(
         noise: None,
         state_names,
         input_names: system::joint_columns(model, "u", ("N m", "N")),
+        safety: None,
     })
 }
 

@@ -223,6 +223,41 @@ pub fn case_specs() -> Vec<CaseSpec> {
             notes: "",
         },
         CaseSpec {
+            name: "safety-arm7-1khz",
+            title: "sampled-data safety filter (issue 16): computed-torque PD on the 7-DoF arm7 at 1 kHz told to track past its URDF limits, plant 15 % heavier than the model",
+            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::sampled keeps the limits between samples (margins from shri_cases::safety::check_assumptions)",
+            claims: vec![
+                below(
+                    "every joint inside its URDF position limits at every integrator substep: max |q − c|/w < 1",
+                    "max_joint_limit_ratio",
+                    1.0,
+                ),
+                below(
+                    "the filter's assumptions held at every sample: no non-viable state",
+                    "filter_not_viable",
+                    0.5,
+                ),
+                reported(
+                    "share of the samples the filter changed the command",
+                    "filter_active_fraction",
+                ),
+            ],
+            bridge_rate_hz: None,
+            notes: "",
+        },
+        CaseSpec {
+            name: "safety-arm7-1khz-unfiltered",
+            title: "the negative control of safety-arm7-1khz: the same loop without the filter",
+            errata: "none",
+            claims: vec![above(
+                "without the filter the loop leaves the limits: max |q − c|/w > 1",
+                "max_joint_limit_ratio",
+                1.0,
+            )],
+            bridge_rate_hz: None,
+            notes: "",
+        },
+        CaseSpec {
             name: "ch2-case1",
             title: "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs (continuous time)",
             errata: "two positive distances k_hi = k̄_o − x_d, k_lo = x_d − k̲_o (Asm 2.3); removable (2.10) with sinc; τ_d, T_d, τ_M as current references; Ŵ ∈ ℝ^{l×n}, Z₁ ∈ ℝ³ⁿ, Z₂ ∈ ℝ⁵ⁿ; L Ṫ_d in (2.19); Λᵢ = 1; diagonal NN centres in [−3, 3]",

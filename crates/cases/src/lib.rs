@@ -24,6 +24,8 @@
 //!   and [`write()`] (a run's folder: `trace.csv`, `metrics.json`, PNGs);
 //! * [`claims`]: what the thesis claims of each case, checked on the
 //!   metrics; [`repro`]: the main job (`shri repro --all`, `REPORT.md`);
+//! * [`safety`]: `[safety]`, shri-blf's sampled-data safety filter between
+//!   a joint-space controller and its plant;
 //! * [`substeps`]: constraint metrics over every integrator step of the
 //!   plant, not only the trace's rows;
 //! * [`sweep`]: seeded Monte-Carlo sweeps on all cores; [`dynamics`]: the
@@ -51,6 +53,7 @@ pub mod feasibility;
 mod figures;
 pub mod repro;
 pub mod run;
+pub mod safety;
 pub mod scenario;
 pub mod substeps;
 pub mod sweep;

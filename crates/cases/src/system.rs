@@ -49,6 +49,8 @@ pub struct System {
     pub state_names: Vec<(String, String)>,
     /// Trace names and units of the commands.
     pub input_names: Vec<(String, String)>,
+    /// The safety filter's counters, when `[safety]` put it in the loop.
+    pub safety: Option<std::sync::Arc<crate::safety::FilterStats>>,
 }
 
 /// The local closed loop of a [`System`].
@@ -456,16 +458,45 @@ pub fn joint_system<C: Controller + 'static>(
         )));
     }
     let reference: Analytic = sc.analytic_reference()?;
+    let mode = mode(sc)?;
+    let (controller, safety): (Box<dyn Controller>, _) = match &sc.safety {
+        Some(spec) if spec.enabled => {
+            let Mode::Sampled { period, .. } = mode else {
+                return Err(sc.err(
+                    "safety: needs [mode] kind = \"sampled\" (the filter holds a command over the period)",
+                ));
+            };
+            if sc.motors.is_some() || sc.human.is_some() {
+                return Err(sc.err(
+                    "safety: the filter takes joint torques; [[motors]] (their current lag is not in its model yet) and a [human] are not supported",
+                ));
+            }
+            let filtered = crate::safety::Filtered::new(
+                sc,
+                spec,
+                controller,
+                model,
+                period,
+                crate::safety::bounds(sc, model)?,
+                sc.torque_limit.as_deref().unwrap_or(&[]),
+                (&sc.initial.q, &sc.initial.qd),
+            )?;
+            let stats = filtered.stats();
+            (Box::new(filtered), Some(stats))
+        }
+        _ => (Box::new(controller), None),
+    };
     Ok(System {
         plant: plant.plant,
-        controller: Box::new(controller),
+        controller,
         reference: Box::new(reference),
         x0: plant.x0,
         xi0,
         duration: sc.duration,
-        mode: mode(sc)?,
+        mode,
         noise: noise(sc),
         state_names: plant.state_names,
         input_names: plant.input_names,
+        safety,
     })
 }

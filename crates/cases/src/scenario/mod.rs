@@ -123,6 +123,9 @@ pub struct Scenario {
     /// Variations for Monte-Carlo sweeps.
     #[serde(default)]
     pub monte_carlo: Option<MonteCarloSpec>,
+    /// The sampled-data safety filter ([`crate::safety`]).
+    #[serde(default)]
+    pub safety: Option<crate::safety::SafetySpec>,
     /// Runner options.
     #[serde(default)]
     pub case: CaseOptions,
@@ -155,6 +158,8 @@ pub enum Section {
     Noise,
     /// `[monte_carlo]`.
     MonteCarlo,
+    /// `[safety]`.
+    Safety,
 }
 
 impl Section {
@@ -173,6 +178,7 @@ impl Section {
             Section::Feasibility => "[feasibility]",
             Section::Noise => "[noise]",
             Section::MonteCarlo => "[monte_carlo]",
+            Section::Safety => "[safety]",
         }
     }
 }
@@ -187,6 +193,7 @@ pub const JOINT_PLANT: &[Section] = &[
     Section::PlantInertiaScale,
     Section::Noise,
     Section::MonteCarlo,
+    Section::Safety,
 ];
 
 impl Scenario {
@@ -226,6 +233,7 @@ impl Scenario {
             (Section::Feasibility, self.feasibility.is_some()),
             (Section::Noise, self.noise.is_some()),
             (Section::MonteCarlo, self.monte_carlo.is_some()),
+            (Section::Safety, self.safety.is_some()),
         ];
         match present
             .iter()
