@@ -1,8 +1,11 @@
 //! One step of the sampled-data safety filter for 3 joints with position
 //! bounds that move (as (2.45)), on 64 seeded states near their bounds so
-//! that the clamp is active in most of them. Target (issue 16): ≤ 1 µs
+//! that the clamp is active in most of them. Targets (issue 16): ≤ 1 µs
 //! given `M(q)` and the bias forces (`filter_torque`, which also factors
-//! `M`), and the acceleration path alone.
+//! `M`), and the acceleration path alone; ≤ 2 µs with `M(q)` (CRBA) and
+//! `h(q, q̇)` (RNEA) evaluated on the §2.4 RRP arm's model in the step
+//! (`safety_filter_with_model_rrp`, what `shri_cases::safety::Filtered`
+//! does each sample).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -74,6 +77,27 @@ fn bench(c: &mut Criterion) {
                 .filter_acceleration(&s.q, &s.qd, &s.bounds, &s.tau, &mut a)
                 .unwrap();
             std::hint::black_box((st, &a));
+        })
+    });
+    let model = shri_dynamics::Model::from_urdf_str(shri_dynamics::robots::RRP).unwrap();
+    let mut data = shri_dynamics::Data::new(&model);
+    let (mut mm, mut hh) = ([0.0; 9], [0.0; 3]);
+    c.bench_function("safety_filter_with_model_rrp", |b| {
+        b.iter(|| {
+            let s = &samples[k % samples.len()];
+            k += 1;
+            let m = shri_dynamics::crba(&model, &mut data, &s.q).unwrap();
+            for i in 0..3 {
+                for j in 0..3 {
+                    mm[3 * i + j] = m[(i, j)];
+                }
+            }
+            let h = shri_dynamics::nonlinear_effects(&model, &mut data, &s.q, &s.qd).unwrap();
+            hh.copy_from_slice(h);
+            let st = f
+                .filter_torque(&s.q, &s.qd, &s.bounds, &mm, &hh, &s.tau, &mut tau)
+                .unwrap();
+            std::hint::black_box((st, &tau));
         })
     });
 }

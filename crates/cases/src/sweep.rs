@@ -61,7 +61,8 @@ pub struct Sweep {
 /// in parallel. A `tan-blf` scenario runs the §2.4.1 robustness sweep
 /// ([`crate::ch2::robustness`]: `q(0)` inside `Ω_q`, disturbances ×[0, 1.5],
 /// ±20 % inertias), counting the runs that cross within and outside the
-/// thesis's assumptions; any other scenario varies as its `[monte_carlo]`
+/// thesis's assumptions; a `[safety]` scenario the classes of
+/// [`crate::safety::safety_sweep`]; any other scenario varies as its `[monte_carlo]`
 /// table says (the noise seed always varies), one metrics row per run and
 /// the mean and worst of each metric over the successful runs.
 ///
@@ -76,6 +77,9 @@ pub fn scenario_sweep(
 ) -> Result<Sweep, CaseError> {
     if matches!(scenario.controller, ControllerSpec::TanBlf(_)) {
         return robustness_sweep(scenario, model, n, seed, progress);
+    }
+    if scenario.safety.is_some() {
+        return crate::safety::safety_sweep(scenario, model, n, seed, progress);
     }
     // a bad file fails once, up front, not n times
     crate::build(scenario, model)?;

@@ -24,7 +24,7 @@ use shri_plant::{
 
 use crate::CaseError;
 use crate::expr::Expr;
-use crate::scenario::{ControllerSpec, ModeSpec, Scenario};
+use crate::scenario::{ControllerSpec, InertiaScale, ModeSpec, Scenario, TorqueSaturation};
 
 /// A closed loop taken apart: what a simulation, or the two nodes of the
 /// bridge, need.
@@ -234,15 +234,25 @@ fn joint_signal(exprs: Vec<Expr>) -> JointSignal {
 /// A non-positive scale.
 pub fn truth(sc: &Scenario, model: &Model) -> Result<Model, CaseError> {
     let mut truth = model.clone();
-    if let Some(s) = sc.plant_inertia_scale {
-        if !(s.is_finite() && s > 0.0) {
-            return Err(sc.err(format!("plant_inertia_scale = {s} must be finite and > 0")));
+    let n = model.n_joints();
+    let factors = match &sc.plant_inertia_scale {
+        None => return Ok(truth),
+        Some(InertiaScale::Uniform(s)) => vec![*s; n],
+        Some(InertiaScale::PerBody(v)) => {
+            sized(sc, "plant_inertia_scale", v, n)?;
+            v.clone()
         }
-        for body in 1..=model.n_joints() {
-            truth
-                .scale_body_inertia(body, s)
-                .map_err(|e| sc.err(format!("plant_inertia_scale: {e}")))?;
+    };
+    for (i, s) in factors.iter().enumerate() {
+        if !(s.is_finite() && *s > 0.0) {
+            return Err(sc.err(format!(
+                "plant_inertia_scale = {s} (body {}) must be finite and > 0",
+                i + 1
+            )));
         }
+        truth
+            .scale_body_inertia(i + 1, *s)
+            .map_err(|e| sc.err(format!("plant_inertia_scale: {e}")))?;
     }
     Ok(truth)
 }
@@ -314,6 +324,9 @@ pub fn joint_plant(
     if sc.initial.offset.is_some() {
         return Err(sc.err("initial.offset: only a planned start has an offset"));
     }
+    if sc.torque_saturation.is_some() && sc.torque_limit.is_none() {
+        return Err(sc.err("torque_saturation: given without a torque_limit"));
+    }
     if sc.motors.is_some() && sc.torque_limit.is_some() {
         return Err(
             sc.err("torque_limit: a motor-driven plant is limited by its motors' voltage_limit")
@@ -335,8 +348,19 @@ pub fn joint_plant(
             None => Ok(arm),
             Some(l) => {
                 sized(sc, "torque_limit", l, n)?;
-                arm.with_input_saturation(l.iter().map(|&max| Saturation::Tanh { max }).collect())
-                    .map_err(|e| sc.err(e))
+                let clamp = sc.torque_saturation == Some(TorqueSaturation::Clamp);
+                arm.with_input_saturation(
+                    l.iter()
+                        .map(|&max| {
+                            if clamp {
+                                Saturation::Clamp { max }
+                            } else {
+                                Saturation::Tanh { max }
+                            }
+                        })
+                        .collect(),
+                )
+                .map_err(|e| sc.err(e))
             }
         }
     };

@@ -99,11 +99,16 @@ pub struct Scenario {
     /// (torque-driven plants only; N m or N).
     #[serde(default)]
     pub torque_limit: Option<Vec<f64>>,
+    /// How `torque_limit` limits: `"tanh"` (the default, the thesis's
+    /// smooth (3.7)) or `"clamp"` (a drive's hard effort limit).
+    #[serde(default)]
+    pub torque_saturation: Option<TorqueSaturation>,
     /// The simulated plant is the robot with every body inertia (mass,
     /// first moment, rotational inertia) times this factor; the controllers
     /// that use a model keep the robot as their nominal model (§6.6: 0.8).
+    /// Or one factor per body (`[1.1, 0.9, …]`, a Monte-Carlo draw).
     #[serde(default)]
-    pub plant_inertia_scale: Option<f64>,
+    pub plant_inertia_scale: Option<InertiaScale>,
     /// The human coupled to the robot.
     #[serde(default)]
     pub human: Option<HumanSpec>,
@@ -129,6 +134,27 @@ pub struct Scenario {
     /// Runner options.
     #[serde(default)]
     pub case: CaseOptions,
+}
+
+/// `torque_saturation`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TorqueSaturation {
+    /// `T tanh(τ/T)` (3.7).
+    Tanh,
+    /// `clamp(τ, −T, T)`.
+    Clamp,
+}
+
+/// `plant_inertia_scale`: one factor for every body, or one per body
+/// (body `i + 1` is joint `i`'s child link).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum InertiaScale {
+    /// The same factor for every body.
+    Uniform(f64),
+    /// One factor per moving body.
+    PerBody(Vec<f64>),
 }
 
 /// A section of a scenario file, for [`Scenario::only`].

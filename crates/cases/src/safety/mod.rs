@@ -23,6 +23,14 @@
 //! freeze the non-adaptive controller states (chapter 3's filtered
 //! acceleration), which must follow the robot.
 //!
+//! The realisation model of the filter is the command applied as it is: a
+//! plant whose `torque_limit` is the default smooth `T tanh(τ/T)` (3.7)
+//! loses torque well below its limit (17 % at `0.8 T`), far beyond any
+//! useful margin, and [`check_assumptions`] says so (with arm7's numbers,
+//! hundreds of rad/s² of `abs` needed). A drive's effort limit is a clamp:
+//! `torque_saturation = "clamp"`, which the filter's own torque limits
+//! keep it inside.
+//!
 //! Not yet: motor-driven plants (the filter takes torques; a DC motor's
 //! current lag `L/R` is not in its realisation model), time-varying bounds
 //! from `[constraints]` laws, and a human in the loop. Each is refused
@@ -38,6 +46,12 @@ use shri_dynamics::{Data, Model, crba, nonlinear_effects};
 
 use crate::CaseError;
 use crate::scenario::Scenario;
+
+mod check;
+mod sweep;
+
+pub use check::{AssumptionCheck, check_assumptions};
+pub use sweep::{SafetyRun, SafetySweep, safety_sweep};
 
 /// The `[safety]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -284,123 +298,4 @@ pub fn bounds(sc: &Scenario, model: &Model) -> Result<Vec<JointBounds>, CaseErro
         ));
     }
     Ok(out)
-}
-
-/// What [`check_assumptions`] found over its sampled states.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AssumptionCheck {
-    /// States sampled.
-    pub samples: usize,
-    /// Per joint, the least torque slack `τ_max − |h| − Σⱼ |M_ij| A_j`
-    /// (N m): `≥ 0` means the authority `A` was deliverable at every
-    /// sampled state whatever the other joints commanded.
-    pub authority_slack: Vec<f64>,
-    /// Per joint, the largest realisation error left after `rel·|a|` over
-    /// the sampled states and the box's corner commands (rad/s²): the
-    /// `abs` the margin must cover.
-    pub abs_needed: Vec<f64>,
-}
-
-/// Checks the filter's authority and margin assumptions at `samples`
-/// seeded random states inside the bounds (positions within finite
-/// position limits, velocities within the velocity bounds or `qd_max`):
-/// the controller's model `model` against the plant's `truth`, commands at
-/// the corners of `[−A, A]` and zero, the torque computed at the sampled
-/// state and applied there and at the state one `period` later along `q̇`
-/// (the zero-order hold: `M(q)` and `h` move under a held torque). A sampled check, not a proof: it
-/// tells whether the numbers of a `[safety]` table are plausible, and the
-/// Monte-Carlo classes test them in the loop.
-///
-/// # Errors
-/// A dynamics error (sizes), or a non-positive-definite mass matrix.
-#[allow(clippy::too_many_arguments)]
-pub fn check_assumptions(
-    model: &Model,
-    truth: &Model,
-    bounds: &[JointBounds],
-    qd_max: &[f64],
-    torque_limits: &[f64],
-    spec: &SafetySpec,
-    period: f64,
-    samples: usize,
-    seed: u64,
-) -> Result<AssumptionCheck, CaseError> {
-    let n = model.n_joints();
-    let err = |e: shri_dynamics::Error| CaseError(format!("assumption check: {e}"));
-    let (mut dm, mut dt) = (Data::new(model), Data::new(truth));
-    let mut rng = shri_core::rng::SplitMix64::new(seed);
-    let mut slack = vec![f64::INFINITY; n];
-    let mut abs_needed = vec![0.0f64; n];
-    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
-    let corners = (1usize << n.min(10)) + 1;
-    for _ in 0..samples {
-        for j in 0..n {
-            let (lo, hi) = bounds[j]
-                .position
-                .map_or((-std::f64::consts::PI, std::f64::consts::PI), |p| {
-                    (p.lower, p.upper)
-                });
-            q[j] = rng.range(lo, hi);
-            let v = bounds[j]
-                .velocity
-                .map_or(qd_max[j], |v| v.upper.min(qd_max[j]));
-            qd[j] = rng.range(-v, v);
-        }
-        let m_hat = crba(model, &mut dm, &q).map_err(err)?.clone();
-        let h_hat = nonlinear_effects(model, &mut dm, &q, &qd)
-            .map_err(err)?
-            .to_vec();
-        // the truth at the sample and one period later
-        let q_next: Vec<f64> = q.iter().zip(&qd).map(|(q, v)| q + v * period).collect();
-        let mut truths = Vec::with_capacity(2);
-        for qq in [&q, &q_next] {
-            let m_true = crba(truth, &mut dt, qq).map_err(err)?.clone();
-            let h_true = nonlinear_effects(truth, &mut dt, qq, &qd)
-                .map_err(err)?
-                .to_vec();
-            let chol = m_true
-                .cholesky()
-                .ok_or_else(|| CaseError("assumption check: M(q) not positive definite".into()))?;
-            truths.push((chol, h_true));
-        }
-        for i in 0..n {
-            let need: f64 = (0..n)
-                .map(|j| m_hat[(i, j)].abs() * spec.authority[j])
-                .sum();
-            let limit = torque_limits.get(i).copied().unwrap_or(f64::INFINITY);
-            slack[i] = slack[i].min(limit - h_hat[i].abs() - need);
-        }
-        // the corner commands of the box (all of them up to 10 joints, then
-        // sign patterns by the counter's bits), and zero
-        for c in 0..corners {
-            let a: Vec<f64> = (0..n)
-                .map(|j| {
-                    if c == corners - 1 {
-                        0.0
-                    } else if (c >> (j % 10)) & 1 == 1 {
-                        spec.authority[j]
-                    } else {
-                        -spec.authority[j]
-                    }
-                })
-                .collect();
-            // τ = M̂ a + ĥ applied to the truth: a_real = M⁻¹(τ − h)
-            let tau: Vec<f64> = (0..n)
-                .map(|i| h_hat[i] + (0..n).map(|j| m_hat[(i, j)] * a[j]).sum::<f64>())
-                .collect();
-            for (chol, h_true) in &truths {
-                let rhs = nalgebra::DVector::from_iterator(n, (0..n).map(|i| tau[i] - h_true[i]));
-                let a_real = chol.solve(&rhs);
-                for i in 0..n {
-                    let e = (a_real[i] - a[i]).abs() - spec.relative_margin * a[i].abs();
-                    abs_needed[i] = abs_needed[i].max(e);
-                }
-            }
-        }
-    }
-    Ok(AssumptionCheck {
-        samples,
-        authority_slack: slack,
-        abs_needed,
-    })
 }
