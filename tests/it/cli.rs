@@ -598,6 +598,35 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
         assert!(section.contains("!["), "{}: no plot", spec.name);
         assert!(out.join(spec.name).join("trace.csv").exists());
     }
+    // the sampled-data safety section and its sweeps (200 runs per rate:
+    // the CI run of issue 16's Monte-Carlo classes)
+    assert!(report.contains("## Safety when sampled"), "{report}");
+    for rate in ["500hz", "1000hz", "2000hz"] {
+        let m = crate::common::metrics_json(&out.join("safety-sweep").join(rate));
+        let v = |k: &str| m[k].as_f64().unwrap_or_else(|| panic!("{rate}: no {k}"));
+        eprintln!(
+            "safety sweep {rate}: {} within ({} crossed, largest {:.6}), {} outside ({} crossed, largest {:.3})",
+            v("runs_within_assumptions"),
+            v("crossed_within_assumptions"),
+            v("max_joint_limit_ratio_within_assumptions"),
+            v("runs_outside_assumptions"),
+            v("crossed_outside_assumptions"),
+            v("max_joint_limit_ratio_outside_assumptions"),
+        );
+        assert_eq!(v("runs"), 200.0);
+        // no run within the filter's assumptions crosses, at any substep
+        assert_eq!(v("crossed_within_assumptions"), 0.0, "{rate}");
+        assert!(
+            v("max_joint_limit_ratio_within_assumptions") < 1.0,
+            "{rate}"
+        );
+        // the classes are decided by the per-run check, not by the draw: at
+        // least a quarter of the runs in each, and some outside cross (else
+        // the outside class tests nothing); measured 94/122/122 within
+        assert!(v("runs_within_assumptions") >= 50.0, "{rate}");
+        assert!(v("runs_outside_assumptions") >= 50.0, "{rate}");
+        assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
+    }
     // the metrics the issues name, in each case's metrics.json
     let ch6 = ["max_abs_e_last_5s", "robot_work_share"];
     for (case, keys) in [

@@ -159,33 +159,6 @@ fn inside_the_limits_the_filter_costs_little_tracking() {
     assert!(rf < 1.5 * ru, "the filter costs {rf} against {ru} rad RMS");
 }
 
-/// 200 seeded runs per rate (the opt-in `cargo xtask sweep` runs 10⁴):
-/// no run within the filter's assumptions crosses; the runs outside them
-/// are counted, and some cross (else the outside class tests nothing).
-#[test]
-fn monte_carlo_within_the_assumptions_nothing_crosses() {
-    let _cpu = shared();
-    for rate in [500.0, 1000.0, 2000.0] {
-        let (mut s, model) = at(rate, true);
-        // 3 s: both joints are driven past their limits from t ≈ 0.5 s and
-        // 1.2 s on; half the file's 6 s keeps the 600 runs near 20 s of a
-        // 2-core CI machine
-        s.duration = 3.0;
-        let sw = shri_cases::sweep::scenario_sweep(&s, &model, 200, 16, |_| {}).unwrap();
-        let m = &sw.summary;
-        eprintln!(
-            "{rate} Hz: {} (largest |q−c|/w within {:.6}, outside {:.4})",
-            sw.line,
-            m.get("max_joint_limit_ratio_within_assumptions").unwrap(),
-            m.get("max_joint_limit_ratio_outside_assumptions").unwrap()
-        );
-        assert_eq!(m.get("runs"), Some(200.0));
-        // the classes are decided by the per-run check, not by the draw: at
-        // least a quarter of the runs must land in each for either to test
-        // anything (measured: 94 within, 106 outside at 500 Hz)
-        assert!(m.get("runs_within_assumptions").unwrap() >= 50.0, "{m:?}");
-        assert_eq!(m.get("crossed_within_assumptions"), Some(0.0), "{m:?}");
-        assert!(m.get("runs_outside_assumptions").unwrap() >= 50.0, "{m:?}");
-        assert!(m.get("crossed_outside_assumptions").unwrap() > 0.0, "{m:?}");
-    }
-}
+// The Monte-Carlo classes (200 runs per rate) run in the report's "Safety
+// when sampled" section and are checked by
+// `cli::repro_all_reports_every_case_with_its_claims_and_plots`.

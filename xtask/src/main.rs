@@ -18,6 +18,11 @@
 //!                      (default out/bench); --compare flags > 10 % regressions
 //! cargo xtask repro [--out DIR] [--jobs N]
 //!                      the main job: `shri repro --all` → out/repro/REPORT.md
+//! cargo xtask sweep [--runs N] [--out DIR] [SCENARIO.toml]
+//!                      opt-in: `shri sim --monte-carlo N --rate R` at 500 Hz,
+//!                      1 kHz and 2 kHz (default 10⁴ runs each of
+//!                      scenarios/safety-arm7-1khz.toml) → DIR/<R>hz/, and the
+//!                      classes of each rate printed (default out/sweep)
 //! cargo xtask conformance [ROBOTS_DIR]
 //!                      opt-in: compare `shri dynamics eval` with Pinocchio
 //!                      (needs Python and `pip install pin numpy`)
@@ -105,6 +110,66 @@ fn repro(ws: &Workspace, args: &[String]) -> Result<()> {
     run(cmd.args(args))
 }
 
+/// `cargo xtask sweep`: the Monte-Carlo classes of a `[safety]` scenario
+/// at the rates of issue 16, with the release `shri`.
+fn sweep(ws: &Workspace, args: &[String]) -> Result<()> {
+    let (mut runs, mut out, mut file) = (
+        10_000usize,
+        ws.root.join("out/sweep"),
+        ws.root.join("scenarios/safety-arm7-1khz.toml"),
+    );
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--runs" => {
+                runs = it
+                    .next()
+                    .and_then(|v| v.parse().ok())
+                    .ok_or("--runs needs a number")?;
+            }
+            "--out" => out = PathBuf::from(it.next().ok_or("--out needs a folder")?),
+            f if !f.starts_with('-') => file = PathBuf::from(f),
+            other => return Err(format!("sweep: unknown argument {other}")),
+        }
+    }
+    let shri = shri_binary(ws, "repro")?;
+    let mut table = String::from(
+        "| rate | runs | within | crossed within | largest within | outside | crossed outside | wall (s) |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for rate in [500, 1000, 2000] {
+        let dir = out.join(format!("{rate}hz"));
+        let start = std::time::Instant::now();
+        run(Command::new(&shri)
+            .arg("sim")
+            .arg(&file)
+            .args([
+                "--monte-carlo",
+                &runs.to_string(),
+                "--rate",
+                &rate.to_string(),
+            ])
+            .arg("--out")
+            .arg(&dir))?;
+        let wall = start.elapsed().as_secs_f64();
+        let text = std::fs::read_to_string(dir.join("metrics.json"))
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
+        let m: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+        let v = |k: &str| m[k].as_f64().unwrap_or(f64::NAN);
+        table.push_str(&format!(
+            "| {rate} Hz | {} | {} | {} | {:.6} | {} | {} | {wall:.0} |\n",
+            v("runs"),
+            v("runs_within_assumptions"),
+            v("crossed_within_assumptions"),
+            v("max_joint_limit_ratio_within_assumptions"),
+            v("runs_outside_assumptions"),
+            v("crossed_outside_assumptions"),
+        ));
+    }
+    std::fs::write(out.join("SWEEP.md"), &table).map_err(|e| e.to_string())?;
+    println!("{table}");
+    Ok(())
+}
+
 fn conformance(ws: &Workspace, dir: Option<String>) -> Result<()> {
     let shri = shri_binary(ws, "repro")?;
     let dir = dir.unwrap_or_else(|| "../shared/robots".into());
@@ -123,9 +188,10 @@ fn main() -> ExitCode {
         "test" => ci::run_or_print(&ws, &ci::test_plan(&ws), &rest),
         "bench" => bench::bench(&ws, &rest),
         "repro" => repro(&ws, &rest),
+        "sweep" => sweep(&ws, &rest),
         "conformance" => conformance(&ws, rest.first().cloned()),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|conformance [ROBOTS_DIR]>"
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]>"
                 .into(),
         ),
     });

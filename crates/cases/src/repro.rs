@@ -302,6 +302,104 @@ fn case_section(spec: &CaseSpec, done: &Done) -> (String, Option<Tally>) {
     (md, Some(tally))
 }
 
+/// The report's "Safety when sampled" section: the filtered arm7 case
+/// beside its unfiltered control (every number over the integrator
+/// substeps), and the Monte-Carlo classes of [`crate::safety::safety_sweep`]
+/// at 500 Hz, 1 kHz and 2 kHz (200 runs each, 3 s), each written to
+/// `out/safety-sweep/<rate>hz/{runs.csv, metrics.json}`.
+fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done]) -> String {
+    let metrics = |name: &str| -> Option<&BTreeMap<String, f64>> {
+        let i = specs.iter().position(|s| s.name == name)?;
+        match &done[i].output {
+            Ok(JobOutput::Case(c)) => Some(&c.metrics),
+            _ => None,
+        }
+    };
+    let mut md = String::from(
+        "## Safety when sampled\n\n\
+         The thesis's barrier guarantees are continuous-time. `shri_blf::sampled::SafetyFilter` keeps \
+         position and velocity limits between the samples of a zero-order-hold loop, under stated \
+         margins for model error (ARCHITECTURE.md, \"Sampled-data safety\"); `[safety]` puts it between \
+         a torque-commanding controller and its plant. Here: computed-torque PD on the 7-DoF arm7, \
+         plant 15 % heavier than the model, told to track past the URDF limits of joints 2 and 6 \
+         (`safety-arm7-1khz`), and the same loop unfiltered. `max |q − c|/w` is taken over every \
+         integrator substep (1 is the limit).\n\n",
+    );
+    let (Some(f), Some(u)) = (
+        metrics("safety-arm7-1khz"),
+        metrics("safety-arm7-1khz-unfiltered"),
+    ) else {
+        md.push_str("**The safety cases did not run** (see their sections).\n\n");
+        return md;
+    };
+    let rms = |m: &BTreeMap<String, f64>| {
+        let v: Vec<f64> = (0..)
+            .map_while(|j| m.get(&format!("rms_e_{j}")).copied())
+            .collect();
+        (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+    };
+    let g = |m: &BTreeMap<String, f64>, k: &str| m.get(k).copied().unwrap_or(f64::NAN);
+    md.push_str(
+        "| 1 kHz | max \\|q − c\\|/w (substeps) | filter active | not viable | saturated | RMS error (rad) |\n|---|---|---|---|---|---|\n",
+    );
+    for (label, m) in [("filtered", f), ("unfiltered", u)] {
+        md.push_str(&format!(
+            "| {label} | {:.6} | {} | {} | {} | {:.4} |\n",
+            g(m, "max_joint_limit_ratio"),
+            m.get("filter_active_fraction")
+                .map_or("—".to_string(), |a| format!("{:.1} %", 100.0 * a)),
+            m.get("filter_not_viable")
+                .map_or("—".to_string(), |v| format!("{v}")),
+            m.get("filter_saturated")
+                .map_or("—".to_string(), |v| format!("{v}")),
+            rms(m),
+        ));
+    }
+    md.push_str(
+        "\nThe RMS error of the filtered run includes the part of the reference it refuses to follow \
+         past the limits. Monte-Carlo classes (`shri sim scenarios/safety-arm7-1khz.toml --monte-carlo N`; \
+         per-body inertia factors in [1, 1.15], 30 % of the runs in [0.6, 1.6]; a run is *within* the \
+         filter's assumptions when `check_assumptions` passes on its plant):\n\n\
+         | rate | runs | within | crossed within | largest within | outside | crossed outside | largest outside |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let path = scenarios.join("safety-arm7-1khz.toml");
+    for rate in [500.0, 1000.0, 2000.0] {
+        let row = crate::load(&path).and_then(|(mut s, model)| {
+            if let crate::scenario::ModeSpec::Sampled { period, .. } = &mut s.mode {
+                *period = 1.0 / rate;
+            }
+            s.duration = 3.0;
+            let sw = crate::safety::safety_sweep(&s, &model, 200, 16, |_| {})?;
+            sw.write(&out.join("safety-sweep").join(format!("{rate}hz")))?;
+            Ok(sw)
+        });
+        match row {
+            Ok(sw) => {
+                let m = &sw.summary;
+                let v = |k: &str| m.get(k).unwrap_or(f64::NAN);
+                md.push_str(&format!(
+                    "| {rate} Hz | {} | {} | {} | {:.6} | {} | {} | {:.3} |\n",
+                    v("runs"),
+                    v("runs_within_assumptions"),
+                    v("crossed_within_assumptions"),
+                    v("max_joint_limit_ratio_within_assumptions"),
+                    v("runs_outside_assumptions"),
+                    v("crossed_outside_assumptions"),
+                    v("max_joint_limit_ratio_outside_assumptions"),
+                ));
+            }
+            Err(e) => md.push_str(&format!("| {rate} Hz | could not run: {e} |||||||\n")),
+        }
+    }
+    md.push_str(
+        "\nNot yet in this section: the thesis's own cases sampled with the filter (`ch2-case1-1khz`: \
+         the DC motors' current lag is not in the filter's realisation model; `ch3-case1` at 1 kHz \
+         already keeps its limit unfiltered), the 10⁴-run sweeps per rate, and the bridge case at 1 kHz.\n\n",
+    );
+    md
+}
+
 /// Runs every case into `out` and writes `out/REPORT.md`.
 ///
 /// # Errors
@@ -448,6 +546,7 @@ pub fn run_all(
     report.push_str(&summary);
     report.push('\n');
     report.push_str(&dynamics);
+    report.push_str(&safety_section(&scenarios, out, &specs, &done[1..]));
     report.push_str("## Case studies\n");
     report.push_str(&sections);
     let path = out.join("REPORT.md");
@@ -518,7 +617,22 @@ pub fn run_one(name: &str, scenarios: Option<&Path>, out: &Path) -> Result<(), C
 /// An invalid file, an I/O failure, or a run that stopped (after writing
 /// the trace, metrics and plots up to then).
 pub fn sim(path: &Path, out: &Path) -> Result<String, CaseError> {
-    let case = crate::run_file(path)?;
+    sim_at(path, out, None)
+}
+
+/// [`sim`], the controller sampled at `rate` Hz instead of the file's
+/// period when given ([`Scenario::at_rate`](crate::Scenario::at_rate)).
+///
+/// # Errors
+/// As [`sim`]; a rate for a continuous scenario.
+pub fn sim_at(path: &Path, out: &Path, rate: Option<f64>) -> Result<String, CaseError> {
+    let (sc, model) = crate::load(path)?;
+    let sc = match rate {
+        Some(hz) => sc.at_rate(hz)?,
+        None => sc,
+    };
+    let case =
+        crate::run(&sc, &model).map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
     let files = crate::write(&case, out)?;
     match &case.outcome {
         Ok(stats) => Ok(format!(

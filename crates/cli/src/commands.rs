@@ -31,6 +31,10 @@ pub(crate) enum Command {
         /// Seed of the sweep.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Sample the controller at HZ instead of the file's period (a
+        /// sampled scenario).
+        #[arg(long)]
+        rate: Option<f64>,
     },
     /// The thesis's case studies: `--all` runs every one (in parallel) and
     /// writes DIR/REPORT.md with the claims against the measured values;

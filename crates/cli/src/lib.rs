@@ -3,7 +3,7 @@
 //! dynamics tools and the bridge nodes are all in `shri-cases`).
 //!
 //! ```text
-//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S]
+//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S] [--rate HZ]
 //! shri repro --all [--out DIR] [--jobs N] [--scenarios DIR]
 //! shri repro --case NAME [--out DIR] [--scenarios DIR]
 //! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
@@ -57,15 +57,24 @@ fn run(cli: Cli) -> Result<(), String> {
             scenario,
             out,
             monte_carlo: None,
+            rate,
             ..
-        } => println!("{}", shri_cases::repro::sim(&scenario, &out).map_err(c)?),
+        } => println!(
+            "{}",
+            shri_cases::repro::sim_at(&scenario, &out, rate).map_err(c)?
+        ),
         Command::Sim {
             scenario,
             out,
             monte_carlo: Some(n),
             seed,
+            rate,
         } => {
             let (sc, model) = shri_cases::load(&scenario).map_err(c)?;
+            let sc = match rate {
+                Some(hz) => sc.at_rate(hz).map_err(c)?,
+                None => sc,
+            };
             let bar = indicatif::ProgressBar::new(n as u64);
             let sweep = shri_cases::sweep::scenario_sweep(&sc, &model, n, seed, |done| {
                 bar.set_position(done as u64)

@@ -275,6 +275,26 @@ impl Scenario {
         }
     }
 
+    /// The same scenario with its controller sampled at `hz` (`[mode]`
+    /// `period = 1/hz`, the substeps kept).
+    ///
+    /// # Errors
+    /// A rate that is not positive and finite, or a continuous scenario.
+    pub fn at_rate(mut self, hz: f64) -> Result<Scenario, CaseError> {
+        if !(hz.is_finite() && hz > 0.0) {
+            return Err(self.err(format!("--rate {hz}: must be positive and finite")));
+        }
+        match &mut self.mode {
+            ModeSpec::Sampled { period, .. } => *period = 1.0 / hz,
+            ModeSpec::Continuous { .. } => {
+                return Err(self.err(
+                    "--rate: the scenario is continuous ([mode] kind = \"continuous\" has no period)",
+                ));
+            }
+        }
+        Ok(self)
+    }
+
     /// An error of this scenario: its name, then `e`.
     pub fn err(&self, e: impl std::fmt::Display) -> CaseError {
         CaseError(format!("{}: {e}", self.name))
