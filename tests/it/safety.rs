@@ -154,7 +154,7 @@ fn inside_the_limits_the_filter_costs_little_tracking() {
     );
     assert!(metric(&u, "max_joint_limit_ratio") < 1.0);
     assert!(metric(&f, "max_joint_limit_ratio") < 1.0);
-    // measured 1.16 times the nominal RMS error on this machine: "little" is
+    // measured 1.14 times the nominal RMS error on this machine: "little" is
     // below 1.5 times
     assert!(rf < 1.5 * ru, "the filter costs {rf} against {ru} rad RMS");
 }

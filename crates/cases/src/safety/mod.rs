@@ -51,7 +51,7 @@ mod check;
 mod sweep;
 
 pub use check::{AssumptionCheck, check_assumptions};
-pub use sweep::{SafetyRun, SafetySweep, safety_sweep};
+pub use sweep::{SafetyRun, safety_sweep, summarise};
 
 /// The `[safety]` table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]

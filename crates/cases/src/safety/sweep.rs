@@ -57,10 +57,6 @@ impl SafetyRun {
     }
 }
 
-/// The runs' table and class metrics of a safety sweep (the summary of
-/// `shri sim --monte-carlo` on a `[safety]` file).
-pub type SafetySweep = Sweep;
-
 /// The design point's inertia error of `sc` (its uniform
 /// `plant_inertia_scale` above 1, or 0).
 fn design_error(sc: &Scenario) -> f64 {
@@ -83,7 +79,7 @@ pub fn safety_sweep(
     n: usize,
     seed: u64,
     progress: impl Fn(usize) + Sync,
-) -> Result<SafetySweep, CaseError> {
+) -> Result<Sweep, CaseError> {
     crate::build(scenario, model)?;
     let spec = scenario
         .safety
@@ -158,7 +154,8 @@ pub fn safety_sweep(
 }
 
 /// The table and the class metrics of `runs`.
-pub fn summarise(scenario: &Scenario, runs: &[SafetyRun]) -> SafetySweep {
+/// The runs' table (`runs.csv`) and the class metrics of a safety sweep.
+pub fn summarise(scenario: &Scenario, runs: &[SafetyRun]) -> Sweep {
     let mut csv = String::from(
         "run,seed,wide_draw,within_assumptions,max_joint_limit_ratio,filter_active_fraction,crossed,stop\n",
     );
