@@ -45,6 +45,7 @@ pub use ch3::{
     Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
 };
 pub use error::BlfError;
+pub use sampled::motor::{InputLimit, Motor, MotorFilter};
 pub use sampled::{JointBounds, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound};
 
 #[cfg(doctest)]

@@ -27,16 +27,7 @@ pub(crate) fn max_closing(g0: f64, gd0: f64, period: f64, brake: f64) -> f64 {
         return f64::NEG_INFINITY;
     }
     let t = period;
-    // the period: the end point, or the vertex when it is inside
-    let c_end = 2.0 * (g0 + gd0 * t) / (t * t);
-    let c_period = if c_end >= gd0 / t {
-        c_end
-    } else if g0 > 0.0 {
-        // c < ġ₀/T < 0: the vertex s* = ġ₀/c lies in (0, T)
-        -gd0 * gd0 / (2.0 * g0)
-    } else {
-        f64::NEG_INFINITY
-    };
+    let c_period = period_max_closing(g0, gd0, t);
     // viability at the period's end. With u = cT − ġ₀ the closing speed at
     // T and K = g₀ + ½ġ₀T, g(T) = K − ½uT; for u > 0 the condition is
     // u² + brake·T·u − 2·brake·K ≤ 0, for u ≤ 0 only g(T) ≥ 0.
@@ -50,6 +41,57 @@ pub(crate) fn max_closing(g0: f64, gd0: f64, period: f64, brake: f64) -> f64 {
     };
     let c_viable = (u_max + gd0) / t;
     c_period.min(c_viable)
+}
+
+/// The period part of [`max_closing`] alone: the largest constant closing
+/// `c` with `g₀ + ġ₀ s − ½ c s² ≥ 0` on `[0, T]` (`g₀ ≥ 0`) — the end
+/// point, or the vertex when it is inside the period.
+fn period_max_closing(g0: f64, gd0: f64, t: f64) -> f64 {
+    let c_end = 2.0 * (g0 + gd0 * t) / (t * t);
+    if c_end >= gd0 / t {
+        c_end
+    } else if g0 > 0.0 {
+        // c < ġ₀/T < 0: the vertex s* = ġ₀/c lies in (0, T)
+        -gd0 * gd0 / (2.0 * g0)
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
+/// [`max_closing`] behind a first-order actuator lag (a DC motor's
+/// current, `L/R`): the closing acceleration cannot jump. Over the period
+/// it moves monotonically from its present value `c0` (set by the current
+/// already flowing) to the commanded end value `c1`, and over the next
+/// period, at most, from `c1` to the braking value `−brake`, which it
+/// then keeps. The largest admissible `c1`:
+///
+/// * if a closing held at `c1 ≥ c0` for two periods and braking after is
+///   safe, `c1` up to `max_closing(g₀, ġ₀, 2T, brake)` is admissible (the
+///   closing is at most `c1` over both periods);
+/// * otherwise only `c1 < c0`: the period closes at most at `c0` (the gap
+///   must stay `≥ 0` over it), and from the state that leaves, a period at
+///   `max(c1, −brake)` and braking after must be safe.
+///
+/// `c0` below `−brake` is taken as `−brake` (closing less is only safer).
+/// `−∞` when nothing is admissible.
+pub(crate) fn max_closing_lagged(g0: f64, gd0: f64, c0: f64, period: f64, brake: f64) -> f64 {
+    if g0.is_nan() || gd0.is_nan() || c0.is_nan() || g0 < 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    let c0 = c0.max(-brake);
+    let two = max_closing(g0, gd0, 2.0 * period, brake);
+    if two >= c0 {
+        return two;
+    }
+    // the period at c0 must keep its own minimum ≥ 0
+    let t = period;
+    let c_period = period_max_closing(g0, gd0, t);
+    if c_period.is_nan() || c_period < c0 {
+        return f64::NEG_INFINITY;
+    }
+    let (g1, gd1) = (g0 + gd0 * t - 0.5 * c0 * t * t, gd0 - c0 * t);
+    let c = max_closing(g1.max(0.0), gd1, t, brake);
+    if c >= -brake { c } else { f64::NEG_INFINITY }
 }
 
 /// The largest command `a` whose realisation, anywhere in
@@ -134,5 +176,56 @@ mod tests {
             let a = largest_command(limit, rel, abs);
             assert!((worst_realised(a, rel, abs) - limit).abs() < 1e-12);
         }
+    }
+
+    /// The least gap of the worst-case lagged future: the closing held at
+    /// `max(c0, c1)` for a period, `max(c1, −brake)` for the next, then
+    /// `−brake` until the gap opens (exact piecewise parabolas, densely).
+    fn lagged_worst_min(g0: f64, gd0: f64, c0: f64, c1: f64, t: f64, brake: f64) -> f64 {
+        let mut least = f64::INFINITY;
+        let (mut g, mut gd) = (g0, gd0);
+        for c in [c0.max(c1), c1.max(-brake)] {
+            least = least.min(dense_min(g, gd, c, t));
+            g += gd * t - 0.5 * c * t * t;
+            gd -= c * t;
+        }
+        // braking: the vertex, if the gap still closes
+        if gd < 0.0 {
+            least = least.min(g - gd * gd / (2.0 * brake));
+        }
+        least.min(g)
+    }
+
+    #[test]
+    fn the_lagged_bound_is_safe_and_tight() {
+        let (t, brake) = (1e-3, 80.0);
+        let mut rng = shri_core::rng::SplitMix64::new(16);
+        let mut finite = 0;
+        for _ in 0..4000 {
+            let g0 = rng.range(0.0, 0.05);
+            let gd0 = rng.range(-2.0, 2.0);
+            let c0 = rng.range(-100.0, 300.0);
+            let c = max_closing_lagged(g0, gd0, c0, t, brake);
+            if c == f64::NEG_INFINITY {
+                // nothing admissible: even the best command (braking at once)
+                // crosses in the worst case
+                assert!(
+                    lagged_worst_min(g0, gd0, c0, -brake, t, brake) < 1e-12,
+                    "{g0} {gd0} {c0}"
+                );
+                continue;
+            }
+            finite += 1;
+            assert!(
+                lagged_worst_min(g0, gd0, c0, c, t, brake) >= -1e-12,
+                "{g0} {gd0} {c0} {c}"
+            );
+            let c2 = c + 1e-6 * c.abs().max(1.0);
+            assert!(
+                lagged_worst_min(g0, gd0, c0, c2, t, brake) < 0.0,
+                "{g0} {gd0} {c0}: not tight"
+            );
+        }
+        assert!(finite > 1000, "{finite}");
     }
 }

@@ -72,11 +72,12 @@
 //! construction.
 
 mod envelope;
+pub mod motor;
 
 use shri_core::ConfigError;
 
 use crate::BlfError;
-use envelope::{largest_command, max_closing};
+use envelope::{largest_command, max_closing, max_closing_lagged};
 
 /// A position bound on one joint at a sample: `lower ≤ q ≤ upper`, the
 /// bounds' rates, and a bound on their accelerations over the period.
@@ -298,6 +299,38 @@ impl SafetyFilter {
         lo: &mut [f64],
         hi: &mut [f64],
     ) -> Result<(), BlfError> {
+        self.admissible_with(q, qd, bounds, None, lo, hi)
+    }
+
+    /// [`admissible`](Self::admissible) behind a first-order actuator lag
+    /// (a DC motor's current): the box of the acceleration commanded for
+    /// the **end** of the period, given the acceleration `a_now` the
+    /// present currents already produce (the model's `M⁻¹(K_N I − h)`).
+    /// Over the period the acceleration moves monotonically from `a_now` to
+    /// the command, and one more period can bring it to full braking (the
+    /// assumptions of [`motor`]). Velocity bounds are refused here.
+    pub fn admissible_lagged(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        bounds: &[JointBounds],
+        a_now: &[f64],
+        lo: &mut [f64],
+        hi: &mut [f64],
+    ) -> Result<(), BlfError> {
+        len_ok("length of a_now", a_now.len(), self.n)?;
+        self.admissible_with(q, qd, bounds, Some(a_now), lo, hi)
+    }
+
+    fn admissible_with(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        bounds: &[JointBounds],
+        a_now: Option<&[f64]>,
+        lo: &mut [f64],
+        hi: &mut [f64],
+    ) -> Result<(), BlfError> {
         let n = self.n;
         for (what, len) in [
             ("length of q", q.len()),
@@ -331,14 +364,40 @@ impl SafetyFilter {
                     ));
                 }
                 let brake = a_max * (1.0 - rel) - abs - p.accel_bound;
+                let (up, down) = (
+                    (p.upper - q[i], p.d_upper - qd[i]),
+                    (q[i] - p.lower, qd[i] - p.d_lower),
+                );
+                let (c_up, c_down) = match a_now {
+                    None => (
+                        max_closing(up.0, up.1, t, brake),
+                        max_closing(down.0, down.1, t, brake),
+                    ),
+                    Some(a0) => {
+                        let a0 = a0[i];
+                        if !a0.is_finite() {
+                            return Err(signal_err("non-finite a_now", i));
+                        }
+                        // the present closing, worst case
+                        let w = rel * a0.abs() + abs + p.accel_bound;
+                        (
+                            max_closing_lagged(up.0, up.1, a0 + w, t, brake),
+                            max_closing_lagged(down.0, down.1, -a0 + w, t, brake),
+                        )
+                    }
+                };
                 // upper: g = b̄ − q, closing c = q̈ − b̈̄ ≤ a + rel|a| + abs + B
-                let c = max_closing(p.upper - q[i], p.d_upper - qd[i], t, brake);
-                a_hi = a_hi.min(largest_command(c - p.accel_bound, rel, abs));
+                a_hi = a_hi.min(largest_command(c_up - p.accel_bound, rel, abs));
                 // lower: g = q − b̲, closing c = b̲̈ − q̈ ≤ −a + rel|a| + abs + B
-                let c = max_closing(q[i] - p.lower, qd[i] - p.d_lower, t, brake);
-                a_lo = a_lo.max(-largest_command(c - p.accel_bound, rel, abs));
+                a_lo = a_lo.max(-largest_command(c_down - p.accel_bound, rel, abs));
             }
             if let Some(v) = bounds[i].velocity {
+                if a_now.is_some() {
+                    return Err(signal_err(
+                        "velocity bound behind a current lag (not supported)",
+                        i,
+                    ));
+                }
                 if ![v.lower, v.upper, v.rate_bound]
                     .iter()
                     .all(|x| x.is_finite())

@@ -9,6 +9,7 @@ static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::Count
 mod barriers;
 mod controllers;
 mod feasibility;
+mod motor;
 mod sampled;
 #[cfg(feature = "workspace-limits")]
 mod workspace;

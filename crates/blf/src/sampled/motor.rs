@@ -1,0 +1,315 @@
+//! The safety filter one state deeper: DC-motor-driven joints commanded in
+//! volts (chapter 2's plant (2.1)–(2.2): `L İ + R I + K_e q̇ = u + d_a`,
+//! `τ = K_N I`).
+//!
+//! A voltage held over the period does not set the torque: the current
+//! lags it with the electrical time constant `τₑ = L/R` (3 ms in §2.4,
+//! three periods at 1 kHz). [`MotorFilter`] therefore filters the
+//! acceleration the command produces **at the end of the period**:
+//!
+//! * with the voltage held, `I(s) = I₀ + (I₁ − I₀) φ(s)` with
+//!   `φ(s) = (1 − e^{−s/τₑ}) / (1 − e^{−T/τₑ})` rising from 0 to 1, so
+//!   the model's acceleration `M⁻¹(K_N I − h)` moves monotonically from
+//!   the present `a₀` (the current already flowing) to the end value `a₁`
+//!   — per joint, because every motor has the same `τₑ` (checked);
+//! * the admissible `a₁` form a box ([`SafetyFilter::admissible_lagged`]):
+//!   over the period the closing is at most the larger of the present and
+//!   the commanded one, and the state it leaves must still be safe when
+//!   the next period moves the acceleration to full braking, which is then
+//!   kept (Del Prete's viability with the lag's extra period);
+//! * the nominal voltage's end acceleration is projected onto the box (a
+//!   per-joint clamp, as for torques), mapped to the end current
+//!   `I₁ = K_N⁻¹(M a₁ + h)` and to the voltage that reaches it in one
+//!   period: `u = R (I₁ − I₀ e^{−T/τₑ}) / (1 − e^{−T/τₑ}) + K_e q̇`;
+//! * the plant's voltage limit, a clamp or the smooth `u_M tanh(u/u_M)`
+//!   of (2.3), is inverted, so that the voltage applied is the one
+//!   computed; a voltage the limit cannot deliver is saturated and
+//!   reported ([`Status::Saturated`]).
+//!
+//! # Assumptions, besides those of the torque filter
+//!
+//! * **One electrical time constant** `L/R` for all motors (checked by
+//!   [`MotorFilter::new`]).
+//! * **Voltage authority**: from any present current of the authority box
+//!   `|a| ≤ A`, one period's voltage can reach any other end current of
+//!   it, at every reachable speed (the back-EMF): the caller's to check
+//!   offline (shri-cases' `check_motor_authority`); at run time a voltage
+//!   beyond the limit is reported.
+//! * **The realisation margins** cover, besides model error, the
+//!   disturbance torques and voltages (here unmeasured: `d_a` moves the
+//!   current by up to `|d_a| (1 − e^{−T/τₑ}) / R` per period), and the
+//!   change of the back-EMF and of `M(q)`, `h` within a period.
+//! * Position bounds only: a velocity bound behind the lag is refused.
+
+use super::{
+    JointBounds, SafetyConfig, SafetyFilter, Status, chol_solve, cholesky, len_ok, project,
+    signal_err,
+};
+use crate::BlfError;
+
+/// What stands between a computed voltage and the motor's terminals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InputLimit {
+    /// No limit.
+    None,
+    /// `clamp(u, −max, max)`.
+    Clamp {
+        /// The limit (> 0).
+        max: f64,
+    },
+    /// `max · tanh(u / max)`, the smooth saturation of (2.3) and (3.7).
+    Tanh {
+        /// The limit (> 0).
+        max: f64,
+    },
+}
+
+/// `tanh` is inverted up to this fraction of its limit (beyond it the
+/// inverse is `max · atanh(0.999 999)`, about 7.25 `max`, and reported).
+const TANH_REACH: f64 = 0.999_999;
+
+impl InputLimit {
+    /// The value delivered for command `x`.
+    pub fn apply(&self, x: f64) -> f64 {
+        match *self {
+            InputLimit::None => x,
+            InputLimit::Clamp { max } => x.clamp(-max, max),
+            InputLimit::Tanh { max } => max * (x / max).tanh(),
+        }
+    }
+
+    /// The command that delivers `y`, and whether `y` was beyond reach
+    /// (then the command delivers the nearest reachable value).
+    pub fn invert(&self, y: f64) -> (f64, bool) {
+        match *self {
+            InputLimit::None => (y, false),
+            InputLimit::Clamp { max } => (y.clamp(-max, max), y.abs() > max),
+            InputLimit::Tanh { max } => {
+                let r = y / max;
+                let beyond = r.abs() > TANH_REACH;
+                (max * r.clamp(-TANH_REACH, TANH_REACH).atanh(), beyond)
+            }
+        }
+    }
+
+    fn valid(&self) -> bool {
+        match *self {
+            InputLimit::None => true,
+            InputLimit::Clamp { max } | InputLimit::Tanh { max } => max.is_finite() && max > 0.0,
+        }
+    }
+}
+
+/// One joint's DC motor as the filter models it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motor {
+    /// `L` (H, > 0).
+    pub inductance: f64,
+    /// `R` (Ω, > 0).
+    pub resistance: f64,
+    /// `K_e` (V s/rad, ≥ 0).
+    pub back_emf: f64,
+    /// `K_N` (N m/A, > 0).
+    pub torque_constant: f64,
+    /// The voltage limit the plant applies.
+    pub limit: InputLimit,
+}
+
+/// The safety filter for voltage-commanded DC-motor joints (see the
+/// [module docs](self)).
+#[derive(Debug, Clone)]
+pub struct MotorFilter {
+    filter: SafetyFilter,
+    motors: Vec<Motor>,
+    /// `e^{−T/τₑ}`.
+    decay: f64,
+    chol: Vec<f64>,
+    a0: Vec<f64>,
+    a_nominal: Vec<f64>,
+    a1: Vec<f64>,
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl MotorFilter {
+    /// A filter for `motors.len()` joints. Refuses what [`SafetyFilter::new`]
+    /// refuses, torque limits (a motor is limited in volts), non-positive or
+    /// non-finite motor constants and motors whose `L/R` differ (naming
+    /// the field).
+    pub fn new(cfg: SafetyConfig, motors: Vec<Motor>) -> Result<Self, BlfError> {
+        let bad = |f: String, why: &str| BlfError::Config(shri_core::ConfigError::new(f, why));
+        if !cfg.torque_limits.is_empty() {
+            return Err(bad(
+                "torque_limits".into(),
+                "a motor-driven joint is limited by its voltage (Motor::limit)",
+            ));
+        }
+        let n = cfg.authority.len();
+        if motors.len() != n {
+            return Err(bad(
+                "motors".into(),
+                &format!("{} motors for {n} joints", motors.len()),
+            ));
+        }
+        for (i, m) in motors.iter().enumerate() {
+            for (f, v, strict) in [
+                ("inductance", m.inductance, true),
+                ("resistance", m.resistance, true),
+                ("back_emf", m.back_emf, false),
+                ("torque_constant", m.torque_constant, true),
+            ] {
+                if !(v.is_finite() && (v > 0.0 || (!strict && v == 0.0))) {
+                    return Err(bad(
+                        format!("motors[{i}].{f}"),
+                        if strict {
+                            "must be finite and > 0"
+                        } else {
+                            "must be finite and ≥ 0"
+                        },
+                    ));
+                }
+            }
+            if !m.limit.valid() {
+                return Err(bad(format!("motors[{i}].limit"), "must be finite and > 0"));
+            }
+        }
+        let tau_e = motors[0].inductance / motors[0].resistance;
+        for (i, m) in motors.iter().enumerate().skip(1) {
+            let t = m.inductance / m.resistance;
+            if (t - tau_e).abs() > 1e-9 * tau_e {
+                return Err(bad(
+                    format!("motors[{i}].inductance"),
+                    &format!(
+                        "L/R = {t} s differs from motors[0]'s {tau_e} s: the filter's lag model needs one electrical time constant"
+                    ),
+                ));
+            }
+        }
+        let decay = (-cfg.period / tau_e).exp();
+        let filter = SafetyFilter::new(cfg)?;
+        Ok(Self {
+            filter,
+            motors,
+            decay,
+            chol: vec![0.0; n * n],
+            a0: vec![0.0; n],
+            a_nominal: vec![0.0; n],
+            a1: vec![0.0; n],
+            lo: vec![0.0; n],
+            hi: vec![0.0; n],
+        })
+    }
+
+    /// The acceleration filter inside (its configuration and margins).
+    pub fn inner(&self) -> &SafetyFilter {
+        &self.filter
+    }
+
+    /// The motors.
+    pub fn motors(&self) -> &[Motor] {
+        &self.motors
+    }
+
+    /// `e^{−T/τₑ}`: the share of the present current left after a period.
+    pub fn decay(&self) -> f64 {
+        self.decay
+    }
+
+    /// `a0 = M⁻¹(K_N I − h)` with the factor of `m` (after checks).
+    fn present(&mut self, current: &[f64], m: &[f64], h: &[f64]) -> Result<(), BlfError> {
+        let n = self.motors.len();
+        len_ok("length of m (n·n)", m.len(), n * n)?;
+        len_ok("length of h", h.len(), n)?;
+        len_ok("length of current", current.len(), n)?;
+        for i in 0..n {
+            if !(h[i].is_finite() && current[i].is_finite()) {
+                return Err(signal_err("non-finite h or current", i));
+            }
+        }
+        cholesky(m, n, &mut self.chol)?;
+        for i in 0..n {
+            self.a0[i] = self.motors[i].torque_constant * current[i] - h[i];
+        }
+        chol_solve(&self.chol, n, &mut self.a0);
+        Ok(())
+    }
+
+    /// Whether every joint has an admissible command at `(q, q̇, I)`: the
+    /// check of a start (`m`, `h` as for [`filter_voltage`](Self::filter_voltage)).
+    pub fn viable(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        current: &[f64],
+        bounds: &[JointBounds],
+        m: &[f64],
+        h: &[f64],
+    ) -> Result<bool, BlfError> {
+        self.present(current, m, h)?;
+        self.filter
+            .admissible_lagged(q, qd, bounds, &self.a0, &mut self.lo, &mut self.hi)?;
+        Ok(self.lo.iter().zip(&self.hi).all(|(l, h)| l <= h))
+    }
+
+    /// Filters a nominal voltage `u_nominal` into `u` at the state
+    /// `(q, q̇)` with armature currents `current`, for a robot with
+    /// `M(q) q̈ + h(q, q̇) = K_N I` (`m` row-major n·n, `h` the bias forces,
+    /// from the caller's model). Returns `u_nominal` unchanged when its end
+    /// acceleration is admissible. Allocates nothing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn filter_voltage(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        current: &[f64],
+        bounds: &[JointBounds],
+        m: &[f64],
+        h: &[f64],
+        u_nominal: &[f64],
+        u: &mut [f64],
+    ) -> Result<Status, BlfError> {
+        let n = self.motors.len();
+        len_ok("length of u_nominal", u_nominal.len(), n)?;
+        len_ok("length of u", u.len(), n)?;
+        len_ok("length of qd", qd.len(), n)?;
+        self.present(current, m, h)?;
+        let (e, t) = (self.decay, 1.0 - self.decay);
+        // the nominal voltage's end current, and its acceleration
+        for i in 0..n {
+            let mo = &self.motors[i];
+            if !(u_nominal[i].is_finite() && qd[i].is_finite()) {
+                return Err(signal_err("non-finite u_nominal or qd", i));
+            }
+            let v = mo.limit.apply(u_nominal[i]);
+            let i1 = current[i] * e + (v - mo.back_emf * qd[i]) * t / mo.resistance;
+            self.a_nominal[i] = mo.torque_constant * i1 - h[i];
+        }
+        chol_solve(&self.chol, n, &mut self.a_nominal);
+        self.filter
+            .admissible_lagged(q, qd, bounds, &self.a0, &mut self.lo, &mut self.hi)?;
+        let mut status = project(
+            &self.a_nominal,
+            &self.lo,
+            &self.hi,
+            &self.filter.config().authority,
+            &mut self.a1,
+        )?;
+        if status == Status::Nominal {
+            u.copy_from_slice(u_nominal);
+            return Ok(status);
+        }
+        // a₁ → I₁ = K_N⁻¹(M a₁ + h) → the voltage reaching it in a period
+        for i in 0..n {
+            let mo = &self.motors[i];
+            let tau = h[i] + (0..n).map(|j| m[i * n + j] * self.a1[j]).sum::<f64>();
+            let i1 = tau / mo.torque_constant;
+            let v = mo.resistance * (i1 - current[i] * e) / t + mo.back_emf * qd[i];
+            let (x, beyond) = mo.limit.invert(v);
+            u[i] = x;
+            if beyond && !matches!(status, Status::NotViable(_)) {
+                status = Status::Saturated(i);
+            }
+        }
+        Ok(status)
+    }
+}

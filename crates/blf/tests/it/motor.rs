@@ -1,0 +1,274 @@
+//! The safety filter one state deeper ([`shri_blf::MotorFilter`]): two
+//! DC-motor-driven joints commanded in volts, their currents lagging with
+//! §2.4's `L/R = 3 ms` (three periods at 1 kHz), a plant 20 % heavier than
+//! the filter's model, unmeasured disturbance torques and voltages. The
+//! loop is integrated with RK4 at 20 substeps per period and every substep
+//! is checked.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use shri_blf::{
+    InputLimit, JointBounds, Motor, MotorFilter, PositionBound, SafetyConfig, SafetyFilter, Status,
+};
+use shri_core::testing::allocations;
+
+const T: f64 = 1e-3;
+const SUB: usize = 20;
+/// The filter's model: `M` (constant, coupled) and the bias forces `h`.
+const M: [f64; 4] = [0.5, 0.1, 0.1, 0.3];
+const H: [f64; 2] = [2.0, -1.0];
+/// The plant: `M` 20 % heavier, `h` off by 0.3 N m, a disturbance torque of
+/// up to 1 N m and a voltage disturbance of up to 0.1 V.
+const HEAVIER: f64 = 1.2;
+
+fn motor() -> Motor {
+    Motor {
+        inductance: 0.0048,
+        resistance: 1.6,
+        back_emf: 0.19,
+        torque_constant: 30.0,
+        limit: InputLimit::Tanh { max: 20.0 },
+    }
+}
+
+/// The margins: `rel = 0.25` covers `M⁻¹_true M̂ = 1/1.2` (an error of
+/// `|a|/6`); `abs` covers the torque error `0.3 + 1 + K_N·0.1/R = 3.175`
+/// N m through the plant's `M⁻¹` (largest row sum 3.57 m⁻² kg⁻¹): 11.3
+/// rad/s², taken as 12.
+fn config(rel: f64, abs: f64, b: f64) -> SafetyConfig {
+    SafetyConfig {
+        period: T,
+        authority: vec![40.0; 2],
+        relative_margin: rel,
+        absolute_margin: vec![abs; 2],
+        bound_accel_max: vec![b; 2],
+        torque_limits: vec![],
+    }
+}
+
+/// The bounds at `t`: joint 0 around `0.2 sin 2t` (|b̈| ≤ 0.8), joint 1
+/// fixed; with their rates.
+fn bounds_at(t: f64) -> [JointBounds; 2] {
+    let (c, cd) = (0.2 * (2.0 * t).sin(), 0.4 * (2.0 * t).cos());
+    [
+        JointBounds {
+            position: Some(PositionBound {
+                lower: c - 0.3,
+                upper: c + 0.4,
+                d_lower: cd,
+                d_upper: cd,
+                accel_bound: 0.8,
+            }),
+            velocity: None,
+        },
+        JointBounds {
+            position: Some(PositionBound::constant(-0.5, 0.2)),
+            velocity: None,
+        },
+    ]
+}
+
+/// The plant's state `[q0, q1, v0, v1, i0, i1]` and its derivative under
+/// the applied voltage `u` (after the tanh limit) and the disturbances.
+fn deriv(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
+    let mo = motor();
+    let d = [(3.0 * t).sin(), -1.0];
+    let d_a = [0.1, -0.1 * (5.0 * t).cos()];
+    let tau = [
+        mo.torque_constant * x[4] - H[0] - 0.3 + d[0],
+        mo.torque_constant * x[5] - H[1] + 0.3 + d[1],
+    ];
+    let (a, b, c) = (HEAVIER * M[0], HEAVIER * M[1], HEAVIER * M[3]);
+    let det = a * c - b * b;
+    let acc = [
+        (c * tau[0] - b * tau[1]) / det,
+        (a * tau[1] - b * tau[0]) / det,
+    ];
+    let di = |k: usize| {
+        (mo.limit.apply(u[k]) + d_a[k] - mo.resistance * x[4 + k] - mo.back_emf * x[2 + k])
+            / mo.inductance
+    };
+    [x[2], x[3], acc[0], acc[1], di(0), di(1)]
+}
+
+/// Runs `steps` periods from rest with the voltage from `command(t, x)`;
+/// returns the smallest gap to the bounds over every substep.
+fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64 {
+    let mut x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
+    let mut worst = f64::INFINITY;
+    let h = T / SUB as f64;
+    for k in 0..steps {
+        let t0 = k as f64 * T;
+        let u = command(t0, &x);
+        for s in 0..SUB {
+            let t = t0 + s as f64 * h;
+            let k1 = deriv(&x, &u, t);
+            let xa: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+            let k2 = deriv(&xa, &u, t + 0.5 * h);
+            let xb: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+            let k3 = deriv(&xb, &u, t + 0.5 * h);
+            let xc: [f64; 6] = std::array::from_fn(|i| x[i] + h * k3[i]);
+            let k4 = deriv(&xc, &u, t + h);
+            for i in 0..6 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let b = bounds_at(t + h);
+            for j in 0..2 {
+                let p = b[j].position.unwrap();
+                worst = worst.min(p.upper - x[j]).min(x[j] - p.lower);
+            }
+        }
+    }
+    worst
+}
+
+/// Full voltage toward the nearer bound: the adversary.
+fn adversary(t: f64, x: &[f64; 6]) -> [f64; 2] {
+    let b = bounds_at(t);
+    std::array::from_fn(|j| {
+        let p = b[j].position.unwrap();
+        if p.upper - x[j] < x[j] - p.lower {
+            20.0
+        } else {
+            -20.0
+        }
+    })
+}
+
+fn filtered_adversary(
+    f: &mut MotorFilter,
+    stats: &mut [usize; 3],
+) -> impl FnMut(f64, &[f64; 6]) -> [f64; 2] {
+    move |t, x| {
+        let mut u = [0.0; 2];
+        let st = f
+            .filter_voltage(
+                &x[..2],
+                &x[2..4],
+                &x[4..],
+                &bounds_at(t),
+                &M,
+                &H,
+                &adversary(t, x),
+                &mut u,
+            )
+            .unwrap();
+        stats[0] += 1;
+        if st.active() {
+            stats[1] += 1;
+        }
+        if matches!(st, Status::NotViable(_) | Status::Saturated(_)) {
+            stats[2] += 1;
+        }
+        u
+    }
+}
+
+#[test]
+fn an_adversarial_voltage_filtered_at_1khz_never_crosses_behind_the_current_lag() {
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut stats = [0usize; 3];
+    let worst = run(5000, filtered_adversary(&mut f, &mut stats));
+    eprintln!(
+        "motor adversary at 1 kHz: smallest gap over every substep {worst:.3e}, filter active {} of {} samples, {} not viable or saturated",
+        stats[1], stats[0], stats[2]
+    );
+    assert!(worst > 0.0, "crossed by {worst}");
+    assert_eq!(stats[2], 0, "an assumption failed in the loop");
+    assert!(stats[1] > stats[0] / 2, "the adversary was not filtered");
+    // and unfiltered it leaves at once
+    assert!(run(5000, adversary) < -0.1);
+}
+
+/// The lag is needed: the torque filter on the same plant, its torque sent
+/// as the steady-state voltage `R τ/K_N + K_e q̇` (as if the current
+/// followed the voltage at once), crosses.
+#[test]
+fn a_filter_that_ignores_the_current_lag_crosses() {
+    let mut f = SafetyFilter::new(config(0.25, 12.0, 0.8)).unwrap();
+    let mo = motor();
+    let worst = run(5000, |t, x| {
+        let nominal: [f64; 2] = std::array::from_fn(|j| {
+            let v = adversary(t, x)[j];
+            mo.torque_constant * (v - mo.back_emf * x[2 + j]) / mo.resistance
+        });
+        let mut tau = [0.0; 2];
+        f.filter_torque(&x[..2], &x[2..4], &bounds_at(t), &M, &H, &nominal, &mut tau)
+            .unwrap();
+        std::array::from_fn(|j| {
+            let (v, _) = mo
+                .limit
+                .invert(mo.resistance * tau[j] / mo.torque_constant + mo.back_emf * x[2 + j]);
+            v
+        })
+    });
+    assert!(worst < 0.0, "expected a crossing, smallest gap {worst}");
+}
+
+/// The margin is needed: with `rel = abs = 0` the heavier, disturbed
+/// plant crosses under the same adversary.
+#[test]
+fn without_the_margin_the_motor_plant_crosses() {
+    let mut f = MotorFilter::new(config(0.0, 0.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut stats = [0usize; 3];
+    let worst = run(5000, filtered_adversary(&mut f, &mut stats));
+    assert!(worst < 0.0, "expected a crossing, smallest gap {worst}");
+}
+
+#[test]
+fn a_safe_nominal_voltage_passes_unchanged_and_nothing_is_allocated() {
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
+    // the voltage that holds the present currents: no motion
+    let hold = [1.6 * x[4], 1.6 * x[5]];
+    let mut u = [0.0; 2];
+    let b = bounds_at(0.0);
+    let st = f
+        .filter_voltage(&x[..2], &x[2..4], &x[4..], &b, &M, &H, &hold, &mut u)
+        .unwrap();
+    assert_eq!(st, Status::Nominal);
+    assert_eq!(u, hold);
+    let adv = [20.0, 20.0];
+    let n = allocations(|| {
+        for _ in 0..100 {
+            f.filter_voltage(&x[..2], &x[2..4], &x[4..], &b, &M, &H, &adv, &mut u)
+                .unwrap();
+        }
+    });
+    assert_eq!(n, 0);
+    assert!(u.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn motor_filter_errors_are_typed() {
+    let mut other = motor();
+    other.inductance = 0.006;
+    let e = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(), other]).unwrap_err();
+    assert!(e.to_string().contains("motors[1].inductance"), "{e}");
+    let mut cfg = config(0.25, 12.0, 0.8);
+    cfg.torque_limits = vec![(-1.0, 1.0); 2];
+    let e = MotorFilter::new(cfg, vec![motor(); 2]).unwrap_err();
+    assert!(e.to_string().contains("torque_limits"), "{e}");
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut u = [0.0; 2];
+    let e = f
+        .filter_voltage(
+            &[0.0; 2],
+            &[0.0; 2],
+            &[f64::NAN, 0.0],
+            &bounds_at(0.0),
+            &M,
+            &H,
+            &[0.0; 2],
+            &mut u,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("current"), "{e}");
+    let mut vb = bounds_at(0.0);
+    vb[1].velocity = Some(shri_blf::VelocityBound::constant(-1.0, 1.0));
+    let e = f
+        .filter_voltage(
+            &[0.0; 2], &[0.0; 2], &[0.0; 2], &vb, &M, &H, &[0.0; 2], &mut u,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("velocity bound"), "{e}");
+}
