@@ -18,4 +18,5 @@ mod ch6;
 mod cli;
 mod riccati;
 mod safety;
+mod safety_ch2;
 mod workspace;

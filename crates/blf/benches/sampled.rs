@@ -100,6 +100,33 @@ fn bench(c: &mut Criterion) {
             std::hint::black_box((st, &tau));
         })
     });
+    // behind §2.4's motors (L/R = 3 ms, 20 V tanh limit): the voltage path,
+    // given M and h
+    let motor = shri_blf::Motor {
+        inductance: 0.0048,
+        resistance: 1.6,
+        back_emf: 0.19,
+        torque_constant: 30.0,
+        limit: shri_blf::InputLimit::Tanh { max: 20.0 },
+    };
+    let mut cfg = f.config().clone();
+    cfg.torque_limits.clear();
+    let mut mf = shri_blf::MotorFilter::new(cfg, vec![motor; 3]).unwrap();
+    let current: Vec<[f64; 3]> = (0..64)
+        .map(|_| std::array::from_fn(|_| rng.range(-0.5, 0.5)))
+        .collect();
+    let mut u = [0.0; 3];
+    c.bench_function("motor_filter_voltage_n3", |b| {
+        b.iter(|| {
+            let i = k % samples.len();
+            let s = &samples[i];
+            k += 1;
+            let st = mf
+                .filter_voltage(&s.q, &s.qd, &current[i], &s.bounds, &m, &h, &s.tau, &mut u)
+                .unwrap();
+            std::hint::black_box((st, &u));
+        })
+    });
 }
 
 criterion_group!(benches, bench);

@@ -118,7 +118,9 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
 ) -> Result<CaseRun, CaseError> {
     let n = model.n_joints();
     let (cfg, _, _) = config(scenario, model)?;
-    let sim = system_with(scenario, model, &cfg, bounds.clone())?.simulation()?;
+    let sys = system_with(scenario, model, &cfg, bounds.clone())?;
+    let safety = sys.safety.clone();
+    let sim = sys.simulation()?;
     let names = model.joint_names();
     let unit = |j: usize| {
         if model.joints()[j].joint_type == shri_dynamics::JointType::Prismatic {
@@ -208,6 +210,9 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
     let trace = sim.trace().clone();
     let mut metrics = metrics(&trace, model, laws, &outcome);
     worst.fold_into(&mut metrics, "max_abs_xi");
+    if let Some(s) = &safety {
+        s.insert_into(&mut metrics);
+    }
     let figures = figures(scenario, model, &cfg);
     Ok(CaseRun {
         name: scenario.name.clone(),

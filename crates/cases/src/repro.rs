@@ -355,6 +355,36 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
             rms(m),
         ));
     }
+    // behind the DC motors' current lag: §2.4.1's loop with 3 % of its disturbances
+    md.push_str(
+        "\nBehind the DC motors' current lag (`MotorFilter`, volts through `L/R` = 3 ms): §2.4.1's \
+         tan-BLF loop at 1 kHz with 3 % of §2.4's disturbances (`safety-rrp-motors-1khz`; at their full \
+         bounds the motors cannot deliver the margins) and its unfiltered control, max |ξ| of (2.45) \
+         over every substep:\n\n| 1 kHz | max \\|ξ\\| (substeps) | filter active | not viable | saturated | completed |\n|---|---|---|---|---|---|\n",
+    );
+    for (label, name) in [
+        ("filtered", "safety-rrp-motors-1khz"),
+        ("unfiltered", "safety-rrp-motors-1khz-unfiltered"),
+    ] {
+        match metrics(name) {
+            Some(m) => md.push_str(&format!(
+                "| {label} | {:.6} | {} | {} | {} | {} |\n",
+                g(m, "max_abs_xi"),
+                m.get("filter_active_fraction")
+                    .map_or("—".to_string(), |a| format!("{:.1} %", 100.0 * a)),
+                m.get("filter_not_viable")
+                    .map_or("—".to_string(), |v| format!("{v}")),
+                m.get("filter_saturated")
+                    .map_or("—".to_string(), |v| format!("{v}")),
+                if g(m, "completed") > 0.5 {
+                    "yes"
+                } else {
+                    "no (stopped at the crossing)"
+                },
+            )),
+            None => md.push_str(&format!("| {label} | did not run | | | | |\n")),
+        }
+    }
     md.push_str(
         "\nThe RMS error of the filtered run includes the part of the reference it refuses to follow \
          past the limits. Monte-Carlo classes (`shri sim scenarios/safety-arm7-1khz.toml --monte-carlo N`; \

@@ -490,20 +490,41 @@ pub fn joint_system<C: Controller + 'static>(
                     "safety: needs [mode] kind = \"sampled\" (the filter holds a command over the period)",
                 ));
             };
-            if sc.motors.is_some() || sc.human.is_some() {
-                return Err(sc.err(
-                    "safety: the filter takes joint torques; [[motors]] (their current lag is not in its model yet) and a [human] are not supported",
-                ));
+            if sc.human.is_some() {
+                return Err(sc.err("safety: a [human] in the loop is not supported by the filter"));
             }
+            let actuator = match &sc.motors {
+                None => {
+                    crate::safety::Actuator::Torque(sc.torque_limit.clone().unwrap_or_default())
+                }
+                Some(motors) => crate::safety::Actuator::Motors(
+                    motors
+                        .iter()
+                        .map(|m| shri_blf::Motor {
+                            inductance: m.inductance,
+                            resistance: m.resistance,
+                            back_emf: m.back_emf,
+                            torque_constant: m.torque_constant,
+                            // the plant's voltage limit, as joint_plant builds it
+                            limit: m.voltage_limit.map_or(shri_blf::InputLimit::None, |max| {
+                                shri_blf::InputLimit::Tanh { max }
+                            }),
+                        })
+                        .collect(),
+                ),
+            };
+            let mut r0 = shri_core::Reference::new(n);
+            shri_core::ReferenceSource::eval(&reference, 0.0, &mut r0);
             let filtered = crate::safety::Filtered::new(
                 sc,
                 spec,
                 controller,
                 model,
                 period,
-                crate::safety::bounds(sc, model)?,
-                sc.torque_limit.as_deref().unwrap_or(&[]),
-                (&sc.initial.q, &sc.initial.qd),
+                crate::safety::plan(sc, model)?,
+                actuator,
+                &plant.x0,
+                &r0,
             )?;
             let stats = filtered.stats();
             (Box::new(filtered), Some(stats))

@@ -94,6 +94,28 @@ pub(crate) fn max_closing_lagged(g0: f64, gd0: f64, c0: f64, period: f64, brake:
     if c >= -brake { c } else { f64::NEG_INFINITY }
 }
 
+/// A first-order gap behind the lag — a velocity bound's `γ = w − q̇`,
+/// whose closing rate is the acceleration — with the present closing rate
+/// `r0`: the largest admissible end rate `r1`, the rate moving from `r0` to
+/// `r1` over the period and from `r1` to braking over the next, so that the
+/// gap, piecewise linear between the samples, stays `≥ 0` at `T` and `2T`:
+/// `γ₀/(2T)` when that is `≥ r0` (the rate held at `r1` for two periods),
+/// else `γ₀/T − r0` (the period at `r0`, the next at `r1`), `−∞` when even
+/// the period at `r0` closes the gap.
+pub(crate) fn max_rate_lagged(gap: f64, r0: f64, period: f64) -> f64 {
+    if gap.is_nan() || r0.is_nan() || gap < 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    let two = gap / (2.0 * period);
+    if two >= r0 {
+        two
+    } else if gap >= r0 * period {
+        gap / period - r0
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 /// The largest command `a` whose realisation, anywhere in
 /// `[a − rel·|a| − abs, a + rel·|a| + abs]`, stays `≤ limit`: the inverse of
 /// the increasing map `a ↦ a + rel·|a| + abs` (`0 ≤ rel < 1`).
@@ -227,5 +249,27 @@ mod tests {
             );
         }
         assert!(finite > 1000, "{finite}");
+    }
+
+    #[test]
+    fn the_lagged_rate_bound_keeps_the_gap_at_both_samples() {
+        let t = 1e-3;
+        let mut rng = shri_core::rng::SplitMix64::new(17);
+        for _ in 0..4000 {
+            let (gap, r0) = (rng.range(0.0, 0.1), rng.range(-100.0, 200.0));
+            let r1 = max_rate_lagged(gap, r0, t);
+            let ends = |r1: f64| {
+                let g1 = gap - r0.max(r1) * t;
+                (g1, g1 - r1.max(0.0) * t)
+            };
+            if r1 == f64::NEG_INFINITY {
+                assert!(gap - r0 * t < 0.0);
+                continue;
+            }
+            let (g1, g2) = ends(r1);
+            assert!(g1 >= -1e-12 && g2 >= -1e-12, "{gap} {r0} {r1}");
+            let (g1, g2) = ends(r1 + 1e-6 * r1.abs().max(1.0));
+            assert!(g1 < 0.0 || g2 < 0.0, "{gap} {r0}: not tight");
+        }
     }
 }

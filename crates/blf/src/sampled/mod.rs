@@ -77,7 +77,7 @@ pub mod motor;
 use shri_core::ConfigError;
 
 use crate::BlfError;
-use envelope::{largest_command, max_closing, max_closing_lagged};
+use envelope::{largest_command, max_closing, max_closing_lagged, max_rate_lagged};
 
 /// A position bound on one joint at a sample: `lower ≤ q ≤ upper`, the
 /// bounds' rates, and a bound on their accelerations over the period.
@@ -308,7 +308,7 @@ impl SafetyFilter {
     /// present currents already produce (the model's `M⁻¹(K_N I − h)`).
     /// Over the period the acceleration moves monotonically from `a_now` to
     /// the command, and one more period can bring it to full braking (the
-    /// assumptions of [`motor`]). Velocity bounds are refused here.
+    /// assumptions of [`motor`]).
     pub fn admissible_lagged(
         &self,
         q: &[f64],
@@ -392,12 +392,6 @@ impl SafetyFilter {
                 a_lo = a_lo.max(-largest_command(c_down - p.accel_bound, rel, abs));
             }
             if let Some(v) = bounds[i].velocity {
-                if a_now.is_some() {
-                    return Err(signal_err(
-                        "velocity bound behind a current lag (not supported)",
-                        i,
-                    ));
-                }
                 if ![v.lower, v.upper, v.rate_bound]
                     .iter()
                     .all(|x| x.is_finite())
@@ -407,9 +401,21 @@ impl SafetyFilter {
                 if v.rate_bound > self.cfg.bound_accel_max[i] {
                     return Err(signal_err("velocity bound rate above bound_accel_max", i));
                 }
-                // q̇ + (a + rel|a| + abs)T ≤ w̄ − ρT over the period (linear in s)
-                let room_hi = (v.upper - qd[i]) / t - v.rate_bound;
-                let room_lo = (qd[i] - v.lower) / t - v.rate_bound;
+                // q̇ + (a + rel|a| + abs)T ≤ w̄ − ρT over the period (linear in s);
+                // behind a lag, the rate of the velocity gap over two periods
+                let (room_hi, room_lo) = match a_now {
+                    None => (
+                        (v.upper - qd[i]) / t - v.rate_bound,
+                        (qd[i] - v.lower) / t - v.rate_bound,
+                    ),
+                    Some(a0) => {
+                        let w = rel * a0[i].abs() + abs + v.rate_bound;
+                        (
+                            max_rate_lagged(v.upper - qd[i], a0[i] + w, t) - v.rate_bound,
+                            max_rate_lagged(qd[i] - v.lower, -a0[i] + w, t) - v.rate_bound,
+                        )
+                    }
+                };
                 if qd[i] > v.upper || qd[i] < v.lower {
                     a_hi = f64::NEG_INFINITY;
                     a_lo = f64::INFINITY;

@@ -8,6 +8,7 @@
 
 use shri_blf::{
     InputLimit, JointBounds, Motor, MotorFilter, PositionBound, SafetyConfig, SafetyFilter, Status,
+    VelocityBound,
 };
 use shri_core::testing::allocations;
 
@@ -46,7 +47,7 @@ fn config(rel: f64, abs: f64, b: f64) -> SafetyConfig {
 }
 
 /// The bounds at `t`: joint 0 around `0.2 sin 2t` (|b̈| ≤ 0.8), joint 1
-/// fixed; with their rates.
+/// fixed, its velocity within ±1.5 rad/s; with their rates.
 fn bounds_at(t: f64) -> [JointBounds; 2] {
     let (c, cd) = (0.2 * (2.0 * t).sin(), 0.4 * (2.0 * t).cos());
     [
@@ -62,7 +63,7 @@ fn bounds_at(t: f64) -> [JointBounds; 2] {
         },
         JointBounds {
             position: Some(PositionBound::constant(-0.5, 0.2)),
-            velocity: None,
+            velocity: Some(VelocityBound::constant(-1.5, 1.5)),
         },
     ]
 }
@@ -91,7 +92,8 @@ fn deriv(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
 }
 
 /// Runs `steps` periods from rest with the voltage from `command(t, x)`;
-/// returns the smallest gap to the bounds over every substep.
+/// returns the smallest gap to the bounds (positions and velocities) over
+/// every substep.
 fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64 {
     let mut x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
     let mut worst = f64::INFINITY;
@@ -115,6 +117,9 @@ fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64
             for j in 0..2 {
                 let p = b[j].position.unwrap();
                 worst = worst.min(p.upper - x[j]).min(x[j] - p.lower);
+                if let Some(v) = b[j].velocity {
+                    worst = worst.min(v.upper - x[2 + j]).min(x[2 + j] - v.lower);
+                }
             }
         }
     }
@@ -263,12 +268,4 @@ fn motor_filter_errors_are_typed() {
         )
         .unwrap_err();
     assert!(e.to_string().contains("current"), "{e}");
-    let mut vb = bounds_at(0.0);
-    vb[1].velocity = Some(shri_blf::VelocityBound::constant(-1.0, 1.0));
-    let e = f
-        .filter_voltage(
-            &[0.0; 2], &[0.0; 2], &[0.0; 2], &vb, &M, &H, &[0.0; 2], &mut u,
-        )
-        .unwrap_err();
-    assert!(e.to_string().contains("velocity bound"), "{e}");
 }

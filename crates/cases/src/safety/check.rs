@@ -149,3 +149,102 @@ pub fn check_assumptions(
         abs_needed,
     })
 }
+
+/// Per joint, a bound on the disturbance torques at a state `(q, q̇)`.
+pub type DisturbanceBound<'a> = dyn Fn(&[f64], &[f64]) -> Vec<f64> + 'a;
+
+/// The realisation error an unmeasured joint-torque disturbance causes:
+/// over `samples` seeded states of the box `q ∈ [q_lo, q_hi]`,
+/// `|q̇| ≤ qd_max`, the largest `Σⱼ |M⁻¹(q)|ᵢⱼ d̄ⱼ(q, q̇)` per joint, with
+/// `d_bound` the per-joint bound of the disturbance torques at a state
+/// (for motors, a voltage disturbance `d_a` enters as `K_N |d_a| / R`).
+/// The `abs` of `[safety]` must cover this, besides model error.
+///
+/// # Errors
+/// A dynamics error, a non-positive-definite mass matrix.
+pub fn disturbance_margin(
+    truth: &Model,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    d_bound: &DisturbanceBound<'_>,
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
+    let n = truth.n_joints();
+    let mut data = Data::new(truth);
+    let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let mut need = vec![0.0f64; n];
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    for _ in 0..samples {
+        for j in 0..n {
+            q[j] = rng.range(q_box[j].0, q_box[j].1);
+            qd[j] = rng.range(-qd_max[j], qd_max[j]);
+        }
+        let m = crba(truth, &mut data, &q)
+            .map_err(|e| CaseError(format!("disturbance margin: {e}")))?
+            .clone();
+        let inv = m
+            .cholesky()
+            .ok_or_else(|| CaseError("disturbance margin: M(q) not positive definite".into()))?
+            .inverse();
+        let d = d_bound(&q, &qd);
+        for i in 0..n {
+            let e: f64 = (0..n).map(|j| inv[(i, j)].abs() * d[j]).sum();
+            need[i] = need[i].max(e);
+        }
+    }
+    Ok(need)
+}
+
+/// The voltage authority of DC motors behind the filter
+/// ([`shri_blf::MotorFilter`]): over `samples` seeded states of the box,
+/// per joint, the least `u_M − |u|` for the voltage `u` that moves the
+/// current in one period from one end of the authority box to the other
+/// (`I = (M a + h)/K_N`, `|a_j| ≤ A_j`, the other joints at the corner that
+/// aligns their terms): `u = R (I₁ − I₀ e^{−T/τₑ}) / (1 − e^{−T/τₑ}) + K_e q̇`.
+/// `≥ 0`: every such swing is deliverable (`+∞` for an unlimited motor).
+///
+/// # Errors
+/// A dynamics error.
+#[allow(clippy::too_many_arguments)]
+pub fn motor_authority_slack(
+    model: &Model,
+    motors: &[shri_blf::Motor],
+    authority: &[f64],
+    period: f64,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
+    let n = model.n_joints();
+    let mut data = Data::new(model);
+    let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let mut slack = vec![f64::INFINITY; n];
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    for _ in 0..samples {
+        for j in 0..n {
+            q[j] = rng.range(q_box[j].0, q_box[j].1);
+            qd[j] = rng.range(-qd_max[j], qd_max[j]);
+        }
+        let err = |e: shri_dynamics::Error| CaseError(format!("motor authority: {e}"));
+        let m = crba(model, &mut data, &q).map_err(err)?.clone();
+        let h = nonlinear_effects(model, &mut data, &q, &qd)
+            .map_err(err)?
+            .to_vec();
+        for i in 0..n {
+            let mo = &motors[i];
+            let max = match mo.limit {
+                shri_blf::InputLimit::None => continue,
+                shri_blf::InputLimit::Clamp { max } | shri_blf::InputLimit::Tanh { max } => max,
+            };
+            let e = (-period * mo.resistance / mo.inductance).exp();
+            let swing: f64 = (0..n).map(|j| m[(i, j)].abs() * authority[j]).sum();
+            // I₁ − e I₀ at its largest: I₁ = (|h| + swing)/K, I₀ = (−|h|·sgn … − swing)/K
+            let di = (h[i].abs() * (1.0 - e) + swing * (1.0 + e)) / mo.torque_constant;
+            let u = mo.resistance * di / (1.0 - e) + mo.back_emf * qd[i].abs();
+            slack[i] = slack[i].min(max - u);
+        }
+    }
+    Ok(slack)
+}

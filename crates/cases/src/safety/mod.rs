@@ -31,16 +31,30 @@
 //! `torque_saturation = "clamp"`, which the filter's own torque limits
 //! keep it inside.
 //!
-//! Not yet: motor-driven plants (the filter takes torques; a DC motor's
-//! current lag `L/R` is not in its realisation model), time-varying bounds
-//! from `[constraints]` laws, and a human in the loop. Each is refused
-//! with a message naming the table.
+//! With `[[motors]]` the filter is [`shri_blf::MotorFilter`]: it commands
+//! volts, models the current lag `L/R` (the present currents, read from
+//! the plant state, set the acceleration the period starts with) and
+//! inverts the motors' `u_M tanh(u/u_M)` voltage limit. Its extra
+//! assumption, the voltage authority (one period's voltage can swing a
+//! current across the authority box), is checked by
+//! [`motor_authority_slack`]; the disturbances' share of the margin by
+//! [`disturbance_margin`].
+//!
+//! For the tan-BLF controller (chapter 2) the bounds are the scenario's
+//! `[constraints]` laws ((2.45)), time-varying, around `x_d(t)`, with the
+//! bound on their accelerations from [`accel_bounds`]; `velocity_limit`
+//! adds the filter's own speed limits, which keep a disturbance that grows
+//! with the speed bounded. Not yet: workspace-derived intervals and a
+//! human in the loop, each refused with a message naming the table.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Deserialize;
-use shri_blf::{JointBounds, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound};
+use shri_blf::{
+    BoundLaw, Centre, JointBounds, Motor, MotorFilter, PositionBound, SafetyConfig, SafetyFilter,
+    Status, VelocityBound,
+};
 use shri_core::{ControlError, Controller, Reference};
 use shri_dynamics::{Data, Model, crba, nonlinear_effects};
 
@@ -50,7 +64,9 @@ use crate::scenario::Scenario;
 mod check;
 mod sweep;
 
-pub use check::{AssumptionCheck, check_assumptions};
+pub use check::{
+    AssumptionCheck, DisturbanceBound, check_assumptions, disturbance_margin, motor_authority_slack,
+};
 pub use sweep::{SafetyRun, safety_sweep, summarise};
 
 /// The `[safety]` table.
@@ -67,6 +83,11 @@ pub struct SafetySpec {
     pub relative_margin: f64,
     /// Per joint, the absolute realisation error `abs ≥ 0`.
     pub absolute_margin: Vec<f64>,
+    /// Per joint, a velocity limit the filter keeps besides the scenario's
+    /// bounds (rad/s or m/s): with it a disturbance that grows with the
+    /// speed (§2.4's `6‖q̇‖`) has a finite bound for the margins to cover.
+    #[serde(default)]
+    pub velocity_limit: Option<Vec<f64>>,
 }
 
 fn yes() -> bool {
@@ -126,14 +147,94 @@ impl FilterStats {
     }
 }
 
-/// A torque-commanding controller with the safety filter on its output.
+/// What the filter commands: joint torques (with their symmetric limits)
+/// or the voltages of DC motors.
+pub enum Actuator {
+    /// Torques, limited symmetrically (empty: none).
+    Torque(Vec<f64>),
+    /// DC motors commanded in volts (their current lag in the filter).
+    Motors(Vec<Motor>),
+}
+
+enum Inner {
+    Torque(SafetyFilter),
+    Motor(MotorFilter),
+}
+
+/// The bounds the filter keeps, now or along the run.
+#[derive(Debug, Clone)]
+pub enum BoundPlan {
+    /// Constant bounds (the URDF's limits, `constraints.velocity_limit`).
+    Fixed(Vec<JointBounds>),
+    /// Chapter 2's `[constraints]` laws ((2.45)): `q ∈ [c + k̲(t), c + k̄(t)]`
+    /// around the centre `c` (zero or `x_d(t)`), with a bound `accel[i]` on
+    /// `|c̈ + k̈|` over the whole run ([`accel_bounds`]).
+    Laws {
+        /// One law per joint.
+        laws: Vec<BoundLaw>,
+        /// Their centre.
+        centre: Centre,
+        /// Per joint, the bound on the bounds' accelerations.
+        accel: Vec<f64>,
+        /// Per joint, `[safety] velocity_limit` (constant, symmetric).
+        velocity: Option<Vec<f64>>,
+    },
+}
+
+impl BoundPlan {
+    /// The bounds at `t` for the reference `r`, into `out`.
+    fn at(&self, t: f64, r: &Reference, out: &mut [JointBounds]) {
+        match self {
+            BoundPlan::Fixed(b) => out.copy_from_slice(b),
+            BoundPlan::Laws {
+                laws,
+                centre,
+                accel,
+                velocity,
+            } => {
+                for (i, law) in laws.iter().enumerate() {
+                    let (lo, hi, dlo, dhi) = law.offsets(t);
+                    let (c, cd) = match centre {
+                        Centre::Zero => (0.0, 0.0),
+                        Centre::ReferencePosition => (r.pos[i], r.vel[i]),
+                    };
+                    out[i] = JointBounds {
+                        position: Some(PositionBound {
+                            lower: c + lo,
+                            upper: c + hi,
+                            d_lower: cd + dlo,
+                            d_upper: cd + dhi,
+                            accel_bound: accel[i],
+                        }),
+                        velocity: velocity
+                            .as_ref()
+                            .map(|v| VelocityBound::constant(-v[i], v[i])),
+                    };
+                }
+            }
+        }
+    }
+
+    /// The configured bound on the bounds' accelerations, per joint.
+    fn accel_max(&self, n: usize) -> Vec<f64> {
+        match self {
+            BoundPlan::Fixed(_) => vec![0.0; n],
+            BoundPlan::Laws { accel, .. } => accel.clone(),
+        }
+    }
+}
+
+/// A controller with the safety filter on its output: torques
+/// ([`SafetyFilter::filter_torque`]) or motor voltages
+/// ([`MotorFilter::filter_voltage`]).
 pub struct Filtered<C> {
     inner: C,
-    filter: SafetyFilter,
+    filter: Inner,
     model: Model,
     data: Data,
+    plan: BoundPlan,
     bounds: Vec<JointBounds>,
-    tau_nominal: Vec<f64>,
+    nominal: Vec<f64>,
     m: Vec<f64>,
     h: Vec<f64>,
     stats: Arc<FilterStats>,
@@ -141,17 +242,20 @@ pub struct Filtered<C> {
 
 impl<C> std::fmt::Debug for Filtered<C> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Filtered")
-            .field("config", self.filter.config())
-            .finish()
+        let cfg = match &self.filter {
+            Inner::Torque(f) => f.config(),
+            Inner::Motor(f) => f.inner().config(),
+        };
+        f.debug_struct("Filtered").field("config", cfg).finish()
     }
 }
 
 impl<C: Controller> Filtered<C> {
     /// The filter of `spec` around `inner` for `model` (the controller's
-    /// model), sampled at `period`, keeping `bounds`, with symmetric
-    /// `torque_limits` (empty: none). Refuses a configuration the filter
-    /// refuses and a start `(q0, q̇0)` that cannot stop inside the bounds.
+    /// model), sampled at `period`, keeping `plan`, commanding `actuator`.
+    /// Refuses a configuration the filter refuses and a start — the plant
+    /// state `x0` (`q`, `q̇` and, with motors, the currents) at `t = 0`
+    /// against the reference `r0` — that cannot stop inside the bounds.
     ///
     /// # Errors
     /// A [`CaseError`] naming the `[safety]` field or the start.
@@ -162,46 +266,82 @@ impl<C: Controller> Filtered<C> {
         inner: C,
         model: &Model,
         period: f64,
-        bounds: Vec<JointBounds>,
-        torque_limits: &[f64],
-        start: (&[f64], &[f64]),
+        plan: BoundPlan,
+        actuator: Actuator,
+        x0: &[f64],
+        r0: &Reference,
     ) -> Result<Self, CaseError> {
         let n = model.n_joints();
         crate::system::sized(sc, "safety.authority", &spec.authority, n)?;
         crate::system::sized(sc, "safety.absolute_margin", &spec.absolute_margin, n)?;
-        let filter = SafetyFilter::new(SafetyConfig {
+        let torque_limits = match &actuator {
+            Actuator::Torque(l) => l.iter().map(|&l| (-l, l)).collect(),
+            Actuator::Motors(_) => vec![],
+        };
+        let cfg = SafetyConfig {
             period,
             authority: spec.authority.clone(),
             relative_margin: spec.relative_margin,
             absolute_margin: spec.absolute_margin.clone(),
-            bound_accel_max: vec![0.0; n],
-            torque_limits: torque_limits.iter().map(|&l| (-l, l)).collect(),
-        })
-        .map_err(|e| sc.err(format!("safety: {e}")))?;
-        let viable = filter
-            .viable(start.0, start.1, &bounds)
-            .map_err(|e| sc.err(format!("safety: {e}")))?;
-        if !viable {
-            return Err(sc.err(
-                "safety: the initial state cannot stop inside the joint limits with this authority and these margins",
-            ));
-        }
-        Ok(Self {
+            bound_accel_max: plan.accel_max(n),
+            torque_limits,
+        };
+        let e = |e: shri_blf::BlfError| sc.err(format!("safety: {e}"));
+        let filter = match actuator {
+            Actuator::Torque(_) => Inner::Torque(SafetyFilter::new(cfg).map_err(e)?),
+            Actuator::Motors(motors) => Inner::Motor(MotorFilter::new(cfg, motors).map_err(e)?),
+        };
+        let mut me = Self {
             inner,
             filter,
             data: Data::new(model),
             model: model.clone(),
-            bounds,
-            tau_nominal: vec![0.0; n],
+            bounds: vec![JointBounds::default(); n],
+            plan,
+            nominal: vec![0.0; n],
             m: vec![0.0; n * n],
             h: vec![0.0; n],
             stats: Arc::new(FilterStats::default()),
-        })
+        };
+        me.plan.at(0.0, r0, &mut me.bounds);
+        let (q, qd) = (&x0[..n], &x0[n..2 * n]);
+        me.model_at(q, qd)
+            .map_err(|_| sc.err("safety: the model at the initial state"))?;
+        let viable = match &mut me.filter {
+            Inner::Torque(f) => f.viable(q, qd, &me.bounds).map_err(e)?,
+            Inner::Motor(f) => {
+                let current = x0
+                    .get(2 * n..3 * n)
+                    .ok_or_else(|| sc.err("safety: the plant state has no motor currents"))?;
+                f.viable(q, qd, current, &me.bounds, &me.m, &me.h)
+                    .map_err(e)?
+            }
+        };
+        if !viable {
+            return Err(sc.err(
+                "safety: the initial state cannot stop inside its bounds with this authority and these margins",
+            ));
+        }
+        Ok(me)
     }
 
     /// The counters the runner reads after the run.
     pub fn stats(&self) -> Arc<FilterStats> {
         Arc::clone(&self.stats)
+    }
+
+    /// `M(q)` and `h(q, q̇)` of the controller's model into `m`, `h`.
+    fn model_at(&mut self, q: &[f64], qd: &[f64]) -> Result<(), shri_dynamics::Error> {
+        let n = self.h.len();
+        let m = crba(&self.model, &mut self.data, q)?;
+        for i in 0..n {
+            for j in 0..n {
+                self.m[i * n + j] = m[(i, j)];
+            }
+        }
+        let h = nonlinear_effects(&self.model, &mut self.data, q, qd)?;
+        self.h.copy_from_slice(h);
+        Ok(())
     }
 }
 
@@ -222,7 +362,7 @@ impl<C: Controller> Controller for Filtered<C> {
         r: &Reference,
         u: &mut [f64],
     ) -> Result<(), ControlError> {
-        self.inner.output(t, xi, y, r, &mut self.tau_nominal)?;
+        self.inner.output(t, xi, y, r, &mut self.nominal)?;
         let n = self.h.len();
         let (q, qd) = (&y[..n], &y[n..2 * n]);
         let fault = |index: usize| ControlError::NonFiniteInput {
@@ -231,21 +371,30 @@ impl<C: Controller> Controller for Filtered<C> {
             value: f64::NAN,
             t,
         };
-        let m = crba(&self.model, &mut self.data, q).map_err(|_| fault(0))?;
-        for i in 0..n {
-            for j in 0..n {
-                self.m[i * n + j] = m[(i, j)];
+        self.model_at(q, qd).map_err(|_| fault(0))?;
+        self.plan.at(t, r, &mut self.bounds);
+        let status = match &mut self.filter {
+            Inner::Torque(f) => {
+                f.filter_torque(q, qd, &self.bounds, &self.m, &self.h, &self.nominal, u)
+            }
+            Inner::Motor(f) => {
+                let current = y.get(2 * n..3 * n).ok_or(fault(2 * n))?;
+                f.filter_voltage(
+                    q,
+                    qd,
+                    current,
+                    &self.bounds,
+                    &self.m,
+                    &self.h,
+                    &self.nominal,
+                    u,
+                )
             }
         }
-        let h = nonlinear_effects(&self.model, &mut self.data, q, qd).map_err(|_| fault(0))?;
-        self.h.copy_from_slice(h);
-        let status = self
-            .filter
-            .filter_torque(q, qd, &self.bounds, &self.m, &self.h, &self.tau_nominal, u)
-            .map_err(|e| match e {
-                shri_blf::BlfError::FilterInput { joint, .. } => fault(joint),
-                _ => fault(0),
-            })?;
+        .map_err(|e| match e {
+            shri_blf::BlfError::FilterInput { joint, .. } => fault(joint),
+            _ => fault(0),
+        })?;
         self.stats.count(status);
         Ok(())
     }
@@ -253,6 +402,99 @@ impl<C: Controller> Controller for Filtered<C> {
     fn derivative(&mut self, t: f64, xi: &[f64], y: &[f64], r: &Reference, dxi: &mut [f64]) {
         self.inner.derivative(t, xi, y, r, dxi);
     }
+}
+
+/// The bounds `sc` asks the filter to keep: chapter 2's `[constraints]`
+/// laws where the controller is the tan-BLF one (a [`BoundPlan::Laws`]),
+/// else the constant [`bounds`].
+///
+/// # Errors
+/// As [`bounds`], workspace-derived intervals (not kept yet), and a
+/// reference the acceleration bound cannot be taken of.
+pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
+    let cons = sc.constraints.as_ref();
+    let tan_blf = matches!(sc.controller, crate::scenario::ControllerSpec::TanBlf(_));
+    match cons {
+        Some(c) if tan_blf && c.workspace.is_some() => Err(sc.err(
+            "safety: workspace-derived intervals are not kept by the filter yet (give the [constraints] laws alone)",
+        )),
+        Some(c) if tan_blf => {
+            let (Some(centre), Some(laws)) = (c.centre, c.laws.clone()) else {
+                return Err(sc.err("safety: [constraints] needs a centre and one law per joint"));
+            };
+            if laws.len() != model.n_joints() {
+                return Err(sc.err(format!(
+                    "constraints.laws: {} laws for {} joints",
+                    laws.len(),
+                    model.n_joints()
+                )));
+            }
+            let accel = accel_bounds(sc, &laws, centre)?;
+            let velocity = sc.safety.as_ref().and_then(|s| s.velocity_limit.clone());
+            if let Some(v) = &velocity {
+                crate::system::sized(sc, "safety.velocity_limit", v, model.n_joints())?;
+                if let Some(i) = v.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(sc.err(format!(
+                        "safety.velocity_limit[{i}]: must be finite and > 0"
+                    )));
+                }
+            }
+            Ok(BoundPlan::Laws {
+                laws,
+                centre,
+                accel,
+                velocity,
+            })
+        }
+        _ => {
+            if sc.safety.as_ref().is_some_and(|s| s.velocity_limit.is_some()) {
+                return Err(sc.err(
+                    "safety.velocity_limit: for [constraints] laws; give constraints.velocity_limit here",
+                ));
+            }
+            Ok(BoundPlan::Fixed(bounds(sc, model)?))
+        }
+    }
+}
+
+/// Per joint, a bound on `|c̈ + k̈|` over `[0, duration]` for the laws
+/// around `centre`: for each reference term `A e^{λt} sin(ωt + φ)`,
+/// `|A| (λ² + ω²) max(1, e^{λ·duration})` (its second derivative is
+/// `A |s|² e^{λt}` in modulus, `s = λ + iω`), and for a relaxed law
+/// `max(a_u, a_l) λ²`.
+///
+/// # Errors
+/// A reference that is not analytic.
+pub fn accel_bounds(
+    sc: &Scenario,
+    laws: &[BoundLaw],
+    centre: Centre,
+) -> Result<Vec<f64>, CaseError> {
+    let reference = sc.analytic_reference()?;
+    Ok(laws
+        .iter()
+        .enumerate()
+        .map(|(i, law)| {
+            let k = match *law {
+                BoundLaw::Constant { .. } => 0.0,
+                BoundLaw::Relaxed { a_u, a_l, rate, .. } => a_u.max(a_l) * rate * rate,
+            };
+            let c = match centre {
+                Centre::Zero => 0.0,
+                Centre::ReferencePosition => reference.channels.get(i).map_or(0.0, |(_, terms)| {
+                    terms
+                        .iter()
+                        .map(|t| {
+                            t.amplitude.abs()
+                                * (t.rate * t.rate + t.omega * t.omega)
+                                * (t.rate * sc.duration).exp().max(1.0)
+                        })
+                        .sum()
+                }),
+            };
+            k + c
+        })
+        .collect())
 }
 
 /// The bounds the filter keeps for `sc` on `model`: URDF position limits

@@ -1,0 +1,160 @@
+//! The safety filter on chapter 2's DC-motor arm (issue 16): §2.4.1 with
+//! its time-varying constraint (2.45), sampled at 500 Hz, 1 kHz and 2 kHz,
+//! the filter commanding volts behind the motors' 3 ms current lag
+//! ([`shri_blf::MotorFilter`]). Filtered, every integrator substep stays
+//! inside; unfiltered (`enabled = false`), the loop crosses.
+
+use crate::common::{load, metric, run, shared};
+use shri_cases::safety;
+
+/// The share of §2.4's disturbances the file applies.
+const SCALE: f64 = 0.03;
+
+/// The scenario at `rate` Hz, filtered or not.
+fn at(rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dynamics::Model) {
+    let (mut s, model) = load("safety-rrp-motors-1khz");
+    s.mode = shri_cases::scenario::ModeSpec::Sampled {
+        period: 1.0 / rate,
+        substeps: 4,
+    };
+    s.safety.as_mut().expect("a [safety] table").enabled = filtered;
+    (s, model)
+}
+
+/// The box the bounds (2.45) sweep over the run, sampled every ms.
+fn bounds_box(s: &shri_cases::Scenario, n: usize) -> Vec<(f64, f64)> {
+    let plan = safety::plan(s, &load("safety-rrp-motors-1khz").1).unwrap();
+    let safety::BoundPlan::Laws { laws, .. } = plan else {
+        panic!("not laws")
+    };
+    let reference = s.analytic_reference().unwrap();
+    let mut r = shri_core::Reference::new(n);
+    let mut out = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
+    for k in 0..=(s.duration * 1000.0) as usize {
+        let t = k as f64 * 1e-3;
+        shri_core::ReferenceSource::eval(&reference, t, &mut r);
+        for i in 0..n {
+            let (lo, hi, _, _) = laws[i].offsets(t);
+            out[i].0 = out[i].0.min(r.pos[i] + lo);
+            out[i].1 = out[i].1.max(r.pos[i] + hi);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_ch2_filter_numbers_pass_the_offline_checks() {
+    let _cpu = shared();
+    let (s, model) = load("safety-rrp-motors-1khz");
+    let n = model.n_joints();
+    let spec = s.safety.clone().unwrap();
+    let vmax = spec.velocity_limit.clone().unwrap();
+    let q_box = bounds_box(&s, n);
+    let motors = shri_cases::system::motor_params(&s).unwrap();
+    // §2.4's disturbances at their bounds: d_r = [2 sin t, 3‖q‖, 6‖q̇‖],
+    // f = [2 sin q0, 2 cos q1, sin q2], d_a = [e^{−2t}, 0.2 sin t, 0.5 e^{−5t}]
+    let d_bound = |scale: f64| {
+        let motors = motors.clone();
+        move |q: &[f64], qd: &[f64]| {
+            let d_a = [1.0, 0.2, 0.5];
+            let nq = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let nv = qd.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let mut d = [2.0 + 2.0, 3.0 * nq + 2.0, 6.0 * nv + 1.0];
+            for j in 0..3 {
+                d[j] += motors[j].torque_constant * d_a[j] / motors[j].resistance;
+            }
+            d.iter().map(|d| d * scale).collect::<Vec<f64>>()
+        }
+    };
+    let full = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(1.0), 2000, 3).unwrap();
+    let need = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(SCALE), 2000, 3).unwrap();
+    let limits: Vec<shri_blf::Motor> = s
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| shri_blf::Motor {
+            inductance: m.inductance,
+            resistance: m.resistance,
+            back_emf: m.back_emf,
+            torque_constant: m.torque_constant,
+            limit: shri_blf::InputLimit::Tanh {
+                max: m.voltage_limit.unwrap(),
+            },
+        })
+        .collect();
+    let slack = safety::motor_authority_slack(
+        &model,
+        &limits,
+        &spec.authority,
+        1e-3,
+        &q_box,
+        &vmax,
+        2000,
+        4,
+    )
+    .unwrap();
+    eprintln!(
+        "ch2 filter checks: q box {q_box:.3?}; abs needed for 3 % of §2.4's disturbances {need:.2?} (given {:?}), for all of them {full:.1?}; voltage slack {slack:.2?} V",
+        spec.absolute_margin
+    );
+    for j in 0..n {
+        assert!(need[j] <= spec.absolute_margin[j], "joint {j}: {need:?}");
+        assert!(slack[j] >= 0.0, "joint {j}: voltage authority {slack:?}");
+    }
+}
+
+#[test]
+fn filtered_the_motor_arm_keeps_2_45_at_every_substep_unfiltered_it_crosses() {
+    let _cpu = shared();
+    let vmax = load("safety-rrp-motors-1khz")
+        .0
+        .safety
+        .unwrap()
+        .velocity_limit
+        .unwrap();
+    for rate in [500.0, 1000.0, 2000.0] {
+        let (s, model) = at(rate, true);
+        let f = run(&s, &model);
+        let (s, model) = at(rate, false);
+        let u = run(&s, &model);
+        eprintln!(
+            "rrp motors at {rate} Hz: filtered max |ξ| = {:.6} (active {:.1} %, not viable {}, saturated {}), max |e₁| after 2 s {:.4}; unfiltered max |ξ| = {:.6} (stopped at {:.3} s)",
+            metric(&f, "max_abs_xi"),
+            100.0 * metric(&f, "filter_active_fraction"),
+            metric(&f, "filter_not_viable"),
+            metric(&f, "filter_saturated"),
+            metric(&f, "max_abs_e1_after_2s"),
+            metric(&u, "max_abs_xi"),
+            u.trace.column(0).last().unwrap_or(f64::NAN),
+        );
+        assert!(f.outcome.is_ok(), "{rate} Hz filtered: {:?}", f.outcome);
+        assert!(metric(&f, "max_abs_xi") < 1.0, "{rate} Hz filtered");
+        assert_eq!(metric(&f, "filter_not_viable"), 0.0, "{rate} Hz");
+        assert_eq!(metric(&f, "filter_saturated"), 0.0, "{rate} Hz");
+        assert!(metric(&u, "max_abs_xi") > 1.0, "{rate} Hz unfiltered");
+        // the disturbance margin's assumption: the speeds stayed within the
+        // filter's velocity limits (at the rows)
+        for (j, &vmax) in vmax.iter().enumerate() {
+            let c = f
+                .trace
+                .column_index(&format!("qd[{}]", model.joints()[j].name))
+                .unwrap();
+            let peak = f.trace.column(c).fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(peak <= vmax, "{rate} Hz joint {j}: |q̇| {peak} > {vmax}");
+        }
+    }
+}
+
+/// The negative control is its scenario but for the name and `enabled`.
+#[test]
+fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
+    let a = crate::common::text("safety-rrp-motors-1khz");
+    let b = crate::common::text("safety-rrp-motors-1khz-unfiltered");
+    let strip = |s: &str| -> Vec<String> {
+        s.lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("name =") && *l != "enabled = false")
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(strip(&a), strip(&b));
+}
