@@ -627,6 +627,28 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
         assert!(v("runs_outside_assumptions") >= 50.0, "{rate}");
         assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
     }
+    // the same classes behind the DC motors' lag (§2.4.1's loop): max |ξ|;
+    // measured 127 within (0 crossed), 73 outside (36-39 crossed) per rate
+    for rate in ["500hz", "1000hz", "2000hz"] {
+        let dir = out.join("safety-sweep").join("rrp-motors").join(rate);
+        let m = crate::common::metrics_json(&dir);
+        let v = |k: &str| m[k].as_f64().unwrap_or_else(|| panic!("{rate}: no {k}"));
+        eprintln!(
+            "rrp motors sweep {rate}: {} within ({} crossed, largest {:.6}), {} outside ({} crossed, largest {:.3})",
+            v("runs_within_assumptions"),
+            v("crossed_within_assumptions"),
+            v("max_abs_xi_within_assumptions"),
+            v("runs_outside_assumptions"),
+            v("crossed_outside_assumptions"),
+            v("max_abs_xi_outside_assumptions"),
+        );
+        assert_eq!(v("runs"), 200.0);
+        assert_eq!(v("crossed_within_assumptions"), 0.0, "{rate}");
+        assert!(v("max_abs_xi_within_assumptions") < 1.0, "{rate}");
+        assert!(v("runs_within_assumptions") >= 50.0, "{rate}");
+        assert!(v("runs_outside_assumptions") >= 30.0, "{rate}");
+        assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
+    }
     // the metrics the issues name, in each case's metrics.json
     let ch6 = ["max_abs_e_last_5s", "robot_work_share"];
     for (case, keys) in [

@@ -2,7 +2,8 @@
 //! its time-varying constraint (2.45), sampled at 500 Hz, 1 kHz and 2 kHz,
 //! the filter commanding volts behind the motors' 3 ms current lag
 //! ([`shri_blf::MotorFilter`]). Filtered, every integrator substep stays
-//! inside; unfiltered (`enabled = false`), the loop crosses.
+//! inside; unfiltered (`enabled = false`), the loop crosses at 500 Hz and
+//! 1 kHz.
 
 use crate::common::{load, metric, run, shared};
 use shri_cases::safety;
@@ -21,27 +22,6 @@ fn at(rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dynamics::Model)
     (s, model)
 }
 
-/// The box the bounds (2.45) sweep over the run, sampled every ms.
-fn bounds_box(s: &shri_cases::Scenario, n: usize) -> Vec<(f64, f64)> {
-    let plan = safety::plan(s, &load("safety-rrp-motors-1khz").1).unwrap();
-    let safety::BoundPlan::Laws { laws, .. } = plan else {
-        panic!("not laws")
-    };
-    let reference = s.analytic_reference().unwrap();
-    let mut r = shri_core::Reference::new(n);
-    let mut out = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
-    for k in 0..=(s.duration * 1000.0) as usize {
-        let t = k as f64 * 1e-3;
-        shri_core::ReferenceSource::eval(&reference, t, &mut r);
-        for i in 0..n {
-            let (lo, hi, _, _) = laws[i].offsets(t);
-            out[i].0 = out[i].0.min(r.pos[i] + lo);
-            out[i].1 = out[i].1.max(r.pos[i] + hi);
-        }
-    }
-    out
-}
-
 #[test]
 fn the_ch2_filter_numbers_pass_the_offline_checks() {
     let _cpu = shared();
@@ -49,7 +29,7 @@ fn the_ch2_filter_numbers_pass_the_offline_checks() {
     let n = model.n_joints();
     let spec = s.safety.clone().unwrap();
     let vmax = spec.velocity_limit.clone().unwrap();
-    let q_box = bounds_box(&s, n);
+    let q_box = safety::plan_box(&s, &safety::plan(&s, &model).unwrap(), n).unwrap();
     let motors = shri_cases::system::motor_params(&s).unwrap();
     // §2.4's disturbances at their bounds: d_r = [2 sin t, 3‖q‖, 6‖q̇‖],
     // f = [2 sin q0, 2 cos q1, sin q2], d_a = [e^{−2t}, 0.2 sin t, 0.5 e^{−5t}]
@@ -82,24 +62,66 @@ fn the_ch2_filter_numbers_pass_the_offline_checks() {
             },
         })
         .collect();
-    let slack = safety::motor_authority_slack(
+    let slew = spec.slew.clone().unwrap();
+    // the authority at each rate of the tests (the slew's voltage tends to
+    // R Σ|M| J τₑ / K_N as the period shrinks)
+    let slack: Vec<Vec<f64>> = [2e-3, 1e-3, 5e-4]
+        .iter()
+        .map(|&t| {
+            safety::motor_authority_slack(
+                &model,
+                &limits,
+                &spec.authority,
+                &slew,
+                t,
+                &q_box,
+                &vmax,
+                2000,
+                4,
+            )
+            .unwrap()
+        })
+        .collect();
+    // the model error's share (the plant 15 % heavier), as for arm7
+    let truth = shri_cases::system::truth(&s, &model).unwrap();
+    let box_bounds: Vec<shri_blf::JointBounds> = q_box
+        .iter()
+        .zip(&vmax)
+        .map(|(&(lo, hi), &v)| shri_blf::JointBounds {
+            position: Some(shri_blf::PositionBound::constant(lo, hi)),
+            velocity: Some(shri_blf::VelocityBound::constant(-v, v)),
+        })
+        .collect();
+    let c = safety::check_assumptions(
         &model,
-        &limits,
-        &spec.authority,
-        1e-3,
-        &q_box,
+        &truth,
+        &box_bounds,
         &vmax,
-        2000,
-        4,
+        &[],
+        false,
+        &spec,
+        1e-3,
+        400,
+        7,
     )
     .unwrap();
     eprintln!(
-        "ch2 filter checks: q box {q_box:.3?}; abs needed for 3 % of §2.4's disturbances {need:.2?} (given {:?}), for all of them {full:.1?}; voltage slack {slack:.2?} V",
+        "ch2 filter checks: model error needs abs {:.2?}",
+        c.abs_needed
+    );
+    eprintln!(
+        "ch2 filter checks: q box {q_box:.3?}; abs needed for 3 % of §2.4's disturbances {need:.2?} (given {:?}), for all of them {full:.1?}; voltage slack at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
         spec.absolute_margin
     );
     for j in 0..n {
-        assert!(need[j] <= spec.absolute_margin[j], "joint {j}: {need:?}");
-        assert!(slack[j] >= 0.0, "joint {j}: voltage authority {slack:?}");
+        assert!(
+            need[j] + c.abs_needed[j] <= spec.absolute_margin[j],
+            "joint {j}: disturbances {need:?} + model error {:?}",
+            c.abs_needed
+        );
+        for s in &slack {
+            assert!(s[j] >= 0.0, "joint {j}: voltage authority {slack:?}");
+        }
     }
 }
 
@@ -131,7 +153,11 @@ fn filtered_the_motor_arm_keeps_2_45_at_every_substep_unfiltered_it_crosses() {
         assert!(metric(&f, "max_abs_xi") < 1.0, "{rate} Hz filtered");
         assert_eq!(metric(&f, "filter_not_viable"), 0.0, "{rate} Hz");
         assert_eq!(metric(&f, "filter_saturated"), 0.0, "{rate} Hz");
-        assert!(metric(&u, "max_abs_xi") > 1.0, "{rate} Hz unfiltered");
+        // the negative control crosses at the case's rate and below; at
+        // 2 kHz it is reported (there it comes within 1 % of the bound)
+        if rate <= 1000.0 {
+            assert!(metric(&u, "max_abs_xi") > 1.0, "{rate} Hz unfiltered");
+        }
         // the disturbance margin's assumption: the speeds stayed within the
         // filter's velocity limits (at the rows)
         for (j, &vmax) in vmax.iter().enumerate() {

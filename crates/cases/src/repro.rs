@@ -355,6 +355,20 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
             rms(m),
         ));
     }
+    md.push_str(
+        "\nThe RMS error of the filtered run includes the part of the reference it refuses to follow \
+         past the limits. Monte-Carlo classes (`shri sim scenarios/safety-arm7-1khz.toml --monte-carlo N`; \
+         per-body inertia factors in [1, 1.15], 30 % of the runs in [0.6, 1.6]; a run is *within* the \
+         filter's assumptions when `check_assumptions` passes on its plant):\n\n\
+         | rate | runs | within | crossed within | largest within | outside | crossed outside | largest outside |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    sweep_rows(
+        &mut md,
+        &scenarios.join("safety-arm7-1khz.toml"),
+        &out.join("safety-sweep"),
+        "max_joint_limit_ratio",
+    );
     // behind the DC motors' current lag: §2.4.1's loop with 3 % of its disturbances
     md.push_str(
         "\nBehind the DC motors' current lag (`MotorFilter`, volts through `L/R` = 3 ms): §2.4.1's \
@@ -386,22 +400,42 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
         }
     }
     md.push_str(
-        "\nThe RMS error of the filtered run includes the part of the reference it refuses to follow \
-         past the limits. Monte-Carlo classes (`shri sim scenarios/safety-arm7-1khz.toml --monte-carlo N`; \
-         per-body inertia factors in [1, 1.15], 30 % of the runs in [0.6, 1.6]; a run is *within* the \
-         filter's assumptions when `check_assumptions` passes on its plant):\n\n\
+        "\nIts Monte-Carlo classes (`shri sim scenarios/safety-rrp-motors-1khz.toml --monte-carlo N`; \
+         per-body inertia factors in [1, 1.15] and the disturbances at a share in [0, 1] of the file's, \
+         30 % of the runs with inertias in [0.6, 1.6] and disturbances at 1 to 20 times the file's; \
+         *within* when the model-error, disturbance and voltage-authority checks pass on the run's \
+         plant), max |ξ| over every substep:\n\n\
          | rate | runs | within | crossed within | largest within | outside | crossed outside | largest outside |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
-    let path = scenarios.join("safety-arm7-1khz.toml");
+    sweep_rows(
+        &mut md,
+        &scenarios.join("safety-rrp-motors-1khz.toml"),
+        &out.join("safety-sweep").join("rrp-motors"),
+        "max_abs_xi",
+    );
+    md.push_str(
+        "\nNot yet in this section: §2.4.1 and §2.4.2 themselves sampled with the filter (at their \
+         full disturbance bounds the margins they need, [469, 1516, 327] rad/s² for §2.4.1, are beyond \
+         what one period's voltage can swing), `ch3-case1` (at 1 kHz it keeps its velocity limit \
+         unfiltered; at 500 Hz its run stops on the controller's own barrier on z = q̇ − α, which the \
+         filter does not keep), the 10⁴-run sweeps per rate (`cargo xtask sweep`), and the bridge \
+         case at 1 kHz.\n\n",
+    );
+    md
+}
+
+/// The Monte-Carlo class rows of the `[safety]` file `path` at 500 Hz,
+/// 1 kHz and 2 kHz (200 runs each, 3 s), each written to `dir/<rate>hz/`.
+fn sweep_rows(md: &mut String, path: &Path, dir: &Path, ratio_key: &str) {
     for rate in [500.0, 1000.0, 2000.0] {
-        let row = crate::load(&path).and_then(|(mut s, model)| {
+        let row = crate::load(path).and_then(|(mut s, model)| {
             if let crate::scenario::ModeSpec::Sampled { period, .. } = &mut s.mode {
                 *period = 1.0 / rate;
             }
             s.duration = 3.0;
             let sw = crate::safety::safety_sweep(&s, &model, 200, 16, |_| {})?;
-            sw.write(&out.join("safety-sweep").join(format!("{rate}hz")))?;
+            sw.write(&dir.join(format!("{rate}hz")))?;
             Ok(sw)
         });
         match row {
@@ -413,21 +447,15 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
                     v("runs"),
                     v("runs_within_assumptions"),
                     v("crossed_within_assumptions"),
-                    v("max_joint_limit_ratio_within_assumptions"),
+                    v(&format!("{ratio_key}_within_assumptions")),
                     v("runs_outside_assumptions"),
                     v("crossed_outside_assumptions"),
-                    v("max_joint_limit_ratio_outside_assumptions"),
+                    v(&format!("{ratio_key}_outside_assumptions")),
                 ));
             }
             Err(e) => md.push_str(&format!("| {rate} Hz | could not run: {e} |||||||\n")),
         }
     }
-    md.push_str(
-        "\nNot yet in this section: the thesis's own cases sampled with the filter (`ch2-case1-1khz`: \
-         the DC motors' current lag is not in the filter's realisation model; `ch3-case1` at 1 kHz \
-         already keeps its limit unfiltered), the 10⁴-run sweeps per rate, and the bridge case at 1 kHz.\n\n",
-    );
-    md
 }
 
 /// Runs every case into `out` and writes `out/REPORT.md`.

@@ -58,11 +58,11 @@ pub struct Sweep {
 }
 
 /// `shri sim FILE --monte-carlo N`: `n` seeded variations of the scenario
-/// in parallel. A `tan-blf` scenario runs the §2.4.1 robustness sweep
-/// ([`crate::ch2::robustness`]: `q(0)` inside `Ω_q`, disturbances ×[0, 1.5],
-/// ±20 % inertias), counting the runs that cross within and outside the
-/// thesis's assumptions; a `[safety]` scenario the classes of
-/// [`crate::safety::safety_sweep`]; any other scenario varies as its `[monte_carlo]`
+/// in parallel. A `[safety]` scenario runs the classes of
+/// [`crate::safety::safety_sweep`]; a `tan-blf` scenario without it the
+/// §2.4.1 robustness sweep ([`crate::ch2::robustness`]: `q(0)` inside
+/// `Ω_q`, disturbances ×[0, 1.5], ±20 % inertias), counting the runs that
+/// cross within and outside the thesis's assumptions; any other scenario varies as its `[monte_carlo]`
 /// table says (the noise seed always varies), one metrics row per run and
 /// the mean and worst of each metric over the successful runs.
 ///
@@ -75,11 +75,11 @@ pub fn scenario_sweep(
     seed: u64,
     progress: impl Fn(usize) + Sync,
 ) -> Result<Sweep, CaseError> {
-    if matches!(scenario.controller, ControllerSpec::TanBlf(_)) {
-        return robustness_sweep(scenario, model, n, seed, progress);
-    }
     if scenario.safety.is_some() {
         return crate::safety::safety_sweep(scenario, model, n, seed, progress);
+    }
+    if matches!(scenario.controller, ControllerSpec::TanBlf(_)) {
+        return robustness_sweep(scenario, model, n, seed, progress);
     }
     // a bad file fails once, up front, not n times
     crate::build(scenario, model)?;

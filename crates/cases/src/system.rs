@@ -454,6 +454,26 @@ pub fn motor_params(sc: &Scenario) -> Result<Vec<MotorParams>, CaseError> {
         .collect())
 }
 
+/// The `[[motors]]` as the safety filter models them (their voltage limit
+/// the plant's `u_M tanh(u/u_M)`, as [`joint_plant`] builds it); `None`
+/// without motors.
+pub fn filter_motors(sc: &Scenario) -> Option<Vec<shri_blf::Motor>> {
+    sc.motors.as_ref().map(|motors| {
+        motors
+            .iter()
+            .map(|m| shri_blf::Motor {
+                inductance: m.inductance,
+                resistance: m.resistance,
+                back_emf: m.back_emf,
+                torque_constant: m.torque_constant,
+                limit: m.voltage_limit.map_or(shri_blf::InputLimit::None, |max| {
+                    shri_blf::InputLimit::Tanh { max }
+                }),
+            })
+            .collect()
+    })
+}
+
 /// The scenario's measurement noise.
 pub fn noise(sc: &Scenario) -> Option<Noise> {
     sc.noise.as_ref().map(|nz| Noise {
@@ -497,21 +517,7 @@ pub fn joint_system<C: Controller + 'static>(
                 None => {
                     crate::safety::Actuator::Torque(sc.torque_limit.clone().unwrap_or_default())
                 }
-                Some(motors) => crate::safety::Actuator::Motors(
-                    motors
-                        .iter()
-                        .map(|m| shri_blf::Motor {
-                            inductance: m.inductance,
-                            resistance: m.resistance,
-                            back_emf: m.back_emf,
-                            torque_constant: m.torque_constant,
-                            // the plant's voltage limit, as joint_plant builds it
-                            limit: m.voltage_limit.map_or(shri_blf::InputLimit::None, |max| {
-                                shri_blf::InputLimit::Tanh { max }
-                            }),
-                        })
-                        .collect(),
-                ),
+                Some(_) => crate::safety::Actuator::Motors(filter_motors(sc).unwrap_or_default()),
             };
             let mut r0 = shri_core::Reference::new(n);
             shri_core::ReferenceSource::eval(&reference, 0.0, &mut r0);

@@ -61,27 +61,34 @@ fn period_max_closing(g0: f64, gd0: f64, t: f64) -> f64 {
 /// [`max_closing`] behind a first-order actuator lag (a DC motor's
 /// current, `L/R`): the closing acceleration cannot jump. Over the period
 /// it moves monotonically from its present value `c0` (set by the current
-/// already flowing) to the commanded end value `c1`, and over the next
-/// period, at most, from `c1` to the braking value `−brake`, which it
-/// then keeps. The largest admissible `c1`:
+/// already flowing) to the commanded end value `c1`; over the next `k ≥ 1`
+/// periods it ramps down, at most, from `c1` to the braking value
+/// `−brake`, which it then keeps. The largest admissible `c1`:
 ///
-/// * if a closing held at `c1 ≥ c0` for two periods and braking after is
-///   safe, `c1` up to `max_closing(g₀, ġ₀, 2T, brake)` is admissible (the
-///   closing is at most `c1` over both periods);
+/// * if a closing held at `c1 ≥ c0` for `1 + k` periods and braking after
+///   is safe, `c1` up to `max_closing(g₀, ġ₀, (1 + k)T, brake)` is
+///   admissible (the closing is at most `c1` over all of them);
 /// * otherwise only `c1 < c0`: the period closes at most at `c0` (the gap
-///   must stay `≥ 0` over it), and from the state that leaves, a period at
-///   `max(c1, −brake)` and braking after must be safe.
+///   must stay `≥ 0` over it), and from the state that leaves, `k` periods
+///   at `max(c1, −brake)` and braking after must be safe.
 ///
 /// `c0` below `−brake` is taken as `−brake` (closing less is only safer).
 /// `−∞` when nothing is admissible.
-pub(crate) fn max_closing_lagged(g0: f64, gd0: f64, c0: f64, period: f64, brake: f64) -> f64 {
+pub(crate) fn max_closing_lagged(
+    g0: f64,
+    gd0: f64,
+    c0: f64,
+    period: f64,
+    k: f64,
+    brake: f64,
+) -> f64 {
     if g0.is_nan() || gd0.is_nan() || c0.is_nan() || g0 < 0.0 {
         return f64::NEG_INFINITY;
     }
     let c0 = c0.max(-brake);
-    let two = max_closing(g0, gd0, 2.0 * period, brake);
-    if two >= c0 {
-        return two;
+    let held = max_closing(g0, gd0, (1.0 + k) * period, brake);
+    if held >= c0 {
+        return held;
     }
     // the period at c0 must keep its own minimum ≥ 0
     let t = period;
@@ -90,27 +97,27 @@ pub(crate) fn max_closing_lagged(g0: f64, gd0: f64, c0: f64, period: f64, brake:
         return f64::NEG_INFINITY;
     }
     let (g1, gd1) = (g0 + gd0 * t - 0.5 * c0 * t * t, gd0 - c0 * t);
-    let c = max_closing(g1.max(0.0), gd1, t, brake);
+    let c = max_closing(g1.max(0.0), gd1, k * t, brake);
     if c >= -brake { c } else { f64::NEG_INFINITY }
 }
 
 /// A first-order gap behind the lag — a velocity bound's `γ = w − q̇`,
 /// whose closing rate is the acceleration — with the present closing rate
 /// `r0`: the largest admissible end rate `r1`, the rate moving from `r0` to
-/// `r1` over the period and from `r1` to braking over the next, so that the
-/// gap, piecewise linear between the samples, stays `≥ 0` at `T` and `2T`:
-/// `γ₀/(2T)` when that is `≥ r0` (the rate held at `r1` for two periods),
-/// else `γ₀/T − r0` (the period at `r0`, the next at `r1`), `−∞` when even
-/// the period at `r0` closes the gap.
-pub(crate) fn max_rate_lagged(gap: f64, r0: f64, period: f64) -> f64 {
+/// `r1` over the period and ramping from `r1` to braking over the next `k`,
+/// so that the gap, piecewise linear between the samples, stays `≥ 0`:
+/// `γ₀/((1 + k)T)` when that is `≥ r0` (the rate held at `r1` throughout),
+/// else `(γ₀/T − r0)/k` (the period at `r0`, the next `k` at `r1`), `−∞`
+/// when even the period at `r0` closes the gap.
+pub(crate) fn max_rate_lagged(gap: f64, r0: f64, period: f64, k: f64) -> f64 {
     if gap.is_nan() || r0.is_nan() || gap < 0.0 {
         return f64::NEG_INFINITY;
     }
-    let two = gap / (2.0 * period);
-    if two >= r0 {
-        two
+    let held = gap / ((1.0 + k) * period);
+    if held >= r0 {
+        held
     } else if gap >= r0 * period {
-        gap / period - r0
+        (gap / period - r0) / k
     } else {
         f64::NEG_INFINITY
     }
@@ -201,12 +208,13 @@ mod tests {
     }
 
     /// The least gap of the worst-case lagged future: the closing held at
-    /// `max(c0, c1)` for a period, `max(c1, −brake)` for the next, then
+    /// `max(c0, c1)` for a period, `max(c1, −brake)` for the next `k`, then
     /// `−brake` until the gap opens (exact piecewise parabolas, densely).
-    fn lagged_worst_min(g0: f64, gd0: f64, c0: f64, c1: f64, t: f64, brake: f64) -> f64 {
+    fn lagged_worst_min(g0: f64, gd0: f64, c0: f64, c1: f64, t: f64, k: usize, brake: f64) -> f64 {
         let mut least = f64::INFINITY;
         let (mut g, mut gd) = (g0, gd0);
-        for c in [c0.max(c1), c1.max(-brake)] {
+        let closings = std::iter::once(c0.max(c1)).chain(std::iter::repeat_n(c1.max(-brake), k));
+        for c in closings {
             least = least.min(dense_min(g, gd, c, t));
             g += gd * t - 0.5 * c * t * t;
             gd -= c * t;
@@ -223,28 +231,29 @@ mod tests {
         let (t, brake) = (1e-3, 80.0);
         let mut rng = shri_core::rng::SplitMix64::new(16);
         let mut finite = 0;
-        for _ in 0..4000 {
+        for n in 0..4000 {
+            let k = 1 + n % 4;
             let g0 = rng.range(0.0, 0.05);
             let gd0 = rng.range(-2.0, 2.0);
             let c0 = rng.range(-100.0, 300.0);
-            let c = max_closing_lagged(g0, gd0, c0, t, brake);
+            let c = max_closing_lagged(g0, gd0, c0, t, k as f64, brake);
             if c == f64::NEG_INFINITY {
                 // nothing admissible: even the best command (braking at once)
                 // crosses in the worst case
                 assert!(
-                    lagged_worst_min(g0, gd0, c0, -brake, t, brake) < 1e-12,
+                    lagged_worst_min(g0, gd0, c0, -brake, t, k, brake) < 1e-12,
                     "{g0} {gd0} {c0}"
                 );
                 continue;
             }
             finite += 1;
             assert!(
-                lagged_worst_min(g0, gd0, c0, c, t, brake) >= -1e-12,
+                lagged_worst_min(g0, gd0, c0, c, t, k, brake) >= -1e-12,
                 "{g0} {gd0} {c0} {c}"
             );
             let c2 = c + 1e-6 * c.abs().max(1.0);
             assert!(
-                lagged_worst_min(g0, gd0, c0, c2, t, brake) < 0.0,
+                lagged_worst_min(g0, gd0, c0, c2, t, k, brake) < 0.0,
                 "{g0} {gd0} {c0}: not tight"
             );
         }
@@ -255,12 +264,13 @@ mod tests {
     fn the_lagged_rate_bound_keeps_the_gap_at_both_samples() {
         let t = 1e-3;
         let mut rng = shri_core::rng::SplitMix64::new(17);
-        for _ in 0..4000 {
+        for n in 0..4000 {
+            let k = (1 + n % 4) as f64;
             let (gap, r0) = (rng.range(0.0, 0.1), rng.range(-100.0, 200.0));
-            let r1 = max_rate_lagged(gap, r0, t);
+            let r1 = max_rate_lagged(gap, r0, t, k);
             let ends = |r1: f64| {
                 let g1 = gap - r0.max(r1) * t;
-                (g1, g1 - r1.max(0.0) * t)
+                (g1, g1 - r1.max(0.0) * k * t)
             };
             if r1 == f64::NEG_INFINITY {
                 assert!(gap - r0 * t < 0.0);

@@ -305,21 +305,33 @@ impl SafetyFilter {
     /// [`admissible`](Self::admissible) behind a first-order actuator lag
     /// (a DC motor's current): the box of the acceleration commanded for
     /// the **end** of the period, given the acceleration `a_now` the
-    /// present currents already produce (the model's `M⁻¹(K_N I − h)`).
-    /// Over the period the acceleration moves monotonically from `a_now` to
-    /// the command, and one more period can bring it to full braking (the
-    /// assumptions of [`motor`]).
+    /// present currents already produce (the model's `M⁻¹(K_N I − h)`) and
+    /// `step`, per joint, the change of the commanded acceleration one
+    /// period can always deliver (`J·T`). Over the period the acceleration
+    /// moves monotonically from `a_now` to the command; afterwards it can
+    /// ramp by `step` per period to full braking (the assumptions of
+    /// [`motor`]). `lo[i] > hi[i]` when joint `i` is not viable.
     pub fn admissible_lagged(
         &self,
         q: &[f64],
         qd: &[f64],
         bounds: &[JointBounds],
         a_now: &[f64],
+        step: &[f64],
         lo: &mut [f64],
         hi: &mut [f64],
     ) -> Result<(), BlfError> {
         len_ok("length of a_now", a_now.len(), self.n)?;
-        self.admissible_with(q, qd, bounds, Some(a_now), lo, hi)
+        len_ok("length of step", step.len(), self.n)?;
+        for i in 0..self.n {
+            if !a_now[i].is_finite() {
+                return Err(signal_err("non-finite a_now", i));
+            }
+            if !(step[i].is_finite() && step[i] > 0.0) {
+                return Err(signal_err("step must be finite and > 0", i));
+            }
+        }
+        self.admissible_with(q, qd, bounds, Some((a_now, step)), lo, hi)
     }
 
     fn admissible_with(
@@ -327,7 +339,7 @@ impl SafetyFilter {
         q: &[f64],
         qd: &[f64],
         bounds: &[JointBounds],
-        a_now: Option<&[f64]>,
+        lag: Option<(&[f64], &[f64])>,
         lo: &mut [f64],
         hi: &mut [f64],
     ) -> Result<(), BlfError> {
@@ -368,28 +380,29 @@ impl SafetyFilter {
                     (p.upper - q[i], p.d_upper - qd[i]),
                     (q[i] - p.lower, qd[i] - p.d_lower),
                 );
-                let (c_up, c_down) = match a_now {
-                    None => (
-                        max_closing(up.0, up.1, t, brake),
-                        max_closing(down.0, down.1, t, brake),
-                    ),
-                    Some(a0) => {
-                        let a0 = a0[i];
-                        if !a0.is_finite() {
-                            return Err(signal_err("non-finite a_now", i));
-                        }
-                        // the present closing, worst case
-                        let w = rel * a0.abs() + abs + p.accel_bound;
-                        (
-                            max_closing_lagged(up.0, up.1, a0 + w, t, brake),
-                            max_closing_lagged(down.0, down.1, -a0 + w, t, brake),
-                        )
+                match lag {
+                    None => {
+                        let c_up = max_closing(up.0, up.1, t, brake);
+                        let c_down = max_closing(down.0, down.1, t, brake);
+                        // upper: g = b̄ − q, closing c = q̈ − b̈̄ ≤ a + rel|a| + abs + B
+                        a_hi = a_hi.min(largest_command(c_up - p.accel_bound, rel, abs));
+                        // lower: g = q − b̲, closing c = b̲̈ − q̈ ≤ −a + rel|a| + abs + B
+                        a_lo = a_lo.max(-largest_command(c_down - p.accel_bound, rel, abs));
                     }
-                };
-                // upper: g = b̄ − q, closing c = q̈ − b̈̄ ≤ a + rel|a| + abs + B
-                a_hi = a_hi.min(largest_command(c_up - p.accel_bound, rel, abs));
-                // lower: g = q − b̲, closing c = b̲̈ − q̈ ≤ −a + rel|a| + abs + B
-                a_lo = a_lo.max(-largest_command(c_down - p.accel_bound, rel, abs));
+                    Some((a0, step)) => {
+                        // the present closing, worst case, and the ramp to braking
+                        let a0 = a0[i];
+                        let w = rel * a0.abs() + abs + p.accel_bound;
+                        let side = |g: (f64, f64), c0: f64| {
+                            ramped(a_max, step[i], |k| {
+                                let c = max_closing_lagged(g.0, g.1, c0, t, k, brake);
+                                largest_command(c - p.accel_bound, rel, abs)
+                            })
+                        };
+                        a_hi = a_hi.min(side(up, a0 + w));
+                        a_lo = a_lo.max(-side(down, -a0 + w));
+                    }
+                }
             }
             if let Some(v) = bounds[i].velocity {
                 if ![v.lower, v.upper, v.rate_bound]
@@ -402,17 +415,25 @@ impl SafetyFilter {
                     return Err(signal_err("velocity bound rate above bound_accel_max", i));
                 }
                 // q̇ + (a + rel|a| + abs)T ≤ w̄ − ρT over the period (linear in s);
-                // behind a lag, the rate of the velocity gap over two periods
-                let (room_hi, room_lo) = match a_now {
+                // behind a lag, the rate of the velocity gap over the period
+                // and the ramp to braking
+                let (cmd_hi, cmd_lo) = match lag {
                     None => (
-                        (v.upper - qd[i]) / t - v.rate_bound,
-                        (qd[i] - v.lower) / t - v.rate_bound,
+                        largest_command((v.upper - qd[i]) / t - v.rate_bound, rel, abs),
+                        largest_command((qd[i] - v.lower) / t - v.rate_bound, rel, abs),
                     ),
-                    Some(a0) => {
-                        let w = rel * a0[i].abs() + abs + v.rate_bound;
+                    Some((a0, step)) => {
+                        let a0 = a0[i];
+                        let w = rel * a0.abs() + abs + v.rate_bound;
+                        let side = |gap: f64, r0: f64| {
+                            ramped(a_max, step[i], |k| {
+                                let r = max_rate_lagged(gap, r0, t, k);
+                                largest_command(r - v.rate_bound, rel, abs)
+                            })
+                        };
                         (
-                            max_rate_lagged(v.upper - qd[i], a0[i] + w, t) - v.rate_bound,
-                            max_rate_lagged(qd[i] - v.lower, -a0[i] + w, t) - v.rate_bound,
+                            side(v.upper - qd[i], a0 + w),
+                            side(qd[i] - v.lower, -a0 + w),
                         )
                     }
                 };
@@ -420,9 +441,14 @@ impl SafetyFilter {
                     a_hi = f64::NEG_INFINITY;
                     a_lo = f64::INFINITY;
                 } else {
-                    a_hi = a_hi.min(largest_command(room_hi, rel, abs));
-                    a_lo = a_lo.max(-largest_command(room_lo, rel, abs));
+                    a_hi = a_hi.min(cmd_hi);
+                    a_lo = a_lo.max(-cmd_lo);
                 }
+            }
+            if let Some((a0, step)) = lag {
+                // one period's change of the current: |a₁ − a₀| ≤ J T
+                a_hi = a_hi.min(a0[i] + step[i]);
+                a_lo = a_lo.max(a0[i] - step[i]);
             }
             lo[i] = a_lo;
             hi[i] = a_hi;
@@ -522,6 +548,27 @@ impl SafetyFilter {
         self.acc = acc;
         Ok(out)
     }
+}
+
+/// The longest ramp to braking the lagged envelope considers (periods).
+pub const MAX_RAMP: usize = 256;
+
+/// The largest command behind a lag whose ramp to braking takes `k`
+/// periods at `step` per period: over `k = 1, 2, …`, the bound of that
+/// horizon (`bound(k)`, falling with `k`) capped by what ramps from the
+/// command down to `−a_max` in `k` periods (`−a_max + k·step`, rising).
+fn ramped(a_max: f64, step: f64, bound: impl Fn(f64) -> f64) -> f64 {
+    let mut best = f64::NEG_INFINITY;
+    for k in 1..=MAX_RAMP {
+        let kf = k as f64;
+        let a_k = bound(kf);
+        let cap = -a_max + kf * step;
+        best = best.max(a_k.min(cap));
+        if cap >= a_k || cap >= a_max {
+            break;
+        }
+    }
+    best
 }
 
 /// The per-joint clamp of `nominal` onto `[lo, hi]`. Where the box is empty

@@ -13,10 +13,12 @@
 //!   the present `a₀` (the current already flowing) to the end value `a₁`
 //!   — per joint, because every motor has the same `τₑ` (checked);
 //! * the admissible `a₁` form a box ([`SafetyFilter::admissible_lagged`]):
-//!   over the period the closing is at most the larger of the present and
-//!   the commanded one, and the state it leaves must still be safe when
-//!   the next period moves the acceleration to full braking, which is then
-//!   kept (Del Prete's viability with the lag's extra period);
+//!   within one period's slew `J·T` of `a₀` (what the voltage can always
+//!   swing the current by); over the period the closing is at most the
+//!   larger of the present and the commanded one, and the state it leaves
+//!   must still be safe while the acceleration ramps at `J·T` per period to
+//!   full braking, which is then kept (Del Prete's viability with the lag's
+//!   ramp: the shortest ramp that reaches braking from `a₁` is the horizon);
 //! * the nominal voltage's end acceleration is projected onto the box (a
 //!   per-joint clamp, as for torques), mapped to the end current
 //!   `I₁ = K_N⁻¹(M a₁ + h)` and to the voltage that reaches it in one
@@ -31,10 +33,12 @@
 //! * **One electrical time constant** `L/R` for all motors (checked by
 //!   [`MotorFilter::new`]).
 //! * **Voltage authority**: from any present current of the authority box
-//!   `|a| ≤ A`, one period's voltage can reach any other end current of
-//!   it, at every reachable speed (the back-EMF): the caller's to check
-//!   offline (shri-cases' `check_motor_authority`); at run time a voltage
-//!   beyond the limit is reported.
+//!   `|a| ≤ A`, one period's voltage can move the commanded acceleration
+//!   of every joint by up to `J·T` at once, at every reachable speed (the
+//!   back-EMF): the caller's to check offline (shri-cases'
+//!   `motor_authority_slack`); at run time a voltage beyond the limit is
+//!   reported. With `J` rather than a full swing per period, a faster loop
+//!   needs no more voltage: `J·T/(1 − e^{−T/τₑ})` tends to `J τₑ`.
 //! * **The realisation margins** cover, besides model error, the
 //!   disturbance torques and voltages (here unmeasured: `d_a` moves the
 //!   current by up to `|d_a| (1 − e^{−T/τₑ}) / R` per period), and the
@@ -123,6 +127,8 @@ pub struct MotorFilter {
     motors: Vec<Motor>,
     /// `e^{−T/τₑ}`.
     decay: f64,
+    /// Per joint, `J·T`: one period's change of the commanded acceleration.
+    step: Vec<f64>,
     chol: Vec<f64>,
     a0: Vec<f64>,
     a_nominal: Vec<f64>,
@@ -132,11 +138,15 @@ pub struct MotorFilter {
 }
 
 impl MotorFilter {
-    /// A filter for `motors.len()` joints. Refuses what [`SafetyFilter::new`]
-    /// refuses, torque limits (a motor is limited in volts), non-positive or
-    /// non-finite motor constants and motors whose `L/R` differ (naming
-    /// the field).
-    pub fn new(cfg: SafetyConfig, motors: Vec<Motor>) -> Result<Self, BlfError> {
+    /// A filter for `motors.len()` joints whose commanded acceleration may
+    /// change by `slew[i]·T` per period (`J`, rad/s³: what one period's
+    /// voltage can always swing the current by, checked offline). Refuses
+    /// what [`SafetyFilter::new`] refuses, torque limits (a motor is
+    /// limited in volts), non-positive or non-finite motor constants and
+    /// slews, a slew so small that braking from full authority takes more
+    /// than [`super::MAX_RAMP`] periods, and motors whose `L/R` differ
+    /// (naming the field).
+    pub fn new(cfg: SafetyConfig, motors: Vec<Motor>, slew: Vec<f64>) -> Result<Self, BlfError> {
         let bad = |f: String, why: &str| BlfError::Config(shri_core::ConfigError::new(f, why));
         if !cfg.torque_limits.is_empty() {
             return Err(bad(
@@ -185,12 +195,35 @@ impl MotorFilter {
                 ));
             }
         }
+        if slew.len() != n {
+            return Err(bad(
+                "slew".into(),
+                &format!("{} entries for {n} joints", slew.len()),
+            ));
+        }
+        for (i, (&j, &a)) in slew.iter().zip(&cfg.authority).enumerate() {
+            if !(j.is_finite() && j > 0.0) {
+                return Err(bad(format!("slew[{i}]"), "must be finite and > 0"));
+            }
+            if 2.0 * a / (j * cfg.period) > super::MAX_RAMP as f64 {
+                return Err(bad(
+                    format!("slew[{i}]"),
+                    &format!(
+                        "braking from the authority {a} takes {:.0} periods at this slew (at most {})",
+                        2.0 * a / (j * cfg.period),
+                        super::MAX_RAMP
+                    ),
+                ));
+            }
+        }
+        let step: Vec<f64> = slew.iter().map(|j| j * cfg.period).collect();
         let decay = (-cfg.period / tau_e).exp();
         let filter = SafetyFilter::new(cfg)?;
         Ok(Self {
             filter,
             motors,
             decay,
+            step,
             chol: vec![0.0; n * n],
             a0: vec![0.0; n],
             a_nominal: vec![0.0; n],
@@ -246,8 +279,15 @@ impl MotorFilter {
         h: &[f64],
     ) -> Result<bool, BlfError> {
         self.present(current, m, h)?;
-        self.filter
-            .admissible_lagged(q, qd, bounds, &self.a0, &mut self.lo, &mut self.hi)?;
+        self.filter.admissible_lagged(
+            q,
+            qd,
+            bounds,
+            &self.a0,
+            &self.step,
+            &mut self.lo,
+            &mut self.hi,
+        )?;
         Ok(self.lo.iter().zip(&self.hi).all(|(l, h)| l <= h))
     }
 
@@ -285,8 +325,15 @@ impl MotorFilter {
             self.a_nominal[i] = mo.torque_constant * i1 - h[i];
         }
         chol_solve(&self.chol, n, &mut self.a_nominal);
-        self.filter
-            .admissible_lagged(q, qd, bounds, &self.a0, &mut self.lo, &mut self.hi)?;
+        self.filter.admissible_lagged(
+            q,
+            qd,
+            bounds,
+            &self.a0,
+            &self.step,
+            &mut self.lo,
+            &mut self.hi,
+        )?;
         let mut status = project(
             &self.a_nominal,
             &self.lo,

@@ -20,6 +20,11 @@ const H: [f64; 2] = [2.0, -1.0];
 /// The plant: `M` 20 % heavier, `h` off by 0.3 N m, a disturbance torque of
 /// up to 1 N m and a voltage disturbance of up to 0.1 V.
 const HEAVIER: f64 = 1.2;
+/// The slew `J` (rad/s³): 40 rad/s² per period at 1 kHz, so that braking
+/// from full authority takes two periods. One period's voltage for it:
+/// `R (|h| + Σ|M| A)/K_N + R Σ|M| J T / (K_N (1 − e^{−T/τₑ}))` ≈ 1.4 + 4.5
+/// V, plus the back-EMF, inside the 20 V limit.
+const SLEW: f64 = 4e4;
 
 fn motor() -> Motor {
     Motor {
@@ -170,7 +175,7 @@ fn filtered_adversary(
 
 #[test]
 fn an_adversarial_voltage_filtered_at_1khz_never_crosses_behind_the_current_lag() {
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
     let mut stats = [0usize; 3];
     let worst = run(5000, filtered_adversary(&mut f, &mut stats));
     eprintln!(
@@ -213,7 +218,7 @@ fn a_filter_that_ignores_the_current_lag_crosses() {
 /// plant crosses under the same adversary.
 #[test]
 fn without_the_margin_the_motor_plant_crosses() {
-    let mut f = MotorFilter::new(config(0.0, 0.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut f = MotorFilter::new(config(0.0, 0.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
     let mut stats = [0usize; 3];
     let worst = run(5000, filtered_adversary(&mut f, &mut stats));
     assert!(worst < 0.0, "expected a crossing, smallest gap {worst}");
@@ -221,7 +226,7 @@ fn without_the_margin_the_motor_plant_crosses() {
 
 #[test]
 fn a_safe_nominal_voltage_passes_unchanged_and_nothing_is_allocated() {
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
     let x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
     // the voltage that holds the present currents: no motion
     let hold = [1.6 * x[4], 1.6 * x[5]];
@@ -247,13 +252,14 @@ fn a_safe_nominal_voltage_passes_unchanged_and_nothing_is_allocated() {
 fn motor_filter_errors_are_typed() {
     let mut other = motor();
     other.inductance = 0.006;
-    let e = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(), other]).unwrap_err();
+    let e =
+        MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(), other], vec![SLEW; 2]).unwrap_err();
     assert!(e.to_string().contains("motors[1].inductance"), "{e}");
     let mut cfg = config(0.25, 12.0, 0.8);
     cfg.torque_limits = vec![(-1.0, 1.0); 2];
-    let e = MotorFilter::new(cfg, vec![motor(); 2]).unwrap_err();
+    let e = MotorFilter::new(cfg, vec![motor(); 2], vec![SLEW; 2]).unwrap_err();
     assert!(e.to_string().contains("torque_limits"), "{e}");
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2]).unwrap();
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
     let mut u = [0.0; 2];
     let e = f
         .filter_voltage(

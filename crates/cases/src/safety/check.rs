@@ -198,11 +198,13 @@ pub fn disturbance_margin(
 
 /// The voltage authority of DC motors behind the filter
 /// ([`shri_blf::MotorFilter`]): over `samples` seeded states of the box,
-/// per joint, the least `u_M − |u|` for the voltage `u` that moves the
-/// current in one period from one end of the authority box to the other
-/// (`I = (M a + h)/K_N`, `|a_j| ≤ A_j`, the other joints at the corner that
-/// aligns their terms): `u = R (I₁ − I₀ e^{−T/τₑ}) / (1 − e^{−T/τₑ}) + K_e q̇`.
-/// `≥ 0`: every such swing is deliverable (`+∞` for an unlimited motor).
+/// per joint, the least `u_M − |u|` for the voltage `u` that, from any
+/// present current of the authority box (`I₀ = (M a₀ + h)/K_N`,
+/// `|a₀ⱼ| ≤ Aⱼ`), moves every joint's commanded acceleration by its slew
+/// step `Jⱼ T` in one period (`I₁ − I₀ = M Δa / K_N`, the other joints at
+/// the corner that aligns their terms):
+/// `u = R I₀ + R (I₁ − I₀) / (1 − e^{−T/τₑ}) + K_e q̇`.
+/// `≥ 0`: every such step is deliverable (`+∞` for an unlimited motor).
 ///
 /// # Errors
 /// A dynamics error.
@@ -211,6 +213,7 @@ pub fn motor_authority_slack(
     model: &Model,
     motors: &[shri_blf::Motor],
     authority: &[f64],
+    slew: &[f64],
     period: f64,
     q_box: &[(f64, f64)],
     qd_max: &[f64],
@@ -239,10 +242,14 @@ pub fn motor_authority_slack(
                 shri_blf::InputLimit::Clamp { max } | shri_blf::InputLimit::Tanh { max } => max,
             };
             let e = (-period * mo.resistance / mo.inductance).exp();
-            let swing: f64 = (0..n).map(|j| m[(i, j)].abs() * authority[j]).sum();
-            // I₁ − e I₀ at its largest: I₁ = (|h| + swing)/K, I₀ = (−|h|·sgn … − swing)/K
-            let di = (h[i].abs() * (1.0 - e) + swing * (1.0 + e)) / mo.torque_constant;
-            let u = mo.resistance * di / (1.0 - e) + mo.back_emf * qd[i].abs();
+            let i0: f64 = (h[i].abs()
+                + (0..n).map(|j| m[(i, j)].abs() * authority[j]).sum::<f64>())
+                / mo.torque_constant;
+            let di: f64 = (0..n)
+                .map(|j| m[(i, j)].abs() * slew[j] * period)
+                .sum::<f64>()
+                / mo.torque_constant;
+            let u = mo.resistance * (i0 + di / (1.0 - e)) + mo.back_emf * qd[i].abs();
             slack[i] = slack[i].min(max - u);
         }
     }

@@ -88,6 +88,11 @@ pub struct SafetySpec {
     /// speed (§2.4's `6‖q̇‖`) has a finite bound for the margins to cover.
     #[serde(default)]
     pub velocity_limit: Option<Vec<f64>>,
+    /// With `[[motors]]`, per joint, the slew `J` (rad/s³) of the commanded
+    /// acceleration the motors' voltage can always deliver: one period
+    /// changes it by at most `J·T` ([`shri_blf::MotorFilter`]).
+    #[serde(default)]
+    pub slew: Option<Vec<f64>>,
 }
 
 fn yes() -> bool {
@@ -289,7 +294,12 @@ impl<C: Controller> Filtered<C> {
         let e = |e: shri_blf::BlfError| sc.err(format!("safety: {e}"));
         let filter = match actuator {
             Actuator::Torque(_) => Inner::Torque(SafetyFilter::new(cfg).map_err(e)?),
-            Actuator::Motors(motors) => Inner::Motor(MotorFilter::new(cfg, motors).map_err(e)?),
+            Actuator::Motors(motors) => {
+                let slew = spec.slew.clone().ok_or_else(|| {
+                    sc.err("safety.slew: needed with [[motors]] (rad/s³ per joint: what one period's voltage can swing)")
+                })?;
+                Inner::Motor(MotorFilter::new(cfg, motors, slew).map_err(e)?)
+            }
         };
         let mut me = Self {
             inner,
@@ -455,6 +465,38 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
             Ok(BoundPlan::Fixed(bounds(sc, model)?))
         }
     }
+}
+
+/// The box the bounds of `plan` sweep over the run (laws sampled every
+/// millisecond of `sc.duration`; constant bounds as they are, `±π` where a
+/// joint has none): where the offline checks sample positions.
+///
+/// # Errors
+/// A reference that is not analytic.
+pub fn plan_box(sc: &Scenario, plan: &BoundPlan, n: usize) -> Result<Vec<(f64, f64)>, CaseError> {
+    let mut out = vec![(f64::INFINITY, f64::NEG_INFINITY); n];
+    let reference = sc.analytic_reference()?;
+    let mut r = Reference::new(n);
+    let mut b = vec![JointBounds::default(); n];
+    // every millisecond, at most 10⁶ samples (a long run more coarsely)
+    let steps = (sc.duration * 1000.0).ceil().clamp(1.0, 1e6) as usize;
+    for k in 0..=steps {
+        let t = sc.duration * k as f64 / steps as f64;
+        shri_core::ReferenceSource::eval(&reference, t, &mut r);
+        plan.at(t, &r, &mut b);
+        for i in 0..n {
+            let (lo, hi) = b[i]
+                .position
+                .map_or((-std::f64::consts::PI, std::f64::consts::PI), |p| {
+                    (p.lower, p.upper)
+                });
+            out[i] = (out[i].0.min(lo), out[i].1.max(hi));
+        }
+        if matches!(plan, BoundPlan::Fixed(_)) {
+            break;
+        }
+    }
+    Ok(out)
 }
 
 /// Per joint, a bound on `|c̈ + k̈|` over `[0, duration]` for the laws

@@ -7,21 +7,31 @@
 //!   rotational inertia): in `[1, 1 + d]` for the file's design point `d`
 //!   (its `plant_inertia_scale`, or 0), or — in a share
 //!   [`OUTSIDE_SHARE`] of the runs — in the wide range [`WIDE`];
+//! * with `[disturbance]`, a factor on all its expressions: in `[0, 1]`,
+//!   or in [`DISTURBANCE_WIDE`] for the wide runs;
 //! * the initial positions uniformly in the middle 80 % of each joint's
-//!   position limits, at rest (a viable start).
+//!   bounds at `t = 0` (the URDF limits, or the `[constraints]` laws
+//!   around `x_d(0)`, drawn again while the filter refuses the start), at
+//!   rest (a viable start).
 //!
 //! The run's class is decided by the filter's own stated assumptions, not
-//! by the range it was drawn from: [`check_assumptions`] on the drawn
-//! plant (authority deliverable, realisation error inside the margins, at
-//! [`CHECK_STATES`] seeded states). *Within* when it passes, *outside*
-//! when it does not. *Crossed*: a joint outside its position limits at any
-//! integrator substep (`max_joint_limit_ratio ≥ 1`), or a run that
-//! stopped. The largest ratio of each class is taken over all its runs.
+//! by the range it was drawn from, on the drawn plant at [`CHECK_STATES`]
+//! seeded states of the box the bounds sweep: [`check_assumptions`]
+//! (authority deliverable, the model error's share of the margin), plus
+//! the disturbances' share ([`super::disturbance_margin`]) — together
+//! inside `abs` — and, with motors, the voltage authority of the slew
+//! ([`super::motor_authority_slack`], the model's, for every run).
+//! *Within* when all pass, *outside* when one does not. *Crossed*: a joint
+//! outside its bounds at any integrator substep (`max_joint_limit_ratio`
+//! or, for laws, `max_abs_xi` ≥ 1), or a run that stopped. The largest
+//! ratio of each class is taken over all its runs.
 
 use shri_dynamics::Model;
 use shri_plant::Metrics;
 
-use super::check_assumptions;
+use shri_blf::{JointBounds, PositionBound, VelocityBound};
+
+use super::{BoundPlan, check_assumptions};
 use crate::CaseError;
 use crate::scenario::{InertiaScale, ModeSpec, Scenario, TorqueSaturation};
 use crate::sweep::{Sweep, monte_carlo};
@@ -32,6 +42,113 @@ pub const OUTSIDE_SHARE: f64 = 0.3;
 pub const WIDE: (f64, f64) = (0.6, 1.6);
 /// States of the per-run assumption check.
 pub const CHECK_STATES: usize = 100;
+/// The range of the wide draws of the disturbance amplitudes (times the
+/// file's); the narrow draws are in `[0, 1]`.
+pub const DISTURBANCE_WIDE: (f64, f64) = (1.0, 20.0);
+/// Times of the run at which the disturbance bound of a state is sampled.
+const DISTURBANCE_TIMES: usize = 16;
+
+/// A viable start: positions uniformly in the middle 80 % of each joint's
+/// bounds at `t = 0` (the URDF limits, or the laws around `x_d(0)`), at
+/// rest. With time-varying laws a start that cannot stop is drawn again
+/// (up to 50 times, then the file's own start).
+fn draw_start(
+    s: &mut Scenario,
+    model: &Model,
+    plan: &BoundPlan,
+    rng: &mut shri_core::rng::SplitMix64,
+) {
+    let file_q = s.initial.q.clone();
+    s.initial.qd.iter_mut().for_each(|v| *v = 0.0);
+    match plan {
+        BoundPlan::Fixed(_) => {
+            for (q, j) in s.initial.q.iter_mut().zip(model.joints()) {
+                let (lo, hi) = (j.limits.lower, j.limits.upper);
+                if lo.is_finite() && hi.is_finite() {
+                    let (c, w) = (0.5 * (lo + hi), 0.4 * (hi - lo));
+                    *q = rng.range(c - w, c + w);
+                }
+            }
+        }
+        BoundPlan::Laws { laws, centre, .. } => {
+            let x0: Vec<f64> = match s.analytic_reference() {
+                Ok(r) => r
+                    .channels
+                    .iter()
+                    .map(|(c, t)| c + t.iter().map(|t| t.eval(0.0)[0]).sum::<f64>())
+                    .collect(),
+                Err(_) => return,
+            };
+            for _ in 0..50 {
+                for (i, law) in laws.iter().enumerate() {
+                    let (lo, hi, _, _) = law.offsets(0.0);
+                    let c = if *centre == shri_blf::Centre::Zero {
+                        0.0
+                    } else {
+                        x0[i]
+                    };
+                    let (m, w) = (c + 0.5 * (lo + hi), 0.4 * (hi - lo));
+                    s.initial.q[i] = rng.range(m - w, m + w);
+                }
+                if crate::build(s, model).is_ok() {
+                    return;
+                }
+            }
+            s.initial.q = file_q;
+        }
+    }
+}
+
+/// The disturbances' share of the realisation error of the run `s` on its
+/// plant `truth` ([`super::disturbance_margin`]): the bound of each
+/// joint's disturbance at a state is the largest `|d_r| + |f|` (plus
+/// `K_N |d_a| / R` with motors) over [`DISTURBANCE_TIMES`] times of the
+/// run — a sampled bound, like the other checks. Zero without
+/// `[disturbance]`.
+fn disturbance_need(
+    s: &Scenario,
+    truth: &Model,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
+    let n = truth.n_joints();
+    let Some(d) = &s.disturbance else {
+        return Ok(vec![0.0; n]);
+    };
+    let parse = |v: &Option<Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
+        v.iter()
+            .flatten()
+            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
+            .collect()
+    };
+    let (joint, force, voltage) = (parse(&d.joint)?, parse(&d.force)?, parse(&d.voltage)?);
+    let gain: Vec<f64> = s
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| m.torque_constant / m.resistance)
+        .collect();
+    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
+        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
+        .collect();
+    let bound = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| {
+                times
+                    .iter()
+                    .map(|&t| {
+                        let e = |v: &[crate::expr::Expr]| {
+                            v.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
+                        };
+                        e(&joint) + e(&force) + gain.get(j).copied().unwrap_or(0.0) * e(&voltage)
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect()
+    };
+    super::disturbance_margin(truth, q_box, qd_max, &bound, CHECK_STATES, seed)
+}
 
 /// One run of a safety sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,11 +205,61 @@ pub fn safety_sweep(
     let ModeSpec::Sampled { period, .. } = scenario.mode else {
         return Err(scenario.err("a safety sweep needs a sampled [mode]"));
     };
-    let bounds = super::bounds(scenario, model)?;
-    let qd_max: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
+    let plan = super::plan(scenario, model)?;
+    let nj = model.n_joints();
+    let urdf_qd: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
+    let (q_box, qd_max) = match &plan {
+        BoundPlan::Fixed(b) => (
+            b.iter()
+                .map(|b| {
+                    b.position
+                        .map_or((-std::f64::consts::PI, std::f64::consts::PI), |p| {
+                            (p.lower, p.upper)
+                        })
+                })
+                .collect::<Vec<_>>(),
+            urdf_qd.clone(),
+        ),
+        BoundPlan::Laws { velocity, .. } => (
+            super::plan_box(scenario, &plan, nj)?,
+            velocity.clone().unwrap_or_else(|| urdf_qd.clone()),
+        ),
+    };
+    // the states the per-run checks sample: the box, the speeds
+    let check_bounds: Vec<JointBounds> = match &plan {
+        BoundPlan::Fixed(b) => b.clone(),
+        BoundPlan::Laws { .. } => q_box
+            .iter()
+            .zip(&qd_max)
+            .map(|(&(lo, hi), &v)| JointBounds {
+                position: Some(PositionBound::constant(lo, hi)),
+                velocity: v.is_finite().then(|| VelocityBound::constant(-v, v)),
+            })
+            .collect(),
+    };
+    let ratio_key = match plan {
+        BoundPlan::Fixed(_) => "max_joint_limit_ratio",
+        BoundPlan::Laws { .. } => "max_abs_xi",
+    };
+    // the motors' voltage authority: the model's, the same for every run
+    let motors_ok = match crate::system::filter_motors(scenario) {
+        None => true,
+        Some(motors) => super::motor_authority_slack(
+            model,
+            &motors,
+            &spec.authority,
+            spec.slew.as_deref().unwrap_or(&[]),
+            period,
+            &q_box,
+            &qd_max,
+            4 * CHECK_STATES,
+            seed,
+        )?
+        .iter()
+        .all(|s| *s >= 0.0),
+    };
     let limits = scenario.torque_limit.clone().unwrap_or_default();
     let d = design_error(scenario);
-    let nj = model.n_joints();
     let results = monte_carlo(
         n,
         seed,
@@ -110,19 +277,27 @@ pub fn safety_sweep(
                 .collect();
             let mut s = scenario.clone();
             s.plant_inertia_scale = Some(InertiaScale::PerBody(factors));
-            for (q, j) in s.initial.q.iter_mut().zip(model.joints()) {
-                let (lo, hi) = (j.limits.lower, j.limits.upper);
-                if lo.is_finite() && hi.is_finite() {
-                    let (c, w) = (0.5 * (lo + hi), 0.4 * (hi - lo));
-                    *q = rng.range(c - w, c + w);
+            // the disturbances at a drawn share of the file's amplitudes
+            if let Some(dist) = &mut s.disturbance {
+                let k = if wide {
+                    rng.range(DISTURBANCE_WIDE.0, DISTURBANCE_WIDE.1)
+                } else {
+                    rng.uniform()
+                };
+                for e in [&mut dist.joint, &mut dist.force, &mut dist.voltage]
+                    .into_iter()
+                    .flatten()
+                    .flatten()
+                {
+                    *e = format!("({k})*({e})");
                 }
             }
-            s.initial.qd.iter_mut().for_each(|v| *v = 0.0);
+            draw_start(&mut s, model, &plan, &mut rng);
             let truth = crate::system::truth(&s, model)?;
             let check = check_assumptions(
                 model,
                 &truth,
-                &bounds,
+                &check_bounds,
                 &qd_max,
                 &limits,
                 scenario.torque_saturation != Some(TorqueSaturation::Clamp),
@@ -131,18 +306,21 @@ pub fn safety_sweep(
                 CHECK_STATES,
                 rng.next_u64(),
             )?;
-            let within = check.authority_slack.iter().all(|s| *s >= 0.0)
+            let dist = disturbance_need(&s, &truth, &q_box, &qd_max, rng.next_u64())?;
+            let within = motors_ok
+                && check.authority_slack.iter().all(|s| *s >= 0.0)
                 && check
                     .abs_needed
                     .iter()
+                    .zip(&dist)
                     .zip(&spec.absolute_margin)
-                    .all(|(need, given)| need <= given);
+                    .all(|((need, dist), given)| need + dist <= *given);
             let r = crate::run(&s, model)?;
             Ok(SafetyRun {
                 seed: run_seed,
                 wide,
                 within,
-                max_ratio: r.metrics.get("max_joint_limit_ratio").unwrap_or(0.0),
+                max_ratio: r.metrics.get(ratio_key).unwrap_or(0.0),
                 active: r.metrics.get("filter_active_fraction").unwrap_or(0.0),
                 stop: r.outcome.err().map(|e| e.to_string()),
             })
@@ -150,14 +328,14 @@ pub fn safety_sweep(
         progress,
     );
     let runs: Vec<SafetyRun> = results.into_iter().collect::<Result<_, _>>()?;
-    Ok(summarise(scenario, &runs))
+    Ok(summarise(scenario, ratio_key, &runs))
 }
 
 /// The table and the class metrics of `runs`.
 /// The runs' table (`runs.csv`) and the class metrics of a safety sweep.
-pub fn summarise(scenario: &Scenario, runs: &[SafetyRun]) -> Sweep {
-    let mut csv = String::from(
-        "run,seed,wide_draw,within_assumptions,max_joint_limit_ratio,filter_active_fraction,crossed,stop\n",
+pub fn summarise(scenario: &Scenario, ratio_key: &str, runs: &[SafetyRun]) -> Sweep {
+    let mut csv = format!(
+        "run,seed,wide_draw,within_assumptions,{ratio_key},filter_active_fraction,crossed,stop\n",
     );
     for (i, r) in runs.iter().enumerate() {
         csv.push_str(&format!(
@@ -183,7 +361,7 @@ pub fn summarise(scenario: &Scenario, runs: &[SafetyRun]) -> Sweep {
             class(within).filter(|r| r.crossed()).count() as f64,
         );
         m.insert(
-            format!("max_joint_limit_ratio_{name}_assumptions"),
+            format!("{ratio_key}_{name}_assumptions"),
             class(within).map(|r| r.max_ratio).fold(0.0, f64::max),
         );
     }
