@@ -311,6 +311,7 @@ impl SafetyFilter {
     /// moves monotonically from `a_now` to the command; afterwards it can
     /// ramp by `step` per period to full braking (the assumptions of
     /// [`motor`]). `lo[i] > hi[i]` when joint `i` is not viable.
+    #[allow(clippy::too_many_arguments)]
     pub fn admissible_lagged(
         &self,
         q: &[f64],
