@@ -160,7 +160,15 @@ fn sweep(ws: &Workspace, args: &[String]) -> Result<()> {
             v("runs"),
             v("runs_within_assumptions"),
             v("crossed_within_assumptions"),
-            v("max_joint_limit_ratio_within_assumptions"),
+            // the ratio of a URDF-limit case, or max |ξ| of a (2.45) case
+            [
+                "max_joint_limit_ratio_within_assumptions",
+                "max_abs_xi_within_assumptions"
+            ]
+            .iter()
+            .map(|k| v(k))
+            .find(|x| !x.is_nan())
+            .unwrap_or(f64::NAN),
             v("runs_outside_assumptions"),
             v("crossed_outside_assumptions"),
         ));

@@ -644,6 +644,24 @@ pub fn case_specs() -> Vec<CaseSpec> {
             notes: "",
         },
         CaseSpec {
+            name: "bridge-safety-rrp-motors-1khz",
+            title: "safety-rrp-motors-1khz through the zenoh bridge: the filtered tan-BLF controller node drives the DC-motor plant node on loopback TCP, lockstep at 1 kHz",
+            errata: "as safety-rrp-motors-1khz; the remote trace is judged at its rows (1 ms), the local case at every substep",
+            claims: {
+                let mut c = bridge_claims(
+                    "the run completes (the controller stops if q leaves its constraint)",
+                );
+                c.push(below(
+                    "the remote trace keeps (2.45): max |ξ| < 1 (from the scenario's bounds and reference)",
+                    "max_abs_xi",
+                    1.0,
+                ));
+                c
+            },
+            bridge_rate_hz: Some(1000.0),
+            notes: "",
+        },
+        CaseSpec {
             name: "bridge-ch6",
             title: "ch6 through the zenoh bridge: lockstep at 1 kHz on loopback TCP",
             errata: "as ch6",

@@ -419,8 +419,8 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
          full disturbance bounds the margins they need, [469, 1516, 327] rad/s² for §2.4.1, are beyond \
          what one period's voltage can swing), `ch3-case1` (at 1 kHz it keeps its velocity limit \
          unfiltered; at 500 Hz its run stops on the controller's own barrier on z = q̇ − α, which the \
-         filter does not keep), the 10⁴-run sweeps per rate (`cargo xtask sweep`), and the bridge \
-         case at 1 kHz.\n\n",
+         filter does not keep), and the 10⁴-run sweeps per rate (`cargo xtask sweep`). Through \
+         the zenoh bridge at 1 kHz: `bridge-safety-rrp-motors-1khz`.\n\n",
     );
     md
 }

@@ -275,3 +275,106 @@ fn motor_filter_errors_are_typed() {
         .unwrap_err();
     assert!(e.to_string().contains("current"), "{e}");
 }
+
+/// Recursive viability behind the lag: from 3000 seeded viable states
+/// (positions inside, speeds inside the velocity bound, the present
+/// acceleration anywhere in the authority box), the adversary's voltage
+/// (or, in a fifth of the draws, a random one) filtered and applied for one period to the heavier, disturbed plant
+/// (a constant disturbance drawn within its bound) never leaves the
+/// bounds at any of 20 substeps, and the state it reaches is viable again.
+/// (With `rel = abs = 0` the same draws reach a state that is not viable.)
+#[test]
+fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
+    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+    let mut rng = shri_core::rng::SplitMix64::new(1616);
+    let (mut tried, mut viable) = (0, 0);
+    while viable < 3000 && tried < 100_000 {
+        tried += 1;
+        let t0 = rng.range(0.0, 10.0);
+        let b = bounds_at(t0);
+        let mut x = [0.0; 6];
+        for j in 0..2 {
+            let p = b[j].position.unwrap();
+            x[j] = rng.range(p.lower, p.upper);
+            x[2 + j] = rng.range(-1.5, 1.5);
+        }
+        // the present acceleration anywhere in the box: I₀ = (M a₀ + h)/K_N
+        let a0 = [rng.range(-40.0, 40.0), rng.range(-40.0, 40.0)];
+        x[4] = (M[0] * a0[0] + M[1] * a0[1] + H[0]) / 30.0;
+        x[5] = (M[2] * a0[0] + M[3] * a0[1] + H[1]) / 30.0;
+        if !f.viable(&x[..2], &x[2..4], &x[4..], &b, &M, &H).unwrap() {
+            continue;
+        }
+        viable += 1;
+        // the adversary (full voltage toward the nearer bound) in most
+        // draws: it puts the filtered command on the edge of the box,
+        // where the margins matter; a random voltage in the others
+        let nominal = if rng.uniform() < 0.8 {
+            adversary(t0, &x)
+        } else {
+            [rng.range(-20.0, 20.0), rng.range(-20.0, 20.0)]
+        };
+        let mut u = [0.0; 2];
+        let st = f
+            .filter_voltage(&x[..2], &x[2..4], &x[4..], &b, &M, &H, &nominal, &mut u)
+            .unwrap();
+        assert!(
+            !matches!(st, Status::NotViable(_) | Status::Saturated(_)),
+            "{st:?}"
+        );
+        // one period of the plant, its disturbances frozen at a random draw
+        let h = T / SUB as f64;
+        let d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+        let d_a = [rng.range(-0.1, 0.1), rng.range(-0.1, 0.1)];
+        let mo = motor();
+        let deriv = |x: &[f64; 6]| -> [f64; 6] {
+            let tau = [
+                mo.torque_constant * x[4] - H[0] - 0.3 + d[0],
+                mo.torque_constant * x[5] - H[1] + 0.3 + d[1],
+            ];
+            let (a, bb, c) = (HEAVIER * M[0], HEAVIER * M[1], HEAVIER * M[3]);
+            let det = a * c - bb * bb;
+            let acc = [
+                (c * tau[0] - bb * tau[1]) / det,
+                (a * tau[1] - bb * tau[0]) / det,
+            ];
+            let di = |k: usize| {
+                (mo.limit.apply(u[k]) + d_a[k] - mo.resistance * x[4 + k] - mo.back_emf * x[2 + k])
+                    / mo.inductance
+            };
+            [x[2], x[3], acc[0], acc[1], di(0), di(1)]
+        };
+        for s in 0..SUB {
+            let k1 = deriv(&x);
+            let xa: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+            let k2 = deriv(&xa);
+            let xb: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+            let k3 = deriv(&xb);
+            let xc: [f64; 6] = std::array::from_fn(|i| x[i] + h * k3[i]);
+            let k4 = deriv(&xc);
+            for i in 0..6 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let bs = bounds_at(t0 + (s + 1) as f64 * h);
+            for j in 0..2 {
+                let p = bs[j].position.unwrap();
+                assert!(
+                    x[j] <= p.upper && x[j] >= p.lower,
+                    "t0 {t0}: joint {j} left at substep {s}"
+                );
+                if let Some(v) = bs[j].velocity {
+                    assert!(
+                        x[2 + j] <= v.upper && x[2 + j] >= v.lower,
+                        "t0 {t0}: joint {j} speed"
+                    );
+                }
+            }
+        }
+        assert!(
+            f.viable(&x[..2], &x[2..4], &x[4..], &bounds_at(t0 + T), &M, &H)
+                .unwrap(),
+            "t0 {t0}: the next state is not viable"
+        );
+    }
+    assert_eq!(viable, 3000, "only {viable} viable states in {tried} draws");
+}
