@@ -184,3 +184,25 @@ fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
     };
     assert_eq!(strip(&a), strip(&b));
 }
+
+/// The non-conflicting-bounds check: the file's velocity limits leave every
+/// position bound of (2.45) room to be followed; a limit below the speed of
+/// joint 1's relaxing lower bound (1.8 e^{−t} + ẋ_d, 3.8 rad/s at t = 0)
+/// is refused before anything runs, naming the joint.
+#[test]
+fn velocity_limits_that_conflict_with_the_moving_bounds_are_refused() {
+    let (s, model) = load("safety-rrp-motors-1khz");
+    let plan = safety::plan(&s, &model).unwrap();
+    let slack = safety::bounds_compatible(&s, &plan, model.n_joints()).unwrap();
+    eprintln!("least velocity room over the moving bounds: {slack:.3?}");
+    assert!(slack.iter().all(|s| *s > 0.0), "{slack:?}");
+    let mut bad = s.clone();
+    bad.safety.as_mut().unwrap().velocity_limit = Some(vec![3.0, 4.0, 1.5]);
+    let e = shri_cases::system::build(&bad, &model)
+        .err()
+        .expect("refused");
+    assert!(
+        e.to_string().contains("joint 0's position bound moves at"),
+        "{e}"
+    );
+}

@@ -449,12 +449,14 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
                     )));
                 }
             }
-            Ok(BoundPlan::Laws {
+            let plan = BoundPlan::Laws {
                 laws,
                 centre,
                 accel,
                 velocity,
-            })
+            };
+            bounds_compatible(sc, &plan, model.n_joints())?;
+            Ok(plan)
         }
         _ => {
             if sc.safety.as_ref().is_some_and(|s| s.velocity_limit.is_some()) {
@@ -465,6 +467,54 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
             Ok(BoundPlan::Fixed(bounds(sc, model)?))
         }
     }
+}
+
+/// The offline check that the bounds of `plan` cannot conflict, on a 1 ms
+/// grid of the run (at most 10⁶ samples): at every time each joint's
+/// position interval is non-empty and, where the joint also has a
+/// velocity bound, both position bounds move slower than it allows
+/// (`|ḃ| < w`), so that the gap to a closing bound can always be kept by
+/// matching the bound's speed. With the net braking authority against
+/// the bounds' acceleration (`A(1 − rel) − abs − B > 0`, checked by the
+/// filter), this is what a state needs to stay viable under both bounds.
+/// Returns, per joint, the least `w − |ḃ|` (`+∞` without a velocity bound).
+///
+/// # Errors
+/// The first conflict, naming the joint, the time and the speeds.
+pub fn bounds_compatible(sc: &Scenario, plan: &BoundPlan, n: usize) -> Result<Vec<f64>, CaseError> {
+    let reference = sc.analytic_reference()?;
+    let mut r = Reference::new(n);
+    let mut b = vec![JointBounds::default(); n];
+    let mut slack = vec![f64::INFINITY; n];
+    let steps = (sc.duration * 1000.0).ceil().clamp(1.0, 1e6) as usize;
+    for k in 0..=steps {
+        let t = sc.duration * k as f64 / steps as f64;
+        shri_core::ReferenceSource::eval(&reference, t, &mut r);
+        plan.at(t, &r, &mut b);
+        for (i, bi) in b.iter().enumerate() {
+            let Some(p) = bi.position else { continue };
+            if p.lower >= p.upper {
+                return Err(sc.err(format!(
+                    "safety: joint {i}'s position bounds cross at t = {t} s ([{}, {}])",
+                    p.lower, p.upper
+                )));
+            }
+            if let Some(v) = bi.velocity {
+                let speed = p.d_lower.abs().max(p.d_upper.abs());
+                let w = v.upper.min(-v.lower);
+                if speed >= w {
+                    return Err(sc.err(format!(
+                        "safety: joint {i}'s position bound moves at {speed} at t = {t} s, not slower than its velocity bound {w}: the two bounds conflict"
+                    )));
+                }
+                slack[i] = slack[i].min(w - speed);
+            }
+        }
+        if matches!(plan, BoundPlan::Fixed(_)) {
+            break;
+        }
+    }
+    Ok(slack)
 }
 
 /// The box the bounds of `plan` sweep over the run (laws sampled every
