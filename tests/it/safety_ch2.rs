@@ -1,9 +1,9 @@
-//! The safety filter on chapter 2's DC-motor arm (issue 16): §2.4.1 with
-//! its time-varying constraint (2.45), sampled at 500 Hz, 1 kHz and 2 kHz,
-//! the filter commanding volts behind the motors' 3 ms current lag
-//! ([`shri_blf::MotorFilter`]). Filtered, every integrator substep stays
-//! inside; unfiltered (`enabled = false`), the loop crosses at 500 Hz and
-//! 1 kHz.
+//! The safety filter on chapter 2's DC-motor arm (issue 16): §2.4.1's and
+//! §2.4.2's loops with their time-varying constraint (2.45), sampled at
+//! 500 Hz, 1 kHz and 2 kHz, the filter commanding volts behind the motors'
+//! 3 ms current lag ([`shri_blf::MotorFilter`]). Filtered, every
+//! integrator substep stays inside; unfiltered (`enabled = false`), the
+//! loops cross.
 
 use crate::common::{load, metric, run, shared};
 use shri_cases::safety;
@@ -11,9 +11,9 @@ use shri_cases::safety;
 /// The share of §2.4's disturbances the file applies.
 const SCALE: f64 = 0.03;
 
-/// The scenario at `rate` Hz, filtered or not.
-fn at(rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dynamics::Model) {
-    let (mut s, model) = load("safety-rrp-motors-1khz");
+/// The scenario `name` at `rate` Hz, filtered or not.
+fn at(name: &str, rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dynamics::Model) {
+    let (mut s, model) = load(name);
     s.mode = shri_cases::scenario::ModeSpec::Sampled {
         period: 1.0 / rate,
         substeps: 4,
@@ -22,10 +22,12 @@ fn at(rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dynamics::Model)
     (s, model)
 }
 
-#[test]
-fn the_ch2_filter_numbers_pass_the_offline_checks() {
-    let _cpu = shared();
-    let (s, model) = load("safety-rrp-motors-1khz");
+/// The offline checks of a `[safety]` file on §2.4's motor arm: the model
+/// error's and the disturbances' shares of `abs` (§2.4's d_r, f, d_a at
+/// their bounds times [`SCALE`], and in full for the record) and the
+/// voltage authority of the slew at 500 Hz, 1 kHz and 2 kHz.
+fn offline_checks(name: &str) {
+    let (s, model) = load(name);
     let n = model.n_joints();
     let spec = s.safety.clone().unwrap();
     let vmax = spec.velocity_limit.clone().unwrap();
@@ -48,20 +50,7 @@ fn the_ch2_filter_numbers_pass_the_offline_checks() {
     };
     let full = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(1.0), 2000, 3).unwrap();
     let need = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(SCALE), 2000, 3).unwrap();
-    let limits: Vec<shri_blf::Motor> = s
-        .motors
-        .iter()
-        .flatten()
-        .map(|m| shri_blf::Motor {
-            inductance: m.inductance,
-            resistance: m.resistance,
-            back_emf: m.back_emf,
-            torque_constant: m.torque_constant,
-            limit: shri_blf::InputLimit::Tanh {
-                max: m.voltage_limit.unwrap(),
-            },
-        })
-        .collect();
+    let limits = shri_cases::system::filter_motors(&s).unwrap();
     let slew = spec.slew.clone().unwrap();
     // the authority at each rate of the tests (the slew's voltage tends to
     // R Σ|M| J τₑ / K_N as the period shrinks)
@@ -106,83 +95,116 @@ fn the_ch2_filter_numbers_pass_the_offline_checks() {
     )
     .unwrap();
     eprintln!(
-        "ch2 filter checks: model error needs abs {:.2?}",
-        c.abs_needed
-    );
-    eprintln!(
-        "ch2 filter checks: q box {q_box:.3?}; abs needed for 3 % of §2.4's disturbances {need:.2?} (given {:?}), for all of them {full:.1?}; voltage slack at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
-        spec.absolute_margin
+        "{name} checks: q box {q_box:.3?}; abs needed for the model error {:.2?}, 3 % of §2.4's disturbances {need:.2?} (given {:?}); for all of §2.4's disturbances {full:.1?}; voltage slack at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
+        c.abs_needed, spec.absolute_margin
     );
     for j in 0..n {
         assert!(
             need[j] + c.abs_needed[j] <= spec.absolute_margin[j],
-            "joint {j}: disturbances {need:?} + model error {:?}",
+            "{name} joint {j}: disturbances {need:?} + model error {:?}",
             c.abs_needed
         );
         for s in &slack {
-            assert!(s[j] >= 0.0, "joint {j}: voltage authority {slack:?}");
+            assert!(s[j] >= 0.0, "{name} joint {j}: voltage authority {slack:?}");
         }
     }
+}
+
+#[test]
+fn the_motor_filter_numbers_pass_the_offline_checks() {
+    let _cpu = shared();
+    offline_checks("safety-rrp-motors-1khz");
+    offline_checks("safety-rrp-motors-case2-1khz");
+}
+
+/// Filtered at `rate`, the file keeps (2.45) at every substep with no
+/// failed assumption and its speeds inside the filter's velocity limits;
+/// unfiltered, its max |ξ| is returned.
+fn holds_filtered(name: &str, rate: f64) -> f64 {
+    let vmax = load(name).0.safety.unwrap().velocity_limit.unwrap();
+    let (s, model) = at(name, rate, true);
+    let f = run(&s, &model);
+    let (s, model) = at(name, rate, false);
+    let u = run(&s, &model);
+    eprintln!(
+        "{name} at {rate} Hz: filtered max |ξ| = {:.6} (active {:.1} %, not viable {}, saturated {}), max |e₁| after 2 s {:.4}; unfiltered max |ξ| = {:.6} (stopped at {:.3} s)",
+        metric(&f, "max_abs_xi"),
+        100.0 * metric(&f, "filter_active_fraction"),
+        metric(&f, "filter_not_viable"),
+        metric(&f, "filter_saturated"),
+        metric(&f, "max_abs_e1_after_2s"),
+        metric(&u, "max_abs_xi"),
+        u.trace.column(0).last().unwrap_or(f64::NAN),
+    );
+    assert!(
+        f.outcome.is_ok(),
+        "{name} {rate} Hz filtered: {:?}",
+        f.outcome
+    );
+    assert!(metric(&f, "max_abs_xi") < 1.0, "{name} {rate} Hz filtered");
+    assert_eq!(metric(&f, "filter_not_viable"), 0.0, "{name} {rate} Hz");
+    assert_eq!(metric(&f, "filter_saturated"), 0.0, "{name} {rate} Hz");
+    // the disturbance margin's assumption: the speeds stayed within the
+    // filter's velocity limits (at the rows)
+    for (j, &vmax) in vmax.iter().enumerate() {
+        let c = f
+            .trace
+            .column_index(&format!("qd[{}]", model.joints()[j].name))
+            .unwrap();
+        let peak = f.trace.column(c).fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(
+            peak <= vmax,
+            "{name} {rate} Hz joint {j}: |q̇| {peak} > {vmax}"
+        );
+    }
+    metric(&u, "max_abs_xi")
 }
 
 #[test]
 fn filtered_the_motor_arm_keeps_2_45_at_every_substep_unfiltered_it_crosses() {
     let _cpu = shared();
-    let vmax = load("safety-rrp-motors-1khz")
-        .0
-        .safety
-        .unwrap()
-        .velocity_limit
-        .unwrap();
+    // §2.4.1's loop: the negative control crosses at the case's rate and
+    // below; at 2 kHz it is reported (there it comes within 1 % of the bound)
     for rate in [500.0, 1000.0, 2000.0] {
-        let (s, model) = at(rate, true);
-        let f = run(&s, &model);
-        let (s, model) = at(rate, false);
-        let u = run(&s, &model);
-        eprintln!(
-            "rrp motors at {rate} Hz: filtered max |ξ| = {:.6} (active {:.1} %, not viable {}, saturated {}), max |e₁| after 2 s {:.4}; unfiltered max |ξ| = {:.6} (stopped at {:.3} s)",
-            metric(&f, "max_abs_xi"),
-            100.0 * metric(&f, "filter_active_fraction"),
-            metric(&f, "filter_not_viable"),
-            metric(&f, "filter_saturated"),
-            metric(&f, "max_abs_e1_after_2s"),
-            metric(&u, "max_abs_xi"),
-            u.trace.column(0).last().unwrap_or(f64::NAN),
-        );
-        assert!(f.outcome.is_ok(), "{rate} Hz filtered: {:?}", f.outcome);
-        assert!(metric(&f, "max_abs_xi") < 1.0, "{rate} Hz filtered");
-        assert_eq!(metric(&f, "filter_not_viable"), 0.0, "{rate} Hz");
-        assert_eq!(metric(&f, "filter_saturated"), 0.0, "{rate} Hz");
-        // the negative control crosses at the case's rate and below; at
-        // 2 kHz it is reported (there it comes within 1 % of the bound)
+        let unfiltered = holds_filtered("safety-rrp-motors-1khz", rate);
         if rate <= 1000.0 {
-            assert!(metric(&u, "max_abs_xi") > 1.0, "{rate} Hz unfiltered");
-        }
-        // the disturbance margin's assumption: the speeds stayed within the
-        // filter's velocity limits (at the rows)
-        for (j, &vmax) in vmax.iter().enumerate() {
-            let c = f
-                .trace
-                .column_index(&format!("qd[{}]", model.joints()[j].name))
-                .unwrap();
-            let peak = f.trace.column(c).fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(peak <= vmax, "{rate} Hz joint {j}: |q̇| {peak} > {vmax}");
+            assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
         }
     }
+}
+
+#[test]
+fn filtered_the_tight_tube_of_2_4_2_holds_at_1_and_2_khz_and_500_hz_is_refused() {
+    let _cpu = shared();
+    let name = "safety-rrp-motors-case2-1khz";
+    for rate in [1000.0, 2000.0] {
+        let unfiltered = holds_filtered(name, rate);
+        assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
+    }
+    // at 500 Hz no command keeps the first period: refused before it runs
+    let (s, model) = at(name, 500.0, true);
+    let e = shri_cases::system::build(&s, &model)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("initial state cannot stop"), "{e}");
 }
 
 /// The negative control is its scenario but for the name and `enabled`.
 #[test]
 fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
-    let a = crate::common::text("safety-rrp-motors-1khz");
-    let b = crate::common::text("safety-rrp-motors-1khz-unfiltered");
-    let strip = |s: &str| -> Vec<String> {
-        s.lines()
-            .filter(|l| !l.starts_with('#') && !l.starts_with("name =") && *l != "enabled = false")
-            .map(String::from)
-            .collect()
-    };
-    assert_eq!(strip(&a), strip(&b));
+    for name in ["safety-rrp-motors-1khz", "safety-rrp-motors-case2-1khz"] {
+        let a = crate::common::text(name);
+        let b = crate::common::text(&format!("{name}-unfiltered"));
+        let strip = |s: &str| -> Vec<String> {
+            s.lines()
+                .filter(|l| {
+                    !l.starts_with('#') && !l.starts_with("name =") && *l != "enabled = false"
+                })
+                .map(String::from)
+                .collect()
+        };
+        assert_eq!(strip(&a), strip(&b), "{name}");
+    }
 }
 
 /// The non-conflicting-bounds check: the file's velocity limits leave every

@@ -45,8 +45,10 @@ pub use ch3::{
     Acceleration, InertiaFn, SecBlfConfig, SecBlfController, SecBlfSignals, VelocityBarrier,
 };
 pub use error::BlfError;
-pub use sampled::motor::{InputLimit, Motor, MotorFilter};
-pub use sampled::{JointBounds, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound};
+pub use sampled::motor::{InputLimit, Motor, MotorFilter, back_emf_margin};
+pub use sampled::{
+    JointBounds, Lagged, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound,
+};
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

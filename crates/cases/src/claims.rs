@@ -299,6 +299,42 @@ pub fn case_specs() -> Vec<CaseSpec> {
             notes: "",
         },
         CaseSpec {
+            name: "safety-rrp-motors-case2-1khz",
+            title: "sampled-data safety filter behind a current lag (issue 16): §2.4.2's tan-BLF loop, its tight (2.45) tube (a_o = 5–10 mrad), at 1 kHz, 3 % of §2.4's disturbances",
+            errata: "not from the thesis: its guarantees are continuous-time; as safety-rrp-motors-1khz",
+            claims: vec![
+                below(
+                    "q never leaves (k̲_o, k̄_o) at any integrator substep: max |ξ| < 1",
+                    "max_abs_xi",
+                    1.0,
+                ),
+                below(
+                    "the filter's assumptions held at every sample: no non-viable state",
+                    "filter_not_viable",
+                    0.5,
+                ),
+                reported(
+                    "share of the samples the filter changed the command",
+                    "filter_active_fraction",
+                ),
+                reported("max |e₁| for t ≥ 2 s (rad)", "max_abs_e1_after_2s"),
+            ],
+            bridge_rate_hz: None,
+            notes: "",
+        },
+        CaseSpec {
+            name: "safety-rrp-motors-case2-1khz-unfiltered",
+            title: "the negative control of safety-rrp-motors-case2-1khz: the same loop without the filter",
+            errata: "none",
+            claims: vec![above(
+                "without the filter the loop crosses (2.45): max |ξ| > 1 (the run stops there)",
+                "max_abs_xi",
+                1.0,
+            )],
+            bridge_rate_hz: None,
+            notes: "",
+        },
+        CaseSpec {
             name: "ch2-case1",
             title: "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs (continuous time)",
             errata: "two positive distances k_hi = k̄_o − x_d, k_lo = x_d − k̲_o (Asm 2.3); removable (2.10) with sinc; τ_d, T_d, τ_M as current references; Ŵ ∈ ℝ^{l×n}, Z₁ ∈ ℝ³ⁿ, Z₂ ∈ ℝ⁵ⁿ; L Ṫ_d in (2.19); Λᵢ = 1; diagonal NN centres in [−3, 3]",

@@ -371,14 +371,20 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
     );
     // behind the DC motors' current lag: §2.4.1's loop with 3 % of its disturbances
     md.push_str(
-        "\nBehind the DC motors' current lag (`MotorFilter`, volts through `L/R` = 3 ms): §2.4.1's \
-         tan-BLF loop at 1 kHz with 3 % of §2.4's disturbances (`safety-rrp-motors-1khz`; at their full \
-         bounds the motors cannot deliver the margins) and its unfiltered control, max |ξ| of (2.45) \
+        "\nBehind the DC motors' current lag (`MotorFilter`, volts through `L/R` = 3 ms): §2.4.1's and \
+         §2.4.2's tan-BLF loops at 1 kHz, plant 15 % heavier than the model, 3 % of §2.4's disturbances \
+         (`safety-rrp-motors-1khz`, `safety-rrp-motors-case2-1khz`; at their full bounds the margins \
+         needed are beyond what the loop can brake) and their unfiltered controls, max |ξ| of (2.45) \
          over every substep:\n\n| 1 kHz | max \\|ξ\\| (substeps) | filter active | not viable | saturated | completed |\n|---|---|---|---|---|---|\n",
     );
     for (label, name) in [
-        ("filtered", "safety-rrp-motors-1khz"),
-        ("unfiltered", "safety-rrp-motors-1khz-unfiltered"),
+        ("§2.4.1 filtered", "safety-rrp-motors-1khz"),
+        ("§2.4.1 unfiltered", "safety-rrp-motors-1khz-unfiltered"),
+        ("§2.4.2 filtered", "safety-rrp-motors-case2-1khz"),
+        (
+            "§2.4.2 unfiltered",
+            "safety-rrp-motors-case2-1khz-unfiltered",
+        ),
     ] {
         match metrics(name) {
             Some(m) => md.push_str(&format!(
@@ -415,9 +421,9 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
         "max_abs_xi",
     );
     md.push_str(
-        "\nNot yet in this section: §2.4.1 and §2.4.2 themselves sampled with the filter (at their \
-         full disturbance bounds the margins they need, [469, 1516, 327] rad/s² for §2.4.1, are beyond \
-         what one period's voltage can swing), `ch3-case1` (at 1 kHz it keeps its velocity limit \
+        "\nNot yet in this section: §2.4.1 and §2.4.2 at their full disturbance bounds (the margins \
+         they need, [469, 1516, 327] rad/s² for §2.4.1 and [397, 1274, 259] for §2.4.2, are beyond \
+         what the loop can brake), `ch3-case1` (at 1 kHz it keeps its velocity limit \
          unfiltered; at 500 Hz its run stops on the controller's own barrier on z = q̇ − α, which the \
          filter does not keep), and the 10⁴-run sweeps per rate (`cargo xtask sweep`). Through \
          the zenoh bridge at 1 kHz: `bridge-safety-rrp-motors-1khz`.\n\n",

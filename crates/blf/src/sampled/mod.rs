@@ -144,6 +144,18 @@ pub struct JointBounds {
     pub velocity: Option<VelocityBound>,
 }
 
+/// What [`SafetyFilter::admissible_lagged`] needs besides the state: the
+/// lag's present acceleration and one period's slew step.
+#[derive(Debug, Clone, Copy)]
+pub struct Lagged<'a> {
+    /// Per joint, the acceleration the present currents produce (the
+    /// model's `M⁻¹(K_N I − h)`).
+    pub a_now: &'a [f64],
+    /// Per joint, `J·T`: the change of the commanded acceleration one
+    /// period can always deliver.
+    pub step: &'a [f64],
+}
+
 /// What the filter assumes of the robot and the loop.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SafetyConfig {
@@ -307,35 +319,31 @@ impl SafetyFilter {
 
     /// [`admissible`](Self::admissible) behind a first-order actuator lag
     /// (a DC motor's current): the box of the acceleration commanded for
-    /// the **end** of the period, given the acceleration `a_now` the
-    /// present currents already produce (the model's `M⁻¹(K_N I − h)`) and
-    /// `step`, per joint, the change of the commanded acceleration one
-    /// period can always deliver (`J·T`). Over the period the acceleration
-    /// moves monotonically from `a_now` to the command; afterwards it can
-    /// ramp by `step` per period to full braking (the assumptions of
-    /// [`motor`]). `lo[i] > hi[i]` when joint `i` is not viable.
-    #[allow(clippy::too_many_arguments)]
+    /// the **end** of the period, given [`Lagged`]: the acceleration the
+    /// present currents already produce and the slew step `J·T`. Over the period the acceleration moves monotonically from
+    /// `a_now` to the command; afterwards it can ramp by `step` per period
+    /// to full braking (the assumptions of [`motor`]). `lo[i] > hi[i]` when
+    /// joint `i` is not viable.
     pub fn admissible_lagged(
         &self,
         q: &[f64],
         qd: &[f64],
         bounds: &[JointBounds],
-        a_now: &[f64],
-        step: &[f64],
+        lag: Lagged<'_>,
         lo: &mut [f64],
         hi: &mut [f64],
     ) -> Result<(), BlfError> {
-        len_ok("length of a_now", a_now.len(), self.n)?;
-        len_ok("length of step", step.len(), self.n)?;
+        len_ok("length of a_now", lag.a_now.len(), self.n)?;
+        len_ok("length of step", lag.step.len(), self.n)?;
         for i in 0..self.n {
-            if !a_now[i].is_finite() {
+            if !lag.a_now[i].is_finite() {
                 return Err(signal_err("non-finite a_now", i));
             }
-            if !(step[i].is_finite() && step[i] > 0.0) {
+            if !(lag.step[i].is_finite() && lag.step[i] > 0.0) {
                 return Err(signal_err("step must be finite and > 0", i));
             }
         }
-        self.admissible_with(q, qd, bounds, Some((a_now, step)), lo, hi)
+        self.admissible_with(q, qd, bounds, Some(lag), lo, hi)
     }
 
     fn admissible_with(
@@ -343,7 +351,7 @@ impl SafetyFilter {
         q: &[f64],
         qd: &[f64],
         bounds: &[JointBounds],
-        lag: Option<(&[f64], &[f64])>,
+        lag: Option<Lagged<'_>>,
         lo: &mut [f64],
         hi: &mut [f64],
     ) -> Result<(), BlfError> {
@@ -380,6 +388,12 @@ impl SafetyFilter {
                     ));
                 }
                 let brake = a_max * (1.0 - rel) - abs - p.accel_bound;
+                if brake <= 0.0 {
+                    // this sample's margins leave no braking authority
+                    lo[i] = f64::INFINITY;
+                    hi[i] = f64::NEG_INFINITY;
+                    continue;
+                }
                 let (up, down) = (
                     (p.upper - q[i], p.d_upper - qd[i]),
                     (q[i] - p.lower, qd[i] - p.d_lower),
@@ -393,9 +407,9 @@ impl SafetyFilter {
                         // lower: g = q − b̲, closing c = b̲̈ − q̈ ≤ −a + rel|a| + abs + B
                         a_lo = a_lo.max(-largest_command(c_down - p.accel_bound, rel, abs));
                     }
-                    Some((a0, step)) => {
+                    Some(l) => {
                         // the present closing, worst case, and the ramp to braking
-                        let a0 = a0[i];
+                        let (a0, step) = (l.a_now[i], l.step);
                         let w = rel * a0.abs() + abs + p.accel_bound;
                         let side = |g: (f64, f64), c0: f64| {
                             ramped(a_max, step[i], |k| {
@@ -426,8 +440,8 @@ impl SafetyFilter {
                         largest_command((v.upper - qd[i]) / t - v.rate_bound, rel, abs),
                         largest_command((qd[i] - v.lower) / t - v.rate_bound, rel, abs),
                     ),
-                    Some((a0, step)) => {
-                        let a0 = a0[i];
+                    Some(l) => {
+                        let (a0, step) = (l.a_now[i], l.step);
                         let w = rel * a0.abs() + abs + v.rate_bound;
                         let side = |gap: f64, r0: f64| {
                             ramped(a_max, step[i], |k| {
@@ -449,10 +463,10 @@ impl SafetyFilter {
                     a_lo = a_lo.max(-cmd_lo);
                 }
             }
-            if let Some((a0, step)) = lag {
+            if let Some(l) = lag {
                 // one period's change of the current: |a₁ − a₀| ≤ J T
-                a_hi = a_hi.min(a0[i] + step[i]);
-                a_lo = a_lo.max(a0[i] - step[i]);
+                a_hi = a_hi.min(l.a_now[i] + l.step[i]);
+                a_lo = a_lo.max(l.a_now[i] - l.step[i]);
             }
             lo[i] = a_lo;
             hi[i] = a_hi;

@@ -22,7 +22,11 @@
 //! * the nominal voltage's end acceleration is projected onto the box (a
 //!   per-joint clamp, as for torques), mapped to the end current
 //!   `I₁ = K_N⁻¹(M a₁ + h)` and to the voltage that reaches it in one
-//!   period: `u = R (I₁ − I₀ e^{−T/τₑ}) / (1 − e^{−T/τₑ}) + K_e q̇`;
+//!   period against the back-EMF of the speed the model's acceleration
+//!   path predicts: `u = R (I₁ − I₀ e^{−T/τₑ} + (K_e/L) G[v]) /
+//!   (1 − e^{−T/τₑ}) + K_e q̇`, with `v(s) = a₀ s + (a₁ − a₀) Φ(s)` the
+//!   speed's drift and `G` its exponential weight over the period (the
+//!   nominal's end acceleration is predicted the same way);
 //! * the plant's voltage limit, a clamp or the smooth `u_M tanh(u/u_M)`
 //!   of (2.3), is inverted, so that the voltage applied is the one
 //!   computed; a voltage the limit cannot deliver is saturated and
@@ -42,11 +46,16 @@
 //! * **The realisation margins** cover, besides model error, the
 //!   disturbance torques and voltages (here unmeasured: `d_a` moves the
 //!   current by up to `|d_a| (1 − e^{−T/τₑ}) / R` per period), and the
-//!   change of the back-EMF and of `M(q)`, `h` within a period.
+//!   change of `M(q)`, `h` within a period, and the back-EMF's drift
+//!   within the period (the speed moves while the voltage is held):
+//!   [`back_emf_margin`] bounds that share at a state; it scales with `T²`.
+//!   A constant margin over the reachable states, not a per-sample one:
+//!   viability decided at one sample must hold with the margins of the
+//!   next.
 //! * Position bounds only: a velocity bound behind the lag is refused.
 
 use super::{
-    JointBounds, SafetyConfig, SafetyFilter, Status, chol_solve, cholesky, len_ok, project,
+    JointBounds, Lagged, SafetyConfig, SafetyFilter, Status, chol_solve, cholesky, len_ok, project,
     signal_err,
 };
 use crate::BlfError;
@@ -129,6 +138,10 @@ pub struct MotorFilter {
     decay: f64,
     /// Per joint, `J·T`: one period's change of the commanded acceleration.
     step: Vec<f64>,
+    /// `(G[s], G[Φ])`: the period's exponential weights of the speed's
+    /// drift, `G[f] = ∫₀ᵀ e^{−(T−s)/τₑ} f(s) ds` with `Φ(s) = ∫₀ˢ φ`.
+    drift: (f64, f64),
+    base: Vec<f64>,
     chol: Vec<f64>,
     a0: Vec<f64>,
     a_nominal: Vec<f64>,
@@ -217,13 +230,19 @@ impl MotorFilter {
             }
         }
         let step: Vec<f64> = slew.iter().map(|j| j * cfg.period).collect();
+
         let decay = (-cfg.period / tau_e).exp();
+        let (tt, te) = (cfg.period, tau_e);
+        let g1 = te * tt - te * te * (1.0 - decay);
+        let gphi = (te * tt * (1.0 + decay) - 2.0 * te * te * (1.0 - decay)) / (1.0 - decay);
         let filter = SafetyFilter::new(cfg)?;
         Ok(Self {
             filter,
             motors,
             decay,
             step,
+            drift: (g1, gphi),
+            base: vec![0.0; n],
             chol: vec![0.0; n * n],
             a0: vec![0.0; n],
             a_nominal: vec![0.0; n],
@@ -283,8 +302,10 @@ impl MotorFilter {
             q,
             qd,
             bounds,
-            &self.a0,
-            &self.step,
+            Lagged {
+                a_now: &self.a0,
+                step: &self.step,
+            },
             &mut self.lo,
             &mut self.hi,
         )?;
@@ -314,23 +335,39 @@ impl MotorFilter {
         len_ok("length of qd", qd.len(), n)?;
         self.present(current, m, h)?;
         let (e, t) = (self.decay, 1.0 - self.decay);
-        // the nominal voltage's end current, and its acceleration
+        let (g1, gphi) = self.drift;
+        // the nominal voltage's end current and acceleration, with the
+        // back-EMF of the speed the model's acceleration path predicts:
+        // I₁ = base − (K_e/L) G_Φ a₁, a₁ = M⁻¹(K_N I₁ − h), solved by
+        // iteration (its gain K_N K_e G_Φ M⁻¹ / L is a few per cent)
         for i in 0..n {
             let mo = &self.motors[i];
             if !(u_nominal[i].is_finite() && qd[i].is_finite()) {
                 return Err(signal_err("non-finite u_nominal or qd", i));
             }
             let v = mo.limit.apply(u_nominal[i]);
-            let i1 = current[i] * e + (v - mo.back_emf * qd[i]) * t / mo.resistance;
-            self.a_nominal[i] = mo.torque_constant * i1 - h[i];
+            self.base[i] = current[i] * e + (v - mo.back_emf * qd[i]) * t / mo.resistance
+                - mo.back_emf / mo.inductance * self.a0[i] * (g1 - gphi);
+            self.a_nominal[i] = mo.torque_constant * self.base[i] - h[i];
         }
         chol_solve(&self.chol, n, &mut self.a_nominal);
+        for _ in 0..3 {
+            for i in 0..n {
+                let mo = &self.motors[i];
+                let i1 = self.base[i] - mo.back_emf / mo.inductance * gphi * self.a_nominal[i];
+                self.a1[i] = mo.torque_constant * i1 - h[i];
+            }
+            chol_solve(&self.chol, n, &mut self.a1);
+            self.a_nominal.copy_from_slice(&self.a1);
+        }
         self.filter.admissible_lagged(
             q,
             qd,
             bounds,
-            &self.a0,
-            &self.step,
+            Lagged {
+                a_now: &self.a0,
+                step: &self.step,
+            },
             &mut self.lo,
             &mut self.hi,
         )?;
@@ -345,12 +382,16 @@ impl MotorFilter {
             u.copy_from_slice(u_nominal);
             return Ok(status);
         }
-        // a₁ → I₁ = K_N⁻¹(M a₁ + h) → the voltage reaching it in a period
+        // a₁ → I₁ = K_N⁻¹(M a₁ + h) → the voltage reaching it in a period,
+        // against the back-EMF of the predicted speed path:
+        // u = R (I₁ − I₀ e^{−T/τₑ} + (K_e/L) G[v]) / (1 − e^{−T/τₑ}) + K_e q̇
         for i in 0..n {
             let mo = &self.motors[i];
             let tau = h[i] + (0..n).map(|j| m[i * n + j] * self.a1[j]).sum::<f64>();
             let i1 = tau / mo.torque_constant;
-            let v = mo.resistance * (i1 - current[i] * e) / t + mo.back_emf * qd[i];
+            let drift = self.a0[i] * (g1 - gphi) + self.a1[i] * gphi;
+            let v = mo.resistance * (i1 - current[i] * e + mo.back_emf / mo.inductance * drift) / t
+                + mo.back_emf * qd[i];
             let (x, beyond) = mo.limit.invert(v);
             u[i] = x;
             if beyond && !matches!(status, Status::NotViable(_)) {
@@ -359,4 +400,58 @@ impl MotorFilter {
         }
         Ok(status)
     }
+}
+
+/// The back-EMF's share of the realisation error at one state, for the
+/// `absolute_margin` of a [`MotorFilter`] with `cfg` and `motors` (add its
+/// largest value over the states the robot can reach): the voltage is
+/// computed against the speed the model's acceleration path predicts, and
+/// the realised speed departs from it by up to `D s` (`D = rel·A + abs`,
+/// the realisation error, this margin included), so each current falls
+/// short by at most `K_e D T² / (2L)` at the period's end
+/// (`L ε̇ = −R ε − K_e δ(s)`, `|δ(s)| ≤ D s`). Through the model's `M⁻¹` (`m` row-major n·n), times
+/// `1 + rel` for the plant's, each joint's acceleration error (rad/s²;
+/// the fixed point, iterated from zero). It scales with `T²`: a faster
+/// loop needs less. Allocates: an offline check.
+///
+/// # Errors
+/// Lengths, a mass matrix that is not positive definite.
+pub fn back_emf_margin(
+    motors: &[Motor],
+    cfg: &SafetyConfig,
+    m: &[f64],
+) -> Result<Vec<f64>, BlfError> {
+    let n = motors.len();
+    len_ok("length of m (n·n)", m.len(), n * n)?;
+    len_ok("length of authority", cfg.authority.len(), n)?;
+    len_ok("length of absolute_margin", cfg.absolute_margin.len(), n)?;
+    let mut chol = vec![0.0; n * n];
+    cholesky(m, n, &mut chol)?;
+    let mut inv = vec![0.0; n * n];
+    for j in 0..n {
+        let col = &mut inv[j * n..(j + 1) * n];
+        col[j] = 1.0;
+        chol_solve(&chol, n, col);
+    }
+    let (t, rel) = (cfg.period, cfg.relative_margin);
+    let gain: Vec<f64> = motors
+        .iter()
+        .map(|mo| mo.torque_constant * mo.back_emf * t * t / (2.0 * mo.inductance))
+        .collect();
+    let mut x = vec![0.0; n];
+    for _ in 0..8 {
+        let next: Vec<f64> = (0..n)
+            .map(|i| {
+                (1.0 + rel)
+                    * (0..n)
+                        .map(|j| {
+                            let d = cfg.authority[j] * rel + cfg.absolute_margin[j] + x[j];
+                            inv[j * n + i].abs() * gain[j] * d
+                        })
+                        .sum::<f64>()
+            })
+            .collect();
+        x = next;
+    }
+    Ok(x)
 }

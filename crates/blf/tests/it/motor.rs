@@ -39,7 +39,8 @@ fn motor() -> Motor {
 /// The margins: `rel = 0.25` covers `M⁻¹_true M̂ = 1/1.2` (an error of
 /// `|a|/6`); `abs` covers the torque error `0.3 + 1 + K_N·0.1/R = 3.175`
 /// N m through the plant's `M⁻¹` (largest row sum 3.57 m⁻² kg⁻¹): 11.3
-/// rad/s², taken as 12.
+/// rad/s², taken as 12 (the back-EMF's share, `back_emf_margin`, is below
+/// 0.1 rad/s² here).
 fn config(rel: f64, abs: f64, b: f64) -> SafetyConfig {
     SafetyConfig {
         period: T,

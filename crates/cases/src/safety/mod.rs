@@ -103,6 +103,8 @@ fn yes() -> bool {
 /// into the metrics).
 #[derive(Debug, Default)]
 pub struct FilterStats {
+    /// With motors, the back-EMF's share added to each absolute margin.
+    back_emf: std::sync::OnceLock<Vec<f64>>,
     calls: AtomicU64,
     active: AtomicU64,
     not_viable: AtomicU64,
@@ -149,6 +151,9 @@ impl FilterStats {
             "filter_saturated",
             self.saturated.load(Ordering::Relaxed) as f64,
         );
+        for (j, e) in self.back_emf.get().into_iter().flatten().enumerate() {
+            m.insert(format!("filter_back_emf_margin_{j}"), *e);
+        }
     }
 }
 
@@ -292,9 +297,18 @@ impl<C: Controller> Filtered<C> {
             torque_limits,
         };
         let e = |e: shri_blf::BlfError| sc.err(format!("safety: {e}"));
+        let stats = Arc::new(FilterStats::default());
         let filter = match actuator {
             Actuator::Torque(_) => Inner::Torque(SafetyFilter::new(cfg).map_err(e)?),
             Actuator::Motors(motors) => {
+                // the back-EMF's share at this period, over the box the bounds
+                // sweep: a constant, added to the file's absolute margin
+                let emf = back_emf_over_box(sc, model, &plan, &motors, &cfg)?;
+                let mut cfg = cfg;
+                for (a, e) in cfg.absolute_margin.iter_mut().zip(&emf) {
+                    *a += e;
+                }
+                stats.back_emf.set(emf).ok();
                 let slew = spec.slew.clone().ok_or_else(|| {
                     sc.err("safety.slew: needed with [[motors]] (rad/s³ per joint: what one period's voltage can swing)")
                 })?;
@@ -311,7 +325,7 @@ impl<C: Controller> Filtered<C> {
             nominal: vec![0.0; n],
             m: vec![0.0; n * n],
             h: vec![0.0; n],
-            stats: Arc::new(FilterStats::default()),
+            stats,
         };
         me.plan.at(0.0, r0, &mut me.bounds);
         let (q, qd) = (&x0[..n], &x0[n..2 * n]);
@@ -587,6 +601,44 @@ pub fn accel_bounds(
             k + c
         })
         .collect())
+}
+
+/// States of the back-EMF margin's sample of the bounds' box.
+const BACK_EMF_STATES: usize = 400;
+
+/// The largest [`shri_blf::back_emf_margin`] over [`BACK_EMF_STATES`]
+/// seeded positions of the box the bounds of `plan` sweep (the controller's
+/// model; the margin's `1 + rel` covers the plant's).
+fn back_emf_over_box(
+    sc: &Scenario,
+    model: &Model,
+    plan: &BoundPlan,
+    motors: &[Motor],
+    cfg: &SafetyConfig,
+) -> Result<Vec<f64>, CaseError> {
+    let n = model.n_joints();
+    let q_box = plan_box(sc, plan, n)?;
+    let mut data = Data::new(model);
+    let mut rng = shri_core::rng::SplitMix64::new(0x5afe);
+    let (mut q, mut m) = (vec![0.0; n], vec![0.0; n * n]);
+    let mut worst = vec![0.0f64; n];
+    for _ in 0..BACK_EMF_STATES {
+        for (j, (lo, hi)) in q_box.iter().enumerate() {
+            q[j] = rng.range(*lo, *hi);
+        }
+        let mm = crba(model, &mut data, &q).map_err(|e| sc.err(format!("safety: {e}")))?;
+        for i in 0..n {
+            for j in 0..n {
+                m[i * n + j] = mm[(i, j)];
+            }
+        }
+        let e = shri_blf::back_emf_margin(motors, cfg, &m)
+            .map_err(|e| sc.err(format!("safety: {e}")))?;
+        for (w, e) in worst.iter_mut().zip(e) {
+            *w = w.max(e);
+        }
+    }
+    Ok(worst)
 }
 
 /// The bounds the filter keeps for `sc` on `model`: URDF position limits

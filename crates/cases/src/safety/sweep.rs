@@ -163,6 +163,9 @@ pub struct SafetyRun {
     pub max_ratio: f64,
     /// The share of samples the filter changed (0 unfiltered).
     pub active: f64,
+    /// Samples where the filter found no admissible command (an assumption
+    /// failed in the loop).
+    pub not_viable: f64,
     /// Why the run stopped, if it did.
     pub stop: Option<String>,
 }
@@ -322,6 +325,7 @@ pub fn safety_sweep(
                 within,
                 max_ratio: r.metrics.get(ratio_key).unwrap_or(0.0),
                 active: r.metrics.get("filter_active_fraction").unwrap_or(0.0),
+                not_viable: r.metrics.get("filter_not_viable").unwrap_or(0.0),
                 stop: r.outcome.err().map(|e| e.to_string()),
             })
         },
@@ -335,16 +339,17 @@ pub fn safety_sweep(
 /// The runs' table (`runs.csv`) and the class metrics of a safety sweep.
 pub fn summarise(scenario: &Scenario, ratio_key: &str, runs: &[SafetyRun]) -> Sweep {
     let mut csv = format!(
-        "run,seed,wide_draw,within_assumptions,{ratio_key},filter_active_fraction,crossed,stop\n",
+        "run,seed,wide_draw,within_assumptions,{ratio_key},filter_active_fraction,filter_not_viable,crossed,stop\n",
     );
     for (i, r) in runs.iter().enumerate() {
         csv.push_str(&format!(
-            "{i},{},{},{},{},{},{},\"{}\"\n",
+            "{i},{},{},{},{},{},{},{},\"{}\"\n",
             r.seed,
             r.wide as u8,
             r.within as u8,
             r.max_ratio,
             r.active,
+            r.not_viable,
             r.crossed() as u8,
             r.stop.as_deref().unwrap_or("").replace('"', "'"),
         ));
