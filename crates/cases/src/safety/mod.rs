@@ -168,7 +168,8 @@ pub enum Actuator {
 
 enum Inner {
     Torque(SafetyFilter),
-    Motor(MotorFilter),
+    // boxed: the motor filter carries its own scratch and the inner filter
+    Motor(Box<MotorFilter>),
 }
 
 /// The bounds the filter keeps, now or along the run.
@@ -312,7 +313,7 @@ impl<C: Controller> Filtered<C> {
                 let slew = spec.slew.clone().ok_or_else(|| {
                     sc.err("safety.slew: needed with [[motors]] (rad/s³ per joint: what one period's voltage can swing)")
                 })?;
-                Inner::Motor(MotorFilter::new(cfg, motors, slew).map_err(e)?)
+                Inner::Motor(Box::new(MotorFilter::new(cfg, motors, slew).map_err(e)?))
             }
         };
         let mut me = Self {
