@@ -166,10 +166,11 @@ pub enum Actuator {
     Motors(Vec<Motor>),
 }
 
+// one per filtered loop, built once: the size difference does not matter
+#[allow(clippy::large_enum_variant)]
 enum Inner {
     Torque(SafetyFilter),
-    // boxed: the motor filter carries its own scratch and the inner filter
-    Motor(Box<MotorFilter>),
+    Motor(MotorFilter),
 }
 
 /// The bounds the filter keeps, now or along the run.
@@ -313,7 +314,7 @@ impl<C: Controller> Filtered<C> {
                 let slew = spec.slew.clone().ok_or_else(|| {
                     sc.err("safety.slew: needed with [[motors]] (rad/s³ per joint: what one period's voltage can swing)")
                 })?;
-                Inner::Motor(Box::new(MotorFilter::new(cfg, motors, slew).map_err(e)?))
+                Inner::Motor(MotorFilter::new(cfg, motors, slew).map_err(e)?)
             }
         };
         let mut me = Self {
