@@ -8,6 +8,10 @@
 //! authority = [20.0, 40.0]        # A per joint (rad/s²): what the torque limits always deliver
 //! relative_margin = 0.25          # realised q̈ within rel·|a| + abs of the command
 //! absolute_margin = [3.0, 6.0]    # abs per joint (rad/s²)
+//! # with [constraints] laws (the tan-BLF controller):
+//! # velocity_limit = [5.0, 4.0]   # the filter's own speed limits
+//! # with [[motors]]:
+//! # slew = [8e4, 2.5e5]           # J per joint (rad/s³): one period changes the command by J·T
 //! ```
 //!
 //! The bounds the filter keeps: the URDF's position and velocity limits of
@@ -33,12 +37,16 @@
 //!
 //! With `[[motors]]` the filter is [`shri_blf::MotorFilter`]: it commands
 //! volts, models the current lag `L/R` (the present currents, read from
-//! the plant state, set the acceleration the period starts with) and
+//! the plant state, set the acceleration the period starts with; the
+//! command moves by at most `slew·T` a period and ramps to braking),
+//! computes the voltage against the back-EMF of the predicted speed and
 //! inverts the motors' `u_M tanh(u/u_M)` voltage limit. Its extra
-//! assumption, the voltage authority (one period's voltage can swing a
-//! current across the authority box), is checked by
+//! assumption, the voltage authority of the slew, is checked by
 //! [`motor_authority_slack`]; the disturbances' share of the margin by
-//! [`disturbance_margin`].
+//! [`disturbance_margin`]. The back-EMF's residual share is added to the
+//! file's `absolute_margin` here, at the run's period, as the largest
+//! [`shri_blf::back_emf_margin`] over the box the bounds sweep (reported as
+//! `filter_back_emf_margin_<j>`), so one table serves every rate.
 //!
 //! For the tan-BLF controller (chapter 2) the bounds are the scenario's
 //! `[constraints]` laws ((2.45)), time-varying, around `x_d(t)`, with the

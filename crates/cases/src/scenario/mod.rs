@@ -16,7 +16,7 @@
 //! | `[controller]` | `kind` = `computed-torque-pd`, `tan-blf` (ch. 2), `sec-blf` (ch. 3), `impedance` (ch. 4), `idre-position` (ch. 5), `aan` (ch. 6) | all |
 //! | `[constraints]` | `centre` + `laws` ((2.45), (3.34)), `velocity_limit` (ch. 3), `[constraints.workspace]` (intervals from geometry) | `tan-blf`, `sec-blf` |
 //! | `[disturbance]`, `[[motors]]`, `torque_limit`, `torque_saturation`, `[noise]`, `plant_inertia_scale` | the plant: `d_r`, `f`, `d_a` as expressions ([`crate::expr`]), DC motors (2.2), `T_max tanh(τ/T_max)` (3.7) or a clamp, measurement noise, model error (one factor, or one per body) | joint-space runners |
-//! | `[safety]` | the sampled-data safety filter on a torque-commanding controller ([`crate::safety`]): `enabled`, `authority`, `relative_margin`, `absolute_margin` | joint-space runners, sampled, no motors |
+//! | `[safety]` | the sampled-data safety filter on a joint-space controller's torques or motor voltages ([`crate::safety`]): `enabled`, `authority`, `relative_margin`, `absolute_margin`, `velocity_limit` (with `[constraints]` laws), `slew` (with motors) | joint-space runners, sampled, no human |
 //! | `[human]` | `kind` = `limb` ((4.4)), `error-norm` (§6.6's `f_h`), `patient` (a saturated, lagged PD) | `impedance`, `aan` |
 //! | `[task]` | the end-effector `frame` and the world `axes` of the task coordinates | `impedance`, `idre-position` |
 //! | `[plan]` | the iDRE interaction plan of §5.5 | `idre-position` |
