@@ -26,30 +26,60 @@ fn at(name: &str, rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dyna
 /// error's and the disturbances' shares of `abs` (§2.4's d_r, f, d_a at
 /// their bounds times [`SCALE`], and in full for the record) and the
 /// voltage authority of the slew at 500 Hz, 1 kHz and 2 kHz.
-fn offline_checks(name: &str) {
+fn offline_checks(name: &str, slowest_period: f64) {
     let (s, model) = load(name);
     let n = model.n_joints();
     let spec = s.safety.clone().unwrap();
     let vmax = spec.velocity_limit.clone().unwrap();
     let q_box = safety::plan_box(&s, &safety::plan(&s, &model).unwrap(), n).unwrap();
     let motors = shri_cases::system::motor_params(&s).unwrap();
-    // §2.4's disturbances at their bounds: d_r = [2 sin t, 3‖q‖, 6‖q̇‖],
-    // f = [2 sin q0, 2 cos q1, sin q2], d_a = [e^{−2t}, 0.2 sin t, 0.5 e^{−5t}]
+    // §2.4's disturbances at their bounds: d_r = [2 sin t, 3‖q‖, 6‖q̇‖] and
+    // f = [2 sin q0, 2 cos q1, sin q2] as joint torques (for abs), d_a =
+    // [e^{−2t}, 0.2 sin t, 0.5 e^{−5t}] as the current error of one period,
+    // K_N |d_a| (1 − e^{−T/τₑ}) / R at the slowest rate (for the current
+    // margin)
     let d_bound = |scale: f64| {
-        let motors = motors.clone();
         move |q: &[f64], qd: &[f64]| {
-            let d_a = [1.0, 0.2, 0.5];
             let nq = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             let nv = qd.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let mut d = [2.0 + 2.0, 3.0 * nq + 2.0, 6.0 * nv + 1.0];
-            for j in 0..3 {
-                d[j] += motors[j].torque_constant * d_a[j] / motors[j].resistance;
-            }
-            d.iter().map(|d| d * scale).collect::<Vec<f64>>()
+            [2.0 + 2.0, 3.0 * nq + 2.0, 6.0 * nv + 1.0]
+                .iter()
+                .map(|d| d * scale)
+                .collect::<Vec<f64>>()
+        }
+    };
+    let d_current = |scale: f64| {
+        let motors = motors.clone();
+        move |_: &[f64], _: &[f64]| {
+            [1.0, 0.2, 0.5]
+                .iter()
+                .zip(&motors)
+                .map(|(d, m)| {
+                    let e = (-slowest_period * m.resistance / m.inductance).exp();
+                    scale * m.torque_constant * d * (1.0 - e) / m.resistance
+                })
+                .collect::<Vec<f64>>()
         }
     };
     let full = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(1.0), 2000, 3).unwrap();
+    let full_c =
+        safety::disturbance_margin(&model, &q_box, &vmax, &d_current(1.0), 2000, 3).unwrap();
     let need = safety::disturbance_margin(&model, &q_box, &vmax, &d_bound(SCALE), 2000, 3).unwrap();
+    let need_c =
+        safety::disturbance_margin(&model, &q_box, &vmax, &d_current(SCALE), 2000, 3).unwrap();
+    let given_c = spec.current_margin.clone().unwrap_or(vec![0.0; n]);
+    // the model's own drift over a period at the slowest rate: the
+    // same torque read with the model at the next state
+    let drift = safety::model_drift_margin(
+        &model,
+        &spec.authority,
+        slowest_period,
+        &q_box,
+        &vmax,
+        400,
+        9,
+    )
+    .unwrap();
     let limits = shri_cases::system::filter_motors(&s).unwrap();
     let slew = spec.slew.clone().unwrap();
     // the authority at each rate of the tests (the slew's voltage tends to
@@ -95,7 +125,7 @@ fn offline_checks(name: &str) {
     )
     .unwrap();
     eprintln!(
-        "{name} checks: q box {q_box:.3?}; abs needed for the model error {:.2?}, 3 % of §2.4's disturbances {need:.2?} (given {:?}); for all of §2.4's disturbances {full:.1?}; voltage slack at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
+        "{name} checks: q box {q_box:.3?}; abs needed for the model error {:.2?}, 3 % of §2.4's torque disturbances {need:.2?} (given {:?}); current margin needed for 3 % of d_a {need_c:.2?} and the model's drift {drift:.2?} (given {given_c:?}); for all of §2.4's disturbances {full:.1?} and {full_c:.1?}; voltage slack at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
         c.abs_needed, spec.absolute_margin
     );
     for j in 0..n {
@@ -103,6 +133,10 @@ fn offline_checks(name: &str) {
             need[j] + c.abs_needed[j] <= spec.absolute_margin[j],
             "{name} joint {j}: disturbances {need:?} + model error {:?}",
             c.abs_needed
+        );
+        assert!(
+            need_c[j] <= given_c[j],
+            "{name} joint {j}: current margin {need_c:?}"
         );
         for s in &slack {
             assert!(s[j] >= 0.0, "{name} joint {j}: voltage authority {slack:?}");
@@ -113,8 +147,9 @@ fn offline_checks(name: &str) {
 #[test]
 fn the_motor_filter_numbers_pass_the_offline_checks() {
     let _cpu = shared();
-    offline_checks("safety-rrp-motors-1khz");
-    offline_checks("safety-rrp-motors-case2-1khz");
+    // at the slowest rate each file is run at (the period's effects grow with it)
+    offline_checks("safety-rrp-motors-1khz", 2e-3);
+    offline_checks("safety-rrp-motors-case2-1khz", 1e-3);
 }
 
 /// Filtered at `rate`, the file keeps (2.45) at every substep with no

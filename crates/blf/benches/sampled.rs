@@ -111,7 +111,8 @@ fn bench(c: &mut Criterion) {
     };
     let mut cfg = f.config().clone();
     cfg.torque_limits.clear();
-    let mut mf = shri_blf::MotorFilter::new(cfg, vec![motor; 3], vec![4e4; 3]).unwrap();
+    let mut mf =
+        shri_blf::MotorFilter::new(cfg, vec![motor; 3], vec![4e4; 3], vec![0.2; 3]).unwrap();
     let current: Vec<[f64; 3]> = (0..64)
         .map(|_| std::array::from_fn(|_| rng.range(-0.5, 0.5)))
         .collect();

@@ -145,7 +145,8 @@ pub struct JointBounds {
 }
 
 /// What [`SafetyFilter::admissible_lagged`] needs besides the state: the
-/// lag's present acceleration and one period's slew step.
+/// lag's present acceleration, one period's slew step, and the margin for
+/// the current's tracking error.
 #[derive(Debug, Clone, Copy)]
 pub struct Lagged<'a> {
     /// Per joint, the acceleration the present currents produce (the
@@ -154,6 +155,13 @@ pub struct Lagged<'a> {
     /// Per joint, `J·T`: the change of the commanded acceleration one
     /// period can always deliver.
     pub step: &'a [f64],
+    /// Per joint, the acceleration the current's tracking error over a
+    /// period can cause (voltage disturbance, back-EMF residual; rad/s²):
+    /// part of the commanded acceleration's realisation error, but not of
+    /// the present one's, which the measured current already shows. So
+    /// that one sample's plan nests in the next's, the ramp to braking is
+    /// planned at `step − current_margin`.
+    pub current_margin: &'a [f64],
 }
 
 /// What the filter assumes of the robot and the loop.
@@ -335,12 +343,16 @@ impl SafetyFilter {
     ) -> Result<(), BlfError> {
         len_ok("length of a_now", lag.a_now.len(), self.n)?;
         len_ok("length of step", lag.step.len(), self.n)?;
+        len_ok("length of current_margin", lag.current_margin.len(), self.n)?;
         for i in 0..self.n {
             if !lag.a_now[i].is_finite() {
                 return Err(signal_err("non-finite a_now", i));
             }
-            if !(lag.step[i].is_finite() && lag.step[i] > 0.0) {
-                return Err(signal_err("step must be finite and > 0", i));
+            if !(lag.current_margin[i].is_finite() && lag.current_margin[i] >= 0.0) {
+                return Err(signal_err("current_margin must be finite and ≥ 0", i));
+            }
+            if !(lag.step[i].is_finite() && lag.step[i] > lag.current_margin[i]) {
+                return Err(signal_err("step must be finite and > current_margin", i));
             }
         }
         self.admissible_with(q, qd, bounds, Some(lag), lo, hi)
@@ -370,7 +382,11 @@ impl SafetyFilter {
             if !(q[i].is_finite() && qd[i].is_finite()) {
                 return Err(signal_err("non-finite q or qd", i));
             }
+            // the commanded acceleration's realisation error adds the
+            // current's tracking margin; the present one's does not
             let abs = self.cfg.absolute_margin[i];
+            let cm = lag.map_or(0.0, |l| l.current_margin[i]);
+            let abs_cmd = abs + cm;
             let a_max = self.cfg.authority[i];
             // the actuators' authority is a box too
             let (mut a_lo, mut a_hi) = (-a_max, a_max);
@@ -387,7 +403,7 @@ impl SafetyFilter {
                         i,
                     ));
                 }
-                let brake = a_max * (1.0 - rel) - abs - p.accel_bound;
+                let brake = a_max * (1.0 - rel) - abs_cmd - p.accel_bound;
                 if brake <= 0.0 {
                     // this sample's margins leave no braking authority
                     lo[i] = f64::INFINITY;
@@ -409,12 +425,12 @@ impl SafetyFilter {
                     }
                     Some(l) => {
                         // the present closing, worst case, and the ramp to braking
-                        let (a0, step) = (l.a_now[i], l.step);
+                        let (a0, step) = (l.a_now[i], l.step[i] - cm);
                         let w = rel * a0.abs() + abs + p.accel_bound;
                         let side = |g: (f64, f64), c0: f64| {
-                            ramped(a_max, step[i], |k| {
+                            ramped(a_max, step, |k| {
                                 let c = max_closing_lagged(g.0, g.1, c0, t, k, brake);
-                                largest_command(c - p.accel_bound, rel, abs)
+                                largest_command(c - p.accel_bound, rel, abs_cmd)
                             })
                         };
                         a_hi = a_hi.min(side(up, a0 + w));
@@ -441,12 +457,12 @@ impl SafetyFilter {
                         largest_command((qd[i] - v.lower) / t - v.rate_bound, rel, abs),
                     ),
                     Some(l) => {
-                        let (a0, step) = (l.a_now[i], l.step);
+                        let (a0, step) = (l.a_now[i], l.step[i] - cm);
                         let w = rel * a0.abs() + abs + v.rate_bound;
                         let side = |gap: f64, r0: f64| {
-                            ramped(a_max, step[i], |k| {
+                            ramped(a_max, step, |k| {
                                 let r = max_rate_lagged(gap, r0, t, k);
-                                largest_command(r - v.rate_bound, rel, abs)
+                                largest_command(r - v.rate_bound, rel, abs_cmd)
                             })
                         };
                         (

@@ -138,6 +138,8 @@ pub struct MotorFilter {
     decay: f64,
     /// Per joint, `J·T`: one period's change of the commanded acceleration.
     step: Vec<f64>,
+    /// Per joint, the current's tracking margin (rad/s², [`Lagged`]).
+    current_margin: Vec<f64>,
     /// `(G[s], G[Φ])`: the period's exponential weights of the speed's
     /// drift, `G[f] = ∫₀ᵀ e^{−(T−s)/τₑ} f(s) ds` with `Φ(s) = ∫₀ˢ φ`.
     drift: (f64, f64),
@@ -153,13 +155,23 @@ pub struct MotorFilter {
 impl MotorFilter {
     /// A filter for `motors.len()` joints whose commanded acceleration may
     /// change by `slew[i]·T` per period (`J`, rad/s³: what one period's
-    /// voltage can always swing the current by, checked offline). Refuses
+    /// voltage can always swing the current by, checked offline), with
+    /// `current_margin[i]` (rad/s²) for the acceleration the current's
+    /// tracking error over a period can cause (the voltage disturbance and
+    /// the back-EMF residual, [`back_emf_margin`]; [`Lagged`]). Refuses
     /// what [`SafetyFilter::new`] refuses, torque limits (a motor is
     /// limited in volts), non-positive or non-finite motor constants and
-    /// slews, a slew so small that braking from full authority takes more
-    /// than [`super::MAX_RAMP`] periods, and motors whose `L/R` differ
-    /// (naming the field).
-    pub fn new(cfg: SafetyConfig, motors: Vec<Motor>, slew: Vec<f64>) -> Result<Self, BlfError> {
+    /// slews, a slew step `J·T` not above the current margin, a slew so
+    /// small that braking from full authority takes more than
+    /// [`super::MAX_RAMP`] periods, margins that leave no braking authority
+    /// (`A(1 − rel) − abs − current_margin − B ≤ 0`), and motors whose
+    /// `L/R` differ (naming the field).
+    pub fn new(
+        cfg: SafetyConfig,
+        motors: Vec<Motor>,
+        slew: Vec<f64>,
+        current_margin: Vec<f64>,
+    ) -> Result<Self, BlfError> {
         let bad = |f: String, why: &str| BlfError::Config(shri_core::ConfigError::new(f, why));
         if !cfg.torque_limits.is_empty() {
             return Err(bad(
@@ -214,16 +226,51 @@ impl MotorFilter {
                 &format!("{} entries for {n} joints", slew.len()),
             ));
         }
+        if current_margin.len() != n {
+            return Err(bad(
+                "current_margin".into(),
+                &format!("{} entries for {n} joints", current_margin.len()),
+            ));
+        }
         for (i, (&j, &a)) in slew.iter().zip(&cfg.authority).enumerate() {
+            let cm = current_margin[i];
+            if !(cm.is_finite() && cm >= 0.0) {
+                return Err(bad(
+                    format!("current_margin[{i}]"),
+                    "must be finite and ≥ 0",
+                ));
+            }
             if !(j.is_finite() && j > 0.0) {
                 return Err(bad(format!("slew[{i}]"), "must be finite and > 0"));
             }
-            if 2.0 * a / (j * cfg.period) > super::MAX_RAMP as f64 {
+            let net = a * (1.0 - cfg.relative_margin)
+                - cfg.absolute_margin.get(i).copied().unwrap_or(0.0)
+                - cm
+                - cfg.bound_accel_max.get(i).copied().unwrap_or(0.0);
+            if net <= 0.0 {
+                return Err(bad(
+                    format!("authority[{i}]"),
+                    &format!(
+                        "leaves no braking authority with the current margin: A(1 − rel) − abs − current_margin − B = {net}"
+                    ),
+                ));
+            }
+            let step = j * cfg.period - cm;
+            if step <= 0.0 {
+                return Err(bad(
+                    format!("slew[{i}]"),
+                    &format!(
+                        "one period's step J·T = {} does not exceed current_margin {cm}",
+                        j * cfg.period
+                    ),
+                ));
+            }
+            if 2.0 * a / step > super::MAX_RAMP as f64 {
                 return Err(bad(
                     format!("slew[{i}]"),
                     &format!(
                         "braking from the authority {a} takes {:.0} periods at this slew (at most {})",
-                        2.0 * a / (j * cfg.period),
+                        2.0 * a / step,
                         super::MAX_RAMP
                     ),
                 ));
@@ -241,6 +288,7 @@ impl MotorFilter {
             motors,
             decay,
             step,
+            current_margin,
             drift: (g1, gphi),
             base: vec![0.0; n],
             chol: vec![0.0; n * n],
@@ -305,6 +353,7 @@ impl MotorFilter {
             Lagged {
                 a_now: &self.a0,
                 step: &self.step,
+                current_margin: &self.current_margin,
             },
             &mut self.lo,
             &mut self.hi,
@@ -367,6 +416,7 @@ impl MotorFilter {
             Lagged {
                 a_now: &self.a0,
                 step: &self.step,
+                current_margin: &self.current_margin,
             },
             &mut self.lo,
             &mut self.hi,
@@ -411,7 +461,7 @@ impl MotorFilter {
 /// short by at most `K_e D T² / (2L)` at the period's end
 /// (`L ε̇ = −R ε − K_e δ(s)`, `|δ(s)| ≤ D s`). Through the model's `M⁻¹` (`m` row-major n·n), times
 /// `1 + rel` for the plant's, each joint's acceleration error (rad/s²;
-/// the fixed point, iterated from zero). It scales with `T²`: a faster
+/// an upper bound of the fixed point; refused when its gain is not small). It scales with `T²`: a faster
 /// loop needs less. Allocates: an offline check.
 ///
 /// # Errors
@@ -419,12 +469,14 @@ impl MotorFilter {
 pub fn back_emf_margin(
     motors: &[Motor],
     cfg: &SafetyConfig,
+    current_margin: &[f64],
     m: &[f64],
 ) -> Result<Vec<f64>, BlfError> {
     let n = motors.len();
     len_ok("length of m (n·n)", m.len(), n * n)?;
     len_ok("length of authority", cfg.authority.len(), n)?;
     len_ok("length of absolute_margin", cfg.absolute_margin.len(), n)?;
+    len_ok("length of current_margin", current_margin.len(), n)?;
     let mut chol = vec![0.0; n * n];
     cholesky(m, n, &mut chol)?;
     let mut inv = vec![0.0; n * n];
@@ -438,20 +490,40 @@ pub fn back_emf_margin(
         .iter()
         .map(|mo| mo.torque_constant * mo.back_emf * t * t / (2.0 * mo.inductance))
         .collect();
+    // the map x ↦ G (D₀ + x) is affine with the row-sum norm k of G: a
+    // contraction when k < 1; its fixed point from below after 8 steps,
+    // plus the tail Σ_{m ≥ 8} Gᵐ b ≤ k⁸/(1 − k) ‖b‖∞ (b the first step)
+    let k = (0..n)
+        .map(|i| (1.0 + rel) * (0..n).map(|j| inv[j * n + i].abs() * gain[j]).sum::<f64>())
+        .fold(0.0, f64::max);
+    if k.is_nan() || k >= 0.5 {
+        return Err(BlfError::FilterInput {
+            what: "back-EMF drift gain ≥ 0.5: the margin's fixed point is not a safe contraction",
+            joint: n,
+        });
+    }
     let mut x = vec![0.0; n];
-    for _ in 0..8 {
+    let mut b_max = 0.0f64;
+    for step in 0..8 {
         let next: Vec<f64> = (0..n)
             .map(|i| {
                 (1.0 + rel)
                     * (0..n)
                         .map(|j| {
-                            let d = cfg.authority[j] * rel + cfg.absolute_margin[j] + x[j];
+                            let d = cfg.authority[j] * rel
+                                + cfg.absolute_margin[j]
+                                + current_margin[j]
+                                + x[j];
                             inv[j * n + i].abs() * gain[j] * d
                         })
                         .sum::<f64>()
             })
             .collect();
+        if step == 0 {
+            b_max = next.iter().fold(0.0, |m: f64, v| m.max(*v));
+        }
         x = next;
     }
-    Ok(x)
+    let tail = k.powi(8) / (1.0 - k) * b_max;
+    Ok(x.into_iter().map(|v| v + tail).collect())
 }

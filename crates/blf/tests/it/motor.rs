@@ -37,10 +37,16 @@ fn motor() -> Motor {
 }
 
 /// The margins: `rel = 0.25` covers `M⁻¹_true M̂ = 1/1.2` (an error of
-/// `|a|/6`); `abs` covers the torque error `0.3 + 1 + K_N·0.1/R = 3.175`
-/// N m through the plant's `M⁻¹` (largest row sum 3.57 m⁻² kg⁻¹): 11.3
-/// rad/s², taken as 12 (the back-EMF's share, `back_emf_margin`, is below
-/// 0.1 rad/s² here).
+/// `|a|/6`); `abs` covers the torque error `0.3 + 1 = 1.3` N m through the
+/// plant's `M⁻¹` (largest row sum 3.57 m⁻² kg⁻¹): 4.6 rad/s², taken as
+/// [`ABS`]; the current margin [`CM`] the voltage disturbance's current
+/// error over a period, `0.1 (1 − e^{−T/τₑ}) / R = 0.018` A, `K_N` times
+/// that through `M⁻¹`: 1.9 rad/s² (the back-EMF's residual share,
+/// `back_emf_margin`, is below 0.1 rad/s² here).
+const ABS: f64 = 6.0;
+/// See [`ABS`].
+const CM: f64 = 2.5;
+
 fn config(rel: f64, abs: f64, b: f64) -> SafetyConfig {
     SafetyConfig {
         period: T,
@@ -176,7 +182,13 @@ fn filtered_adversary(
 
 #[test]
 fn an_adversarial_voltage_filtered_at_1khz_never_crosses_behind_the_current_lag() {
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+    let mut f = MotorFilter::new(
+        config(0.25, ABS, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap();
     let mut stats = [0usize; 3];
     let worst = run(5000, filtered_adversary(&mut f, &mut stats));
     eprintln!(
@@ -219,7 +231,13 @@ fn a_filter_that_ignores_the_current_lag_crosses() {
 /// plant crosses under the same adversary.
 #[test]
 fn without_the_margin_the_motor_plant_crosses() {
-    let mut f = MotorFilter::new(config(0.0, 0.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+    let mut f = MotorFilter::new(
+        config(0.0, 0.0, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![0.0; 2],
+    )
+    .unwrap();
     let mut stats = [0usize; 3];
     let worst = run(5000, filtered_adversary(&mut f, &mut stats));
     assert!(worst < 0.0, "expected a crossing, smallest gap {worst}");
@@ -227,7 +245,13 @@ fn without_the_margin_the_motor_plant_crosses() {
 
 #[test]
 fn a_safe_nominal_voltage_passes_unchanged_and_nothing_is_allocated() {
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+    let mut f = MotorFilter::new(
+        config(0.25, ABS, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap();
     let x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
     // the voltage that holds the present currents: no motion
     let hold = [1.6 * x[4], 1.6 * x[5]];
@@ -253,14 +277,25 @@ fn a_safe_nominal_voltage_passes_unchanged_and_nothing_is_allocated() {
 fn motor_filter_errors_are_typed() {
     let mut other = motor();
     other.inductance = 0.006;
-    let e =
-        MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(), other], vec![SLEW; 2]).unwrap_err();
+    let e = MotorFilter::new(
+        config(0.25, ABS, 0.8),
+        vec![motor(), other],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("motors[1].inductance"), "{e}");
-    let mut cfg = config(0.25, 12.0, 0.8);
+    let mut cfg = config(0.25, ABS, 0.8);
     cfg.torque_limits = vec![(-1.0, 1.0); 2];
-    let e = MotorFilter::new(cfg, vec![motor(); 2], vec![SLEW; 2]).unwrap_err();
+    let e = MotorFilter::new(cfg, vec![motor(); 2], vec![SLEW; 2], vec![CM; 2]).unwrap_err();
     assert!(e.to_string().contains("torque_limits"), "{e}");
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+    let mut f = MotorFilter::new(
+        config(0.25, ABS, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap();
     let mut u = [0.0; 2];
     let e = f
         .filter_voltage(
@@ -277,16 +312,8 @@ fn motor_filter_errors_are_typed() {
     assert!(e.to_string().contains("current"), "{e}");
 }
 
-/// Recursive viability behind the lag: from 3000 seeded viable states
-/// (positions inside, speeds inside the velocity bound, the present
-/// acceleration anywhere in the authority box), the adversary's voltage
-/// (or, in a fifth of the draws, a random one) filtered and applied for one period to the heavier, disturbed plant
-/// (a constant disturbance drawn within its bound) never leaves the
-/// bounds at any of 20 substeps, and the state it reaches is viable again.
-/// (With `rel = abs = 0` the same draws reach a state that is not viable.)
-#[test]
-fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
-    let mut f = MotorFilter::new(config(0.25, 12.0, 0.8), vec![motor(); 2], vec![SLEW; 2]).unwrap();
+/// The first failure, under `f`, of the property the test below checks.
+fn first_failure(f: &mut MotorFilter) -> Option<String> {
     let mut rng = shri_core::rng::SplitMix64::new(1616);
     let (mut tried, mut viable) = (0, 0);
     while viable < 3000 && tried < 100_000 {
@@ -319,10 +346,9 @@ fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
         let st = f
             .filter_voltage(&x[..2], &x[2..4], &x[4..], &b, &M, &H, &nominal, &mut u)
             .unwrap();
-        assert!(
-            !matches!(st, Status::NotViable(_) | Status::Saturated(_)),
-            "{st:?}"
-        );
+        if matches!(st, Status::NotViable(_) | Status::Saturated(_)) {
+            return Some(format!("t0 {t0}: {st:?}"));
+        }
         // one period of the plant, its disturbances frozen at a random draw
         let h = T / SUB as f64;
         let d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
@@ -359,23 +385,53 @@ fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
             let bs = bounds_at(t0 + (s + 1) as f64 * h);
             for j in 0..2 {
                 let p = bs[j].position.unwrap();
-                assert!(
-                    x[j] <= p.upper && x[j] >= p.lower,
-                    "t0 {t0}: joint {j} left at substep {s}"
-                );
+                if !(x[j] <= p.upper && x[j] >= p.lower) {
+                    return Some(format!("t0 {t0}: joint {j} left at substep {s}"));
+                }
                 if let Some(v) = bs[j].velocity {
-                    assert!(
-                        x[2 + j] <= v.upper && x[2 + j] >= v.lower,
-                        "t0 {t0}: joint {j} speed"
-                    );
+                    if !(x[2 + j] <= v.upper && x[2 + j] >= v.lower) {
+                        return Some(format!("t0 {t0}: joint {j} speed"));
+                    }
                 }
             }
         }
-        assert!(
-            f.viable(&x[..2], &x[2..4], &x[4..], &bounds_at(t0 + T), &M, &H)
-                .unwrap(),
-            "t0 {t0}: the next state is not viable"
-        );
+        if !f
+            .viable(&x[..2], &x[2..4], &x[4..], &bounds_at(t0 + T), &M, &H)
+            .unwrap()
+        {
+            return Some(format!("t0 {t0}: the next state is not viable"));
+        }
     }
-    assert_eq!(viable, 3000, "only {viable} viable states in {tried} draws");
+    (viable < 3000).then(|| format!("only {viable} viable states in {tried} draws"))
+}
+
+/// Recursive viability behind the lag: from 3000 seeded viable states
+/// (positions inside, speeds inside the velocity bound, the present
+/// acceleration anywhere in the authority box), the adversary's voltage
+/// (or, in a fifth of the draws, a random one) filtered and applied for
+/// one period to the heavier, disturbed plant (a constant disturbance
+/// drawn within its bound) never leaves the
+/// bounds at any of 20 substeps, and the state it reaches is viable again.
+/// With `rel = abs = 0` the same draws fail.
+#[test]
+fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
+    let mut f = MotorFilter::new(
+        config(0.25, ABS, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap();
+    assert_eq!(first_failure(&mut f), None);
+    // and the margins are what makes it hold
+    let mut bare = MotorFilter::new(
+        config(0.0, 0.0, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![0.0; 2],
+    )
+    .unwrap();
+    let failure = first_failure(&mut bare);
+    eprintln!("without margins: {failure:?}");
+    assert!(failure.is_some());
 }

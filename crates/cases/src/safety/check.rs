@@ -32,8 +32,10 @@ pub struct AssumptionCheck {
 /// torque the plant's limit (`T tanh(τ/T)`, (3.7), when `smooth_limits`;
 /// else a clamp at `T`) takes away from the largest torque the box can
 /// command (a bound), the torque computed at the sampled
-/// state and applied there and at the state one `period` later along `q̇`
-/// (the zero-order hold: `M(q)` and `h` move under a held torque). A sampled check, not a proof: it
+/// state and applied there and at the state one `period` later (moved
+/// along `q̇`, the speed moved by the largest realised acceleration, signs
+/// drawn per state: the zero-order hold, `M(q)` and `h` move under a held
+/// torque). A sampled check, not a proof: it
 /// tells whether the numbers of a `[safety]` table are plausible, and the
 /// Monte-Carlo classes test them in the loop.
 ///
@@ -53,6 +55,11 @@ pub fn check_assumptions(
     seed: u64,
 ) -> Result<AssumptionCheck, CaseError> {
     let n = model.n_joints();
+    if let Some(j) = qd_max.iter().position(|v| !v.is_finite()) {
+        return Err(CaseError(format!(
+            "assumption check: joint {j} has no finite speed bound to sample"
+        )));
+    }
     let err = |e: shri_dynamics::Error| CaseError(format!("assumption check: {e}"));
     let (mut dm, mut dt) = (Data::new(model), Data::new(truth));
     let mut rng = shri_core::rng::SplitMix64::new(seed);
@@ -77,11 +84,19 @@ pub fn check_assumptions(
             .map_err(err)?
             .to_vec();
         // the truth at the sample and one period later
+        // one period later: moved along q̇, and q̇ itself moved by up to the
+        // largest realised acceleration (a corner of signs drawn per state)
         let q_next: Vec<f64> = q.iter().zip(&qd).map(|(q, v)| q + v * period).collect();
+        let qd_next: Vec<f64> = (0..n)
+            .map(|j| {
+                let d = spec.authority[j] * (1.0 + spec.relative_margin) + spec.absolute_margin[j];
+                qd[j] + if rng.uniform() < 0.5 { -d } else { d } * period
+            })
+            .collect();
         let mut truths = Vec::with_capacity(2);
-        for qq in [&q, &q_next] {
+        for (qq, vv) in [(&q, &qd), (&q_next, &qd_next)] {
             let m_true = crba(truth, &mut dt, qq).map_err(err)?.clone();
-            let h_true = nonlinear_effects(truth, &mut dt, qq, &qd)
+            let h_true = nonlinear_effects(truth, &mut dt, qq, vv)
                 .map_err(err)?
                 .to_vec();
             let chol = m_true
@@ -171,6 +186,7 @@ pub fn disturbance_margin(
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
     let n = truth.n_joints();
+    finite_box("disturbance margin", q_box, qd_max, n)?;
     let mut data = Data::new(truth);
     let mut rng = shri_core::rng::SplitMix64::new(seed);
     let mut need = vec![0.0f64; n];
@@ -203,7 +219,9 @@ pub fn disturbance_margin(
 /// `|a₀ⱼ| ≤ Aⱼ`), moves every joint's commanded acceleration by its slew
 /// step `Jⱼ T` in one period (`I₁ − I₀ = M Δa / K_N`, the other joints at
 /// the corner that aligns their terms):
-/// `u = R I₀ + R (I₁ − I₀) / (1 − e^{−T/τₑ}) + K_e q̇`.
+/// `u = R I₀ + R (I₁ − I₀) / (1 − e^{−T/τₑ}) + K_e q̇`, plus the filter's
+/// compensation of the back-EMF's drift, `R (K_e/L) A G[s] / (1 − e^{−T/τₑ})`
+/// at most.
 /// `≥ 0`: every such step is deliverable (`+∞` for an unlimited motor).
 ///
 /// # Errors
@@ -221,6 +239,21 @@ pub fn motor_authority_slack(
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
     let n = model.n_joints();
+    finite_box("motor authority", q_box, qd_max, n)?;
+    for (what, v) in [("authority", authority), ("slew", slew)] {
+        if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+            return Err(CaseError(format!(
+                "motor authority: {what}: {} finite entries needed, one per joint",
+                n
+            )));
+        }
+    }
+    if motors.len() != n {
+        return Err(CaseError(format!(
+            "motor authority: {} motors for {n} joints",
+            motors.len()
+        )));
+    }
     let mut data = Data::new(model);
     let mut rng = shri_core::rng::SplitMix64::new(seed);
     let mut slack = vec![f64::INFINITY; n];
@@ -241,7 +274,14 @@ pub fn motor_authority_slack(
                 shri_blf::InputLimit::None => continue,
                 shri_blf::InputLimit::Clamp { max } | shri_blf::InputLimit::Tanh { max } => max,
             };
-            let e = (-period * mo.resistance / mo.inductance).exp();
+            let tau = mo.inductance / mo.resistance;
+            let e = (-period / tau).exp();
+            // the filter's own back-EMF compensation: R (K_e/L) G[v] / (1 − e)
+            // with |G[v]| ≤ A·G[s], G[s] = τT − τ²(1 − e)
+            let drift = mo.resistance * mo.back_emf / mo.inductance
+                * authority[i]
+                * (tau * period - tau * tau * (1.0 - e))
+                / (1.0 - e);
             let i0: f64 = (h[i].abs()
                 + (0..n).map(|j| m[(i, j)].abs() * authority[j]).sum::<f64>())
                 / mo.torque_constant;
@@ -249,9 +289,96 @@ pub fn motor_authority_slack(
                 .map(|j| m[(i, j)].abs() * slew[j] * period)
                 .sum::<f64>()
                 / mo.torque_constant;
-            let u = mo.resistance * (i0 + di / (1.0 - e)) + mo.back_emf * qd[i].abs();
+            let u = mo.resistance * (i0 + di / (1.0 - e)) + mo.back_emf * qd[i].abs() + drift;
             slack[i] = slack[i].min(max - u);
         }
     }
     Ok(slack)
+}
+
+/// The sampled box of an offline check is finite (a NaN draw would hide a
+/// failed check: `f64::max` drops NaN).
+fn finite_box(what: &str, q_box: &[(f64, f64)], qd_max: &[f64], n: usize) -> Result<(), CaseError> {
+    if q_box.len() != n || qd_max.len() != n {
+        return Err(CaseError(format!(
+            "{what}: the box needs one entry per joint ({n})"
+        )));
+    }
+    for (j, (&(lo, hi), &v)) in q_box.iter().zip(qd_max).enumerate() {
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi && v.is_finite() && v >= 0.0) {
+            return Err(CaseError(format!(
+                "{what}: joint {j}'s box [{lo}, {hi}] × |q̇| ≤ {v} is not finite"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The model's own drift over a period, for the current margin of
+/// [`shri_blf::MotorFilter`]: the filter plans the end acceleration `a₁` for
+/// a torque with `M̂(q)`, `ĥ(q, q̇)` at the sample, and reads the next
+/// sample's present acceleration for the same torque with the model at the
+/// next state. Over `samples` seeded states of the box and commands of the
+/// authority box (random corners), the largest
+/// `|M̂(q′)⁻¹(τ − ĥ(q′, q̇′)) − a|` per joint, `τ = M̂(q) a + ĥ(q, q̇)`,
+/// `q′ = q + q̇T + ½aT²`, `q̇′ = q̇ + aT` (rad/s²).
+///
+/// # Errors
+/// A dynamics error, a box that is not finite.
+#[allow(clippy::too_many_arguments)]
+pub fn model_drift_margin(
+    model: &Model,
+    authority: &[f64],
+    period: f64,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
+    let n = model.n_joints();
+    finite_box("model drift", q_box, qd_max, n)?;
+    let err = |e: shri_dynamics::Error| CaseError(format!("model drift: {e}"));
+    let mut data = Data::new(model);
+    let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let mut need = vec![0.0f64; n];
+    let (mut q, mut qd, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for _ in 0..samples {
+        for j in 0..n {
+            q[j] = rng.range(q_box[j].0, q_box[j].1);
+            qd[j] = rng.range(-qd_max[j], qd_max[j]);
+        }
+        let m = crba(model, &mut data, &q).map_err(err)?.clone();
+        let h = nonlinear_effects(model, &mut data, &q, &qd)
+            .map_err(err)?
+            .to_vec();
+        for _ in 0..4 {
+            for j in 0..n {
+                a[j] = if rng.uniform() < 0.5 {
+                    -authority[j]
+                } else {
+                    authority[j]
+                };
+            }
+            let tau: Vec<f64> = (0..n)
+                .map(|i| h[i] + (0..n).map(|j| m[(i, j)] * a[j]).sum::<f64>())
+                .collect();
+            let q2: Vec<f64> = (0..n)
+                .map(|j| q[j] + qd[j] * period + 0.5 * a[j] * period * period)
+                .collect();
+            let qd2: Vec<f64> = (0..n).map(|j| qd[j] + a[j] * period).collect();
+            let m2 = crba(model, &mut data, &q2).map_err(err)?.clone();
+            let h2 = nonlinear_effects(model, &mut data, &q2, &qd2)
+                .map_err(err)?
+                .to_vec();
+            let rhs = nalgebra::DVector::from_iterator(n, (0..n).map(|i| tau[i] - h2[i]));
+            let a2 = m2
+                .cholesky()
+                .ok_or_else(|| CaseError("model drift: M(q) not positive definite".into()))?
+                .solve(&rhs);
+            for i in 0..n {
+                need[i] = need[i].max((a2[i] - a[i]).abs());
+            }
+        }
+    }
+    Ok(need)
 }

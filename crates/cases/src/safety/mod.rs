@@ -73,7 +73,8 @@ mod check;
 mod sweep;
 
 pub use check::{
-    AssumptionCheck, DisturbanceBound, check_assumptions, disturbance_margin, motor_authority_slack,
+    AssumptionCheck, DisturbanceBound, check_assumptions, disturbance_margin, model_drift_margin,
+    motor_authority_slack,
 };
 pub use sweep::{SafetyRun, safety_sweep, summarise};
 
@@ -101,6 +102,14 @@ pub struct SafetySpec {
     /// changes it by at most `J·T` ([`shri_blf::MotorFilter`]).
     #[serde(default)]
     pub slew: Option<Vec<f64>>,
+    /// With `[[motors]]`, per joint, the acceleration the current's
+    /// tracking error over a period can cause (rad/s²): the voltage
+    /// disturbance's `K_N |d_a| (1 − e^{−T/τₑ}) / R` through `M⁻¹`. Part of
+    /// the commanded acceleration's realisation error, not of the present
+    /// one's (the measured current shows it); the back-EMF's residual share
+    /// is added here at the run's period. Default zero.
+    #[serde(default)]
+    pub current_margin: Option<Vec<f64>>,
 }
 
 fn yes() -> bool {
@@ -311,18 +320,39 @@ impl<C: Controller> Filtered<C> {
         let filter = match actuator {
             Actuator::Torque(_) => Inner::Torque(SafetyFilter::new(cfg).map_err(e)?),
             Actuator::Motors(motors) => {
-                // the back-EMF's share at this period, over the box the bounds
-                // sweep: a constant, added to the file's absolute margin
-                let emf = back_emf_over_box(sc, model, &plan, &motors, &cfg)?;
-                let mut cfg = cfg;
-                for (a, e) in cfg.absolute_margin.iter_mut().zip(&emf) {
-                    *a += e;
-                }
-                stats.back_emf.set(emf).ok();
                 let slew = spec.slew.clone().ok_or_else(|| {
                     sc.err("safety.slew: needed with [[motors]] (rad/s³ per joint: what one period's voltage can swing)")
                 })?;
-                Inner::Motor(MotorFilter::new(cfg, motors, slew).map_err(e)?)
+                crate::system::sized(sc, "safety.slew", &slew, n)?;
+                let mut current = spec.current_margin.clone().unwrap_or_else(|| vec![0.0; n]);
+                crate::system::sized(sc, "safety.current_margin", &current, n)?;
+                // the voltage authority of the slew over the bounds' box, and
+                // the back-EMF's share at this period: a constant, added to
+                // the current margin
+                let (q_box, qd_box) = check_box(sc, model, &plan)?;
+                let slack = motor_authority_slack(
+                    model,
+                    &motors,
+                    &spec.authority,
+                    &slew,
+                    period,
+                    &q_box,
+                    &qd_box,
+                    AUTHORITY_STATES,
+                    0x5afe,
+                )?;
+                if let Some((j, s)) = slack.iter().enumerate().find(|(_, s)| **s < 0.0) {
+                    return Err(sc.err(format!(
+                        "safety: motor {j} cannot deliver the slew: one period's voltage exceeds its limit by {:.3} V somewhere in the bounds' box (lower safety.slew or safety.authority)",
+                        -s
+                    )));
+                }
+                let emf = back_emf_over_box(sc, model, &q_box, &motors, &cfg, &current)?;
+                for (c, e) in current.iter_mut().zip(&emf) {
+                    *c += e;
+                }
+                stats.back_emf.set(emf).ok();
+                Inner::Motor(MotorFilter::new(cfg, motors, slew, current).map_err(e)?)
             }
         };
         let mut me = Self {
@@ -613,26 +643,64 @@ pub fn accel_bounds(
         .collect())
 }
 
-/// States of the back-EMF margin's sample of the bounds' box.
-const BACK_EMF_STATES: usize = 400;
+/// The box the offline checks sample: per joint, the position interval and
+/// the speed bound.
+pub type CheckBox = (Vec<(f64, f64)>, Vec<f64>);
 
-/// The largest [`shri_blf::back_emf_margin`] over [`BACK_EMF_STATES`]
-/// seeded positions of the box the bounds of `plan` sweep (the controller's
-/// model; the margin's `1 + rel` covers the plant's).
+/// States of the back-EMF margin's and the voltage authority's samples of
+/// the bounds' box.
+const AUTHORITY_STATES: usize = 400;
+
+/// The box the offline checks sample: the positions the bounds of `plan`
+/// sweep ([`plan_box`]) and the speeds inside the velocity bounds (the
+/// filter's or the URDF's).
+///
+/// # Errors
+/// A joint without a finite speed bound (its disturbances and back-EMF
+/// would have no bound), a reference that is not analytic.
+pub fn check_box(sc: &Scenario, model: &Model, plan: &BoundPlan) -> Result<CheckBox, CaseError> {
+    let n = model.n_joints();
+    let q_box = plan_box(sc, plan, n)?;
+    let qd: Vec<f64> = match plan {
+        BoundPlan::Laws {
+            velocity: Some(v), ..
+        } => v.clone(),
+        BoundPlan::Fixed(b) => b
+            .iter()
+            .zip(model.joints())
+            .map(|(b, j)| {
+                b.velocity
+                    .map_or(j.limits.velocity, |v| v.upper.min(-v.lower))
+            })
+            .collect(),
+        BoundPlan::Laws { .. } => model.joints().iter().map(|j| j.limits.velocity).collect(),
+    };
+    if let Some(j) = qd.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        return Err(sc.err(format!(
+            "safety: joint {j} has no finite speed bound for the offline checks (give safety.velocity_limit)"
+        )));
+    }
+    Ok((q_box, qd))
+}
+
+/// The largest [`shri_blf::back_emf_margin`] over [`AUTHORITY_STATES`]
+/// seeded positions of the box (the controller's model; the margin's
+/// `1 + rel` covers the plant's). A sampled maximum, like the other
+/// offline checks.
 fn back_emf_over_box(
     sc: &Scenario,
     model: &Model,
-    plan: &BoundPlan,
+    q_box: &[(f64, f64)],
     motors: &[Motor],
     cfg: &SafetyConfig,
+    current_margin: &[f64],
 ) -> Result<Vec<f64>, CaseError> {
     let n = model.n_joints();
-    let q_box = plan_box(sc, plan, n)?;
     let mut data = Data::new(model);
     let mut rng = shri_core::rng::SplitMix64::new(0x5afe);
     let (mut q, mut m) = (vec![0.0; n], vec![0.0; n * n]);
     let mut worst = vec![0.0f64; n];
-    for _ in 0..BACK_EMF_STATES {
+    for _ in 0..AUTHORITY_STATES {
         for (j, (lo, hi)) in q_box.iter().enumerate() {
             q[j] = rng.range(*lo, *hi);
         }
@@ -642,7 +710,7 @@ fn back_emf_over_box(
                 m[i * n + j] = mm[(i, j)];
             }
         }
-        let e = shri_blf::back_emf_margin(motors, cfg, &m)
+        let e = shri_blf::back_emf_margin(motors, cfg, current_margin, &m)
             .map_err(|e| sc.err(format!("safety: {e}")))?;
         for (w, e) in worst.iter_mut().zip(e) {
             *w = w.max(e);

@@ -18,9 +18,12 @@
 //! by the range it was drawn from, on the drawn plant at [`CHECK_STATES`]
 //! seeded states of the box the bounds sweep: [`check_assumptions`]
 //! (authority deliverable, the model error's share of the margin), plus
-//! the disturbances' share ([`super::disturbance_margin`]) — together
-//! inside `abs` — and, with motors, the voltage authority of the slew
-//! ([`super::motor_authority_slack`], the model's, for every run).
+//! the joint-torque disturbances' share ([`super::disturbance_margin`]) —
+//! together inside `abs` — and, with motors, the voltage disturbance's
+//! current error with the model's drift over a period
+//! ([`super::model_drift_margin`]) inside `current_margin`, and the voltage
+//! authority of the slew ([`super::motor_authority_slack`], the model's,
+//! for every run).
 //! *Within* when all pass, *outside* when one does not. *Crossed*: a joint
 //! outside its bounds at any integrator substep (`max_joint_limit_ratio`
 //! or, for laws, `max_abs_xi` ≥ 1), or a run that stopped. The largest
@@ -99,22 +102,24 @@ fn draw_start(
     }
 }
 
-/// The disturbances' share of the realisation error of the run `s` on its
-/// plant `truth` ([`super::disturbance_margin`]): the bound of each
-/// joint's disturbance at a state is the largest `|d_r| + |f|` (plus
-/// `K_N |d_a| / R` with motors) over [`DISTURBANCE_TIMES`] times of the
-/// run — a sampled bound, like the other checks. Zero without
+/// The disturbances' shares of the realisation error of the run `s` on its
+/// plant `truth` ([`super::disturbance_margin`]), sampled over
+/// [`DISTURBANCE_TIMES`] times of the run at each state: the joint
+/// torques' (`|d_r| + |f|`), for `absolute_margin`, and, with motors, the
+/// voltage disturbance's current error over one period
+/// (`K_N |d_a| (1 − e^{−T/τₑ}) / R`), for `current_margin`. Zeros without
 /// `[disturbance]`.
 fn disturbance_need(
     s: &Scenario,
     truth: &Model,
     q_box: &[(f64, f64)],
     qd_max: &[f64],
+    period: f64,
     seed: u64,
-) -> Result<Vec<f64>, CaseError> {
+) -> Result<(Vec<f64>, Vec<f64>), CaseError> {
     let n = truth.n_joints();
     let Some(d) = &s.disturbance else {
-        return Ok(vec![0.0; n]);
+        return Ok((vec![0.0; n], vec![0.0; n]));
     };
     let parse = |v: &Option<Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
         v.iter()
@@ -127,27 +132,32 @@ fn disturbance_need(
         .motors
         .iter()
         .flatten()
-        .map(|m| m.torque_constant / m.resistance)
+        .map(|m| {
+            let e = (-period * m.resistance / m.inductance).exp();
+            m.torque_constant * (1.0 - e) / m.resistance
+        })
         .collect();
     let times: Vec<f64> = (0..DISTURBANCE_TIMES)
         .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
         .collect();
-    let bound = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+    let e = |v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]| {
+        v.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
+    };
+    // per joint, the largest |…| over the sampled times
+    let largest = |f: &dyn Fn(usize, f64) -> f64| -> Vec<f64> {
         (0..n)
-            .map(|j| {
-                times
-                    .iter()
-                    .map(|&t| {
-                        let e = |v: &[crate::expr::Expr]| {
-                            v.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
-                        };
-                        e(&joint) + e(&force) + gain.get(j).copied().unwrap_or(0.0) * e(&voltage)
-                    })
-                    .fold(0.0, f64::max)
-            })
+            .map(|j| times.iter().map(|&t| f(j, t)).fold(0.0, f64::max))
             .collect()
     };
-    super::disturbance_margin(truth, q_box, qd_max, &bound, CHECK_STATES, seed)
+    let torque =
+        |q: &[f64], qd: &[f64]| largest(&|j, t| e(&joint, j, t, q, qd) + e(&force, j, t, q, qd));
+    let current = |q: &[f64], qd: &[f64]| {
+        largest(&|j, t| gain.get(j).copied().unwrap_or(0.0) * e(&voltage, j, t, q, qd))
+    };
+    Ok((
+        super::disturbance_margin(truth, q_box, qd_max, &torque, CHECK_STATES, seed)?,
+        super::disturbance_margin(truth, q_box, qd_max, &current, CHECK_STATES, seed)?,
+    ))
 }
 
 /// One run of a safety sweep.
@@ -210,6 +220,23 @@ pub fn safety_sweep(
     };
     let plan = super::plan(scenario, model)?;
     let nj = model.n_joints();
+    // the [safety] numbers are read here even when the file runs unfiltered
+    crate::system::sized(scenario, "safety.authority", &spec.authority, nj)?;
+    crate::system::sized(
+        scenario,
+        "safety.absolute_margin",
+        &spec.absolute_margin,
+        nj,
+    )?;
+    let current_margin = spec.current_margin.clone().unwrap_or_else(|| vec![0.0; nj]);
+    crate::system::sized(scenario, "safety.current_margin", &current_margin, nj)?;
+    if scenario.motors.is_some() {
+        let slew = spec
+            .slew
+            .as_deref()
+            .ok_or_else(|| scenario.err("safety.slew: needed with [[motors]]"))?;
+        crate::system::sized(scenario, "safety.slew", slew, nj)?;
+    }
     let urdf_qd: Vec<f64> = model.joints().iter().map(|j| j.limits.velocity).collect();
     let (q_box, qd_max) = match &plan {
         BoundPlan::Fixed(b) => (
@@ -261,6 +288,21 @@ pub fn safety_sweep(
         .iter()
         .all(|s| *s >= 0.0),
     };
+    // with motors, the model's drift over a period: part of what the current
+    // margin covers, the same for every run
+    let drift = if scenario.motors.is_some() {
+        super::model_drift_margin(
+            model,
+            &spec.authority,
+            period,
+            &q_box,
+            &qd_max,
+            4 * CHECK_STATES,
+            seed,
+        )?
+    } else {
+        vec![0.0; nj]
+    };
     let limits = scenario.torque_limit.clone().unwrap_or_default();
     let d = design_error(scenario);
     let results = monte_carlo(
@@ -309,15 +351,21 @@ pub fn safety_sweep(
                 CHECK_STATES,
                 rng.next_u64(),
             )?;
-            let dist = disturbance_need(&s, &truth, &q_box, &qd_max, rng.next_u64())?;
+            let (torque, current) =
+                disturbance_need(&s, &truth, &q_box, &qd_max, period, rng.next_u64())?;
             let within = motors_ok
                 && check.authority_slack.iter().all(|s| *s >= 0.0)
                 && check
                     .abs_needed
                     .iter()
-                    .zip(&dist)
+                    .zip(&torque)
                     .zip(&spec.absolute_margin)
-                    .all(|((need, dist), given)| need + dist <= *given);
+                    .all(|((need, dist), given)| need + dist <= *given)
+                && current
+                    .iter()
+                    .zip(&drift)
+                    .zip(&current_margin)
+                    .all(|((need, drift), given)| need + drift <= *given);
             let r = crate::run(&s, model)?;
             Ok(SafetyRun {
                 seed: run_seed,
