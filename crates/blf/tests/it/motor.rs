@@ -388,10 +388,10 @@ fn first_failure(f: &mut MotorFilter) -> Option<String> {
                 if !(x[j] <= p.upper && x[j] >= p.lower) {
                     return Some(format!("t0 {t0}: joint {j} left at substep {s}"));
                 }
-                if let Some(v) = bs[j].velocity {
-                    if !(x[2 + j] <= v.upper && x[2 + j] >= v.lower) {
-                        return Some(format!("t0 {t0}: joint {j} speed"));
-                    }
+                if let Some(v) = bs[j].velocity
+                    && !(x[2 + j] <= v.upper && x[2 + j] >= v.lower)
+                {
+                    return Some(format!("t0 {t0}: joint {j} speed"));
                 }
             }
         }
