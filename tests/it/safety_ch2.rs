@@ -244,7 +244,8 @@ fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
 
 /// The non-conflicting-bounds check: the file's velocity limits leave every
 /// position bound of (2.45) room to be followed; a limit below the speed of
-/// joint 1's relaxing lower bound (1.8 e^{−t} + ẋ_d, 3.8 rad/s at t = 0)
+/// the first joint's (joint 0's) relaxing lower bound (1.8 e^{−t} + ẋ_d,
+/// 3.8 rad/s at t = 0)
 /// is refused before anything runs, naming the joint.
 #[test]
 fn velocity_limits_that_conflict_with_the_moving_bounds_are_refused() {

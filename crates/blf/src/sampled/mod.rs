@@ -58,14 +58,15 @@
 //!   the Monte-Carlo classes of `shri sim --monte-carlo` draw inside and
 //!   outside it.
 //! * **Non-conflicting bounds**: where a joint has both a position and a
-//!   velocity bound, the filter intersects their boxes. They cannot
-//!   conflict when each position bound moves slower than the velocity bound
-//!   allows (`|ḃ| < w`: the gap to a closing bound can be kept by matching
-//!   its speed), with the net braking authority above the bounds'
-//!   acceleration: the caller's to check offline over the run (for a
-//!   scenario, shri-cases' `bounds_compatible`, which `[safety]` runs before
-//!   anything starts). A conflict left shows as an empty box
-//!   ([`Status::NotViable`]).
+//!   velocity bound, the filter intersects their boxes. A necessary
+//!   condition for them never to conflict is that each position bound
+//!   moves slower than the velocity bound allows (`|ḃ| < w`: the gap to a
+//!   closing bound can be kept by matching its speed), with the net
+//!   braking authority above the bounds' acceleration: the caller's to
+//!   check offline over the run (for a scenario, shri-cases'
+//!   `bounds_compatible`, on a 1 ms grid, which `[safety]` runs before
+//!   anything starts). It is not shown sufficient under sampling and a
+//!   lag: a conflict left shows as an empty box ([`Status::NotViable`]).
 //! * **A viable start**: the initial state can stop inside its bounds
 //!   ([`SafetyFilter::viable`]). When a state is not viable (an assumption
 //!   failed) the box is empty; the filter then commands the box's midpoint

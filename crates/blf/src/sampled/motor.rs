@@ -52,7 +52,16 @@
 //!   A constant margin over the reachable states, not a per-sample one:
 //!   viability decided at one sample must hold with the margins of the
 //!   next.
-//! * Position bounds only: a velocity bound behind the lag is refused.
+//! * **The path within the period**: the realised acceleration moves
+//!   monotonically from `a₀` to `a₁` up to the realisation margins. With
+//!   the back-EMF compensation the current meets `I₁` at the period's end
+//!   but departs from the pure `φ` shape in between, by about a quarter of
+//!   the compensated drift (a few per mille of the command here): inside
+//!   the relative margin, not bounded separately.
+//! * **The nominal's prediction**: its end acceleration, with the back-EMF
+//!   of its own speed path, is solved by three fixed-point steps whose gain
+//!   is `K_N K_e G[Φ] M⁻¹ / L` (about 10⁻³ for §2.4's motors): a nominal
+//!   voltage passes unchanged on that prediction.
 
 use super::{
     JointBounds, Lagged, SafetyConfig, SafetyFilter, Status, chol_solve, cholesky, len_ok, project,

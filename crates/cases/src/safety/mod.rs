@@ -523,14 +523,16 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
     }
 }
 
-/// The offline check that the bounds of `plan` cannot conflict, on a 1 ms
+/// The offline check of a necessary condition for the bounds of `plan`
+/// not to conflict, on a 1 ms
 /// grid of the run (at most 10⁶ samples): at every time each joint's
 /// position interval is non-empty and, where the joint also has a
 /// velocity bound, both position bounds move slower than it allows
-/// (`|ḃ| < w`), so that the gap to a closing bound can always be kept by
-/// matching the bound's speed. With the net braking authority against
-/// the bounds' acceleration (`A(1 − rel) − abs − B > 0`, checked by the
-/// filter), this is what a state needs to stay viable under both bounds.
+/// (`|ḃ| < w`), so that the gap to a closing bound can be kept by matching
+/// the bound's speed (with the net braking authority against the bounds'
+/// acceleration, `A(1 − rel) − abs − B > 0`, checked by the filter). Not
+/// shown sufficient under sampling and a lag: the run's `filter_not_viable`
+/// counts what is left.
 /// Returns, per joint, the least `w − |ḃ|` (`+∞` without a velocity bound).
 ///
 /// # Errors
