@@ -343,6 +343,28 @@ impl MotorFilter {
         Ok(())
     }
 
+    /// The admissible box of the end acceleration into `lo`, `hi`, after
+    /// [`present`](Self::present).
+    fn admissible_box(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        bounds: &[JointBounds],
+    ) -> Result<(), BlfError> {
+        self.filter.admissible_lagged(
+            q,
+            qd,
+            bounds,
+            Lagged {
+                a_now: &self.a0,
+                step: &self.step,
+                current_margin: &self.current_margin,
+            },
+            &mut self.lo,
+            &mut self.hi,
+        )
+    }
+
     /// Whether every joint has an admissible command at `(q, q̇, I)`: the
     /// check of a start (`m`, `h` as for [`filter_voltage`](Self::filter_voltage)).
     pub fn viable(
@@ -355,18 +377,7 @@ impl MotorFilter {
         h: &[f64],
     ) -> Result<bool, BlfError> {
         self.present(current, m, h)?;
-        self.filter.admissible_lagged(
-            q,
-            qd,
-            bounds,
-            Lagged {
-                a_now: &self.a0,
-                step: &self.step,
-                current_margin: &self.current_margin,
-            },
-            &mut self.lo,
-            &mut self.hi,
-        )?;
+        self.admissible_box(q, qd, bounds)?;
         Ok(self.lo.iter().zip(&self.hi).all(|(l, h)| l <= h))
     }
 
@@ -418,18 +429,7 @@ impl MotorFilter {
             chol_solve(&self.chol, n, &mut self.a1);
             self.a_nominal.copy_from_slice(&self.a1);
         }
-        self.filter.admissible_lagged(
-            q,
-            qd,
-            bounds,
-            Lagged {
-                a_now: &self.a0,
-                step: &self.step,
-                current_margin: &self.current_margin,
-            },
-            &mut self.lo,
-            &mut self.hi,
-        )?;
+        self.admissible_box(q, qd, bounds)?;
         let mut status = project(
             &self.a_nominal,
             &self.lo,

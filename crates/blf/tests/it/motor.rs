@@ -81,11 +81,10 @@ fn bounds_at(t: f64) -> [JointBounds; 2] {
 }
 
 /// The plant's state `[q0, q1, v0, v1, i0, i1]` and its derivative under
-/// the applied voltage `u` (after the tanh limit) and the disturbances.
-fn deriv(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
+/// the applied voltage `u` (after the tanh limit), the disturbance torques
+/// `d` and voltages `d_a`.
+fn plant(x: &[f64; 6], u: &[f64; 2], d: [f64; 2], d_a: [f64; 2]) -> [f64; 6] {
     let mo = motor();
-    let d = [(3.0 * t).sin(), -1.0];
-    let d_a = [0.1, -0.1 * (5.0 * t).cos()];
     let tau = [
         mo.torque_constant * x[4] - H[0] - 0.3 + d[0],
         mo.torque_constant * x[5] - H[1] + 0.3 + d[1],
@@ -103,6 +102,25 @@ fn deriv(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
     [x[2], x[3], acc[0], acc[1], di(0), di(1)]
 }
 
+/// The plant under the disturbances of the runs at `t`.
+fn deriv(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
+    plant(x, u, [(3.0 * t).sin(), -1.0], [0.1, -0.1 * (5.0 * t).cos()])
+}
+
+/// One RK4 step of `f(t, x)` from `t` over `h`.
+fn rk4(x: &mut [f64; 6], t: f64, h: f64, f: impl Fn(f64, &[f64; 6]) -> [f64; 6]) {
+    let k1 = f(t, x);
+    let xa: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+    let k2 = f(t + 0.5 * h, &xa);
+    let xb: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+    let k3 = f(t + 0.5 * h, &xb);
+    let xc: [f64; 6] = std::array::from_fn(|i| x[i] + h * k3[i]);
+    let k4 = f(t + h, &xc);
+    for i in 0..6 {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
 /// Runs `steps` periods from rest with the voltage from `command(t, x)`;
 /// returns the smallest gap to the bounds (positions and velocities) over
 /// every substep.
@@ -115,16 +133,7 @@ fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64
         let u = command(t0, &x);
         for s in 0..SUB {
             let t = t0 + s as f64 * h;
-            let k1 = deriv(&x, &u, t);
-            let xa: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
-            let k2 = deriv(&xa, &u, t + 0.5 * h);
-            let xb: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
-            let k3 = deriv(&xb, &u, t + 0.5 * h);
-            let xc: [f64; 6] = std::array::from_fn(|i| x[i] + h * k3[i]);
-            let k4 = deriv(&xc, &u, t + h);
-            for i in 0..6 {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            rk4(&mut x, t, h, |t, x| deriv(x, &u, t));
             let b = bounds_at(t + h);
             for j in 0..2 {
                 let p = b[j].position.unwrap();
@@ -353,35 +362,8 @@ fn first_failure(f: &mut MotorFilter) -> Option<String> {
         let h = T / SUB as f64;
         let d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
         let d_a = [rng.range(-0.1, 0.1), rng.range(-0.1, 0.1)];
-        let mo = motor();
-        let deriv = |x: &[f64; 6]| -> [f64; 6] {
-            let tau = [
-                mo.torque_constant * x[4] - H[0] - 0.3 + d[0],
-                mo.torque_constant * x[5] - H[1] + 0.3 + d[1],
-            ];
-            let (a, bb, c) = (HEAVIER * M[0], HEAVIER * M[1], HEAVIER * M[3]);
-            let det = a * c - bb * bb;
-            let acc = [
-                (c * tau[0] - bb * tau[1]) / det,
-                (a * tau[1] - bb * tau[0]) / det,
-            ];
-            let di = |k: usize| {
-                (mo.limit.apply(u[k]) + d_a[k] - mo.resistance * x[4 + k] - mo.back_emf * x[2 + k])
-                    / mo.inductance
-            };
-            [x[2], x[3], acc[0], acc[1], di(0), di(1)]
-        };
         for s in 0..SUB {
-            let k1 = deriv(&x);
-            let xa: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
-            let k2 = deriv(&xa);
-            let xb: [f64; 6] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
-            let k3 = deriv(&xb);
-            let xc: [f64; 6] = std::array::from_fn(|i| x[i] + h * k3[i]);
-            let k4 = deriv(&xc);
-            for i in 0..6 {
-                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
+            rk4(&mut x, 0.0, h, |_, x| plant(x, &u, d, d_a));
             let bs = bounds_at(t0 + (s + 1) as f64 * h);
             for j in 0..2 {
                 let p = bs[j].position.unwrap();
