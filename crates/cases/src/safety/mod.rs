@@ -107,7 +107,10 @@ pub struct SafetySpec {
     /// disturbance's `K_N |d_a| (1 − e^{−T/τₑ}) / R` through `M⁻¹`. Part of
     /// the commanded acceleration's realisation error, not of the present
     /// one's (the measured current shows it); the back-EMF's residual share
-    /// is added here at the run's period. Default zero.
+    /// is added here at the run's period. Default zero. Its parts shrink
+    /// with the period (about ∝ T): size it for the slowest rate the file
+    /// runs at. Run much faster, a file is refused once the slew step `J·T`
+    /// no longer exceeds it (a table sized per rate is the remedy).
     #[serde(default)]
     pub current_margin: Option<Vec<f64>>,
 }
