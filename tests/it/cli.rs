@@ -628,7 +628,7 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
         assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
     }
     // the same classes behind the DC motors' lag (§2.4.1's loop): max |ξ|;
-    // measured 116-127 within (0 crossed), 73-84 outside (4-7 crossed) per rate
+    // measured 134-142 within (0 crossed), 58-66 outside (2-5 crossed) per rate
     for rate in ["500hz", "1000hz", "2000hz"] {
         let dir = out.join("safety-sweep").join("rrp-motors").join(rate);
         let m = crate::common::metrics_json(&dir);

@@ -22,6 +22,11 @@ pub enum Check {
     /// A reported value (the thesis states no threshold, or the value is
     /// context for another claim).
     Reported,
+    /// A negative control's claim that the run leaves its bound: holds when
+    /// the metric, the value that stopped the run included, is strictly
+    /// above the value, whether or not the crossing stopped the run (a
+    /// barrier controller stops there).
+    Crosses(f64),
 }
 
 /// One claim of the thesis, checked on one metric.
@@ -116,6 +121,8 @@ pub fn claims_table(claims: &[Claim], metrics: &BTreeMap<String, f64>) -> (Strin
     for c in claims {
         let v = metrics.get(c.metric).copied();
         let holds = match (v, c.check) {
+            (Some(v), Check::Crosses(a)) if v > a => "✓",
+            (Some(_), Check::Crosses(_)) => "✗",
             (Some(_), Check::Reported) if stopped => {
                 tally.reported += 1;
                 "reported"
@@ -290,10 +297,10 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "safety-rrp-motors-1khz-unfiltered",
             title: "the negative control of safety-rrp-motors-1khz: the same loop without the filter",
             errata: "none",
-            claims: vec![above(
-                "without the filter the loop crosses (2.45): max |ξ| > 1 (the run stops there)",
+            claims: vec![claim(
+                "without the filter the loop crosses (2.45): max |ξ| > 1, the value that stopped the run included",
                 "max_abs_xi",
-                1.0,
+                Check::Crosses(1.0),
             )],
             bridge_rate_hz: None,
             notes: "",
@@ -326,10 +333,10 @@ pub fn case_specs() -> Vec<CaseSpec> {
             name: "safety-rrp-motors-case2-1khz-unfiltered",
             title: "the negative control of safety-rrp-motors-case2-1khz: the same loop without the filter",
             errata: "none",
-            claims: vec![above(
-                "without the filter the loop crosses (2.45): max |ξ| > 1 (the run stops there)",
+            claims: vec![claim(
+                "without the filter the loop crosses (2.45): max |ξ| > 1, the value that stopped the run included",
                 "max_abs_xi",
-                1.0,
+                Check::Crosses(1.0),
             )],
             bridge_rate_hz: None,
             notes: "",
@@ -714,6 +721,16 @@ mod tests {
 
     fn metrics(pairs: &[(&str, f64)]) -> BTreeMap<String, f64> {
         pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
+    }
+
+    #[test]
+    fn a_negative_control_crosses_even_when_the_crossing_stops_the_run() {
+        let c = [claim("x", "x", Check::Crosses(1.0)), below("y", "x", 2.0)];
+        // the crossing counts; an ordinary claim of a stopped run does not
+        let (_, t) = claims_table(&c, &metrics(&[("x", 1.07), ("completed", 0.0)]));
+        assert_eq!((t.held, t.failed), (1, vec!["y".to_string()]));
+        let (_, t) = claims_table(&c, &metrics(&[("x", 0.99), ("completed", 1.0)]));
+        assert_eq!(t.failed, vec!["x".to_string()]);
     }
 
     #[test]
