@@ -344,14 +344,9 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
     );
     for (label, m) in [("filtered", f), ("unfiltered", u)] {
         md.push_str(&format!(
-            "| {label} | {:.6} | {} | {} | {} | {:.4} |\n",
+            "| {label} | {:.6} | {} | {:.4} |\n",
             g(m, "max_joint_limit_ratio"),
-            m.get("filter_active_fraction")
-                .map_or("—".to_string(), |a| format!("{:.1} %", 100.0 * a)),
-            m.get("filter_not_viable")
-                .map_or("—".to_string(), |v| format!("{v}")),
-            m.get("filter_saturated")
-                .map_or("—".to_string(), |v| format!("{v}")),
+            filter_cells(m),
             rms(m),
         ));
     }
@@ -388,14 +383,9 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
     ] {
         match metrics(name) {
             Some(m) => md.push_str(&format!(
-                "| {label} | {:.6} | {} | {} | {} | {} |\n",
+                "| {label} | {:.6} | {} | {} |\n",
                 g(m, "max_abs_xi"),
-                m.get("filter_active_fraction")
-                    .map_or("—".to_string(), |a| format!("{:.1} %", 100.0 * a)),
-                m.get("filter_not_viable")
-                    .map_or("—".to_string(), |v| format!("{v}")),
-                m.get("filter_saturated")
-                    .map_or("—".to_string(), |v| format!("{v}")),
+                filter_cells(m),
                 if g(m, "completed") > 0.5 {
                     "yes"
                 } else {
@@ -429,6 +419,18 @@ fn safety_section(scenarios: &Path, out: &Path, specs: &[CaseSpec], done: &[Done
          the zenoh bridge at 1 kHz: `bridge-safety-rrp-motors-1khz`.\n\n",
     );
     md
+}
+
+/// The filter's columns of a safety table row: active share, not-viable
+/// and saturated samples (`—` for an unfiltered run).
+fn filter_cells(m: &BTreeMap<String, f64>) -> String {
+    let cell = |k: &str, f: &dyn Fn(f64) -> String| m.get(k).map_or("—".to_string(), |v| f(*v));
+    format!(
+        "{} | {} | {}",
+        cell("filter_active_fraction", &|a| format!("{:.1} %", 100.0 * a)),
+        cell("filter_not_viable", &|v| format!("{v}")),
+        cell("filter_saturated", &|v| format!("{v}")),
+    )
 }
 
 /// The Monte-Carlo class rows of the `[safety]` file `path` at 500 Hz,

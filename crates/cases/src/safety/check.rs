@@ -192,10 +192,7 @@ pub fn disturbance_margin(
     let mut need = vec![0.0f64; n];
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     for _ in 0..samples {
-        for j in 0..n {
-            q[j] = rng.range(q_box[j].0, q_box[j].1);
-            qd[j] = rng.range(-qd_max[j], qd_max[j]);
-        }
+        draw_state(&mut rng, q_box, qd_max, &mut q, &mut qd);
         let m = crba(truth, &mut data, &q)
             .map_err(|e| CaseError(format!("disturbance margin: {e}")))?
             .clone();
@@ -259,10 +256,7 @@ pub fn motor_authority_slack(
     let mut slack = vec![f64::INFINITY; n];
     let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
     for _ in 0..samples {
-        for j in 0..n {
-            q[j] = rng.range(q_box[j].0, q_box[j].1);
-            qd[j] = rng.range(-qd_max[j], qd_max[j]);
-        }
+        draw_state(&mut rng, q_box, qd_max, &mut q, &mut qd);
         let err = |e: shri_dynamics::Error| CaseError(format!("motor authority: {e}"));
         let m = crba(model, &mut data, &q).map_err(err)?.clone();
         let h = nonlinear_effects(model, &mut data, &q, &qd)
@@ -343,10 +337,7 @@ pub fn model_drift_margin(
     let mut need = vec![0.0f64; n];
     let (mut q, mut qd, mut a) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for _ in 0..samples {
-        for j in 0..n {
-            q[j] = rng.range(q_box[j].0, q_box[j].1);
-            qd[j] = rng.range(-qd_max[j], qd_max[j]);
-        }
+        draw_state(&mut rng, q_box, qd_max, &mut q, &mut qd);
         let m = crba(model, &mut data, &q).map_err(err)?.clone();
         let h = nonlinear_effects(model, &mut data, &q, &qd)
             .map_err(err)?
@@ -381,4 +372,19 @@ pub fn model_drift_margin(
         }
     }
     Ok(need)
+}
+
+/// A seeded state of the box: positions uniform in `q_box`, speeds in
+/// `±qd_max`.
+fn draw_state(
+    rng: &mut shri_core::rng::SplitMix64,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    q: &mut [f64],
+    qd: &mut [f64],
+) {
+    for j in 0..q.len() {
+        q[j] = rng.range(q_box[j].0, q_box[j].1);
+        qd[j] = rng.range(-qd_max[j], qd_max[j]);
+    }
 }
