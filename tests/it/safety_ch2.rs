@@ -3,7 +3,10 @@
 //! 500 Hz, 1 kHz and 2 kHz, the filter commanding volts behind the motors'
 //! 3 ms current lag ([`shri_blf::MotorFilter`]). Filtered, every
 //! integrator substep stays inside; unfiltered (`enabled = false`), the
-//! loops cross.
+//! loops cross. `safety-rrp-motors-*` carry 3 % of §2.4's disturbances and
+//! a plant 15 % heavier, the margins covering both; `ch2-case1-1khz` and
+//! `ch2-case2-1khz` are the thesis's own loops, disturbances in full, the
+//! filter on the time-delay estimate (`estimate = "time-delay"`).
 
 use crate::common::{load, metric, run, shared};
 use shri_cases::safety;
@@ -179,6 +182,15 @@ fn holds_filtered(name: &str, rate: f64) -> f64 {
     assert!(metric(&f, "max_abs_xi") < 1.0, "{name} {rate} Hz filtered");
     assert_eq!(metric(&f, "filter_not_viable"), 0.0, "{name} {rate} Hz");
     assert_eq!(metric(&f, "filter_saturated"), 0.0, "{name} {rate} Hz");
+    // on the time-delay estimates: their measured changes stayed inside
+    // the margins they replace the disturbances by
+    if s_estimated(name) {
+        for key in ["filter_residual_change_ratio", "filter_current_error_ratio"] {
+            let r = metric(&f, key);
+            eprintln!("{name} at {rate} Hz: {key} = {r:.3}");
+            assert!(r < 1.0, "{name} {rate} Hz: {key} = {r}");
+        }
+    }
     // the disturbance margin's assumption: the speeds stayed within the
     // filter's velocity limits (at the rows)
     for (j, &vmax) in vmax.iter().enumerate() {
@@ -224,10 +236,68 @@ fn filtered_the_tight_tube_of_2_4_2_holds_at_1_and_2_khz_and_500_hz_is_refused()
     assert!(e.to_string().contains("initial state cannot stop"), "{e}");
 }
 
-/// The negative control is its scenario but for the name and `enabled`.
+/// Whether the file's filter runs on the time-delay estimate.
+fn s_estimated(name: &str) -> bool {
+    load(name).0.safety.unwrap().estimate == safety::Estimate::TimeDelay
+}
+
+/// The thesis's own §2.4.1 (its disturbances in full, plant = model) on
+/// the time-delay estimate: kept at every substep at 500 Hz, 1 kHz and
+/// 2 kHz; unfiltered it crosses at each (ξ = −1.07 at 0.493 s at 1 kHz).
+#[test]
+fn filtered_the_thesis_loop_of_2_4_1_keeps_2_45_at_every_rate_unfiltered_it_crosses() {
+    let _cpu = shared();
+    for rate in [500.0, 1000.0, 2000.0] {
+        let unfiltered = holds_filtered("ch2-case1-1khz", rate);
+        assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
+    }
+}
+
+/// The thesis's own §2.4.2 on the estimate: kept at 1 and 2 kHz, crossed
+/// unfiltered; at 500 Hz the start is refused, as for the 3 % file.
+#[test]
+fn filtered_the_thesis_tube_of_2_4_2_holds_at_1_and_2_khz_and_500_hz_is_refused() {
+    let _cpu = shared();
+    let name = "ch2-case2-1khz";
+    for rate in [1000.0, 2000.0] {
+        let unfiltered = holds_filtered(name, rate);
+        assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
+    }
+    let (s, model) = at(name, 500.0, true);
+    let e = shri_cases::system::build(&s, &model)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("initial state cannot stop"), "{e}");
+}
+
+/// The negative control is its scenario but for the name and `enabled`;
+/// the thesis-named files are the thesis's but for the mode and `[safety]`.
 #[test]
 fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
-    for name in ["safety-rrp-motors-1khz", "safety-rrp-motors-case2-1khz"] {
+    for (name, thesis) in [
+        ("ch2-case1-1khz", "ch2-case1"),
+        ("ch2-case2-1khz", "ch2-case2"),
+    ] {
+        let strip = |s: &str| -> Vec<String> {
+            let s = s.split("\n[mode]").collect::<Vec<_>>();
+            let (head, rest) = (s[0], s.get(1).copied().unwrap_or(""));
+            let body = rest.split_once("\n\n").map_or("", |(_, b)| b);
+            let body = body.split("\n[safety]").next().unwrap_or("");
+            head.lines()
+                .chain(body.lines())
+                .filter(|l| !l.starts_with('#') && !l.starts_with("name =") && !l.trim().is_empty())
+                .map(String::from)
+                .collect()
+        };
+        let (a, b) = (crate::common::text(name), crate::common::text(thesis));
+        assert_eq!(strip(&a), strip(&b), "{name} against {thesis}");
+    }
+    for name in [
+        "safety-rrp-motors-1khz",
+        "safety-rrp-motors-case2-1khz",
+        "ch2-case1-1khz",
+        "ch2-case2-1khz",
+    ] {
         let a = crate::common::text(name);
         let b = crate::common::text(&format!("{name}-unfiltered"));
         let strip = |s: &str| -> Vec<String> {
@@ -263,4 +333,125 @@ fn velocity_limits_that_conflict_with_the_moving_bounds_are_refused() {
         e.to_string().contains("joint 0's position bound moves at"),
         "{e}"
     );
+}
+
+/// The offline checks of a `[safety]` file on the time-delay estimate
+/// (`estimate = "time-delay"`), on §2.4's motor arm with the thesis's
+/// disturbances in full and plant = model: `abs` covers the disturbances'
+/// residual change over 1.5 periods; `current_margin` the model's drift
+/// over a period and `d_a`'s change over two; the slew's voltage the authority plus the
+/// residual the estimate compensates (§2.4's torque disturbances through
+/// `M⁻¹`, at their bounds), at 500 Hz, 1 kHz and 2 kHz.
+fn offline_checks_estimated(name: &str, slowest_period: f64) {
+    let (s, model) = load(name);
+    let n = model.n_joints();
+    let spec = s.safety.clone().unwrap();
+    assert_eq!(spec.estimate, safety::Estimate::TimeDelay, "{name}");
+    let vmax = spec.velocity_limit.clone().unwrap();
+    let q_box = safety::plan_box(&s, &safety::plan(&s, &model).unwrap(), n).unwrap();
+    let motors = shri_cases::system::motor_params(&s).unwrap();
+    let norm = |v: &[f64]| v.iter().map(|v| v * v).sum::<f64>().sqrt();
+    // d_r + f of §2.4 as joint torques, their values
+    let d = |t: f64, q: &[f64], qd: &[f64]| {
+        vec![
+            2.0 * t.sin() + 2.0 * q[0].sin(),
+            3.0 * norm(q) + 2.0 * q[1].cos(),
+            6.0 * norm(qd) + q[2].sin(),
+        ]
+    };
+    let given_c = spec.current_margin.clone().unwrap();
+    // the largest acceleration the loop realises
+    let accel: Vec<f64> = (0..n)
+        .map(|j| {
+            spec.authority[j] * (1.0 + spec.relative_margin) + spec.absolute_margin[j] + given_c[j]
+        })
+        .collect();
+    let change = safety::residual_change_margin(
+        &model,
+        &q_box,
+        &vmax,
+        &d,
+        &accel,
+        slowest_period,
+        s.duration,
+        2000,
+        5,
+    )
+    .unwrap();
+    let drift = safety::model_drift_margin(
+        &model,
+        &spec.authority,
+        slowest_period,
+        &q_box,
+        &vmax,
+        400,
+        9,
+    )
+    .unwrap();
+    // d_a = [e^{−2t}, 0.2 sin t, 0.5 e^{−5t}]: |ḋ_a| ≤ [2, 0.2, 2.5] V/s,
+    // over two periods, as the current's error at a period's end
+    let da_change = {
+        let motors = motors.clone();
+        move |_: &[f64], _: &[f64]| {
+            [2.0, 0.2, 2.5]
+                .iter()
+                .zip(&motors)
+                .map(|(r, m)| {
+                    let e = (-slowest_period * m.resistance / m.inductance).exp();
+                    m.torque_constant * r * 2.0 * slowest_period * (1.0 - e) / m.resistance
+                })
+                .collect::<Vec<f64>>()
+        }
+    };
+    let da = safety::disturbance_margin(&model, &q_box, &vmax, &da_change, 2000, 3).unwrap();
+    // the residual the estimate compensates, at §2.4's bounds: the
+    // currents cancel the disturbance torques (K_N I = M a + h − d) and the
+    // voltages d_a
+    let bound = |q: &[f64], qd: &[f64]| vec![4.0, 3.0 * norm(q) + 2.0, 6.0 * norm(qd) + 1.0];
+    let residual = safety::disturbance_margin(&model, &q_box, &vmax, &bound, 2000, 3).unwrap();
+    let limits = shri_cases::system::filter_motors(&s).unwrap();
+    let slew = spec.slew.clone().unwrap();
+    let slack: Vec<Vec<f64>> = [2e-3, 1e-3, 5e-4]
+        .iter()
+        .map(|&t| {
+            safety::motor_authority_slack_compensating(
+                &model,
+                &limits,
+                &spec.authority,
+                &slew,
+                t,
+                (&q_box, &vmax),
+                &bound,
+                &[1.0, 0.2, 0.5],
+                2000,
+                4,
+            )
+            .unwrap()
+        })
+        .collect();
+    eprintln!(
+        "{name} checks (time-delay estimate, {:.0} Hz): abs needed for the residual's change {change:.2?} (given {:?}); current margin needed for the model's drift {drift:.2?} and d_a's change {da:.3?} (given {given_c:?}); the residual compensated {residual:.1?}; voltage slack with it at 500 Hz, 1 kHz, 2 kHz {slack:.2?} V",
+        1.0 / slowest_period,
+        spec.absolute_margin
+    );
+    for j in 0..n {
+        assert!(
+            change[j] <= spec.absolute_margin[j],
+            "{name} joint {j}: residual change {change:?}"
+        );
+        assert!(
+            drift[j] + da[j] <= given_c[j],
+            "{name} joint {j}: current margin {drift:?} + {da:?}"
+        );
+        for s in &slack {
+            assert!(s[j] >= 0.0, "{name} joint {j}: voltage authority {slack:?}");
+        }
+    }
+}
+
+#[test]
+fn the_estimated_filter_numbers_pass_the_offline_checks() {
+    let _cpu = shared();
+    offline_checks_estimated("ch2-case1-1khz", 2e-3);
+    offline_checks_estimated("ch2-case2-1khz", 1e-3);
 }

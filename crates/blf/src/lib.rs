@@ -46,6 +46,7 @@ pub use ch3::{
 };
 pub use error::BlfError;
 pub use sampled::motor::{InputLimit, Motor, MotorFilter, back_emf_margin};
+pub use sampled::residual::{ResidualEstimate, VoltageEstimate};
 pub use sampled::{
     JointBounds, Lagged, PositionBound, SafetyConfig, SafetyFilter, Status, VelocityBound,
 };

@@ -77,6 +77,7 @@
 
 mod envelope;
 pub mod motor;
+pub mod residual;
 
 use shri_core::ConfigError;
 

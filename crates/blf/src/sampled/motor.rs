@@ -159,6 +159,9 @@ pub struct MotorFilter {
     a1: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// Per joint, a voltage known to add to the terminals' (V): the
+    /// measured residual of [`VoltageEstimate`](super::residual::VoltageEstimate).
+    offset: Vec<f64>,
 }
 
 impl MotorFilter {
@@ -306,7 +309,26 @@ impl MotorFilter {
             a1: vec![0.0; n],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
+            offset: vec![0.0; n],
         })
+    }
+
+    /// Sets the voltage `o` known to add to each motor's terminals (V,
+    /// default zero) until set again: the filter predicts the currents of
+    /// `U(u) + o` and inverts the limit at `v − o`. With the measured
+    /// residual of [`VoltageEstimate`](super::residual::VoltageEstimate)
+    /// the `current_margin` covers the residual's change over a period
+    /// instead of the whole voltage disturbance. Allocates nothing.
+    ///
+    /// # Errors
+    /// A length, a non-finite value (naming the joint).
+    pub fn set_voltage_offset(&mut self, offset: &[f64]) -> Result<(), BlfError> {
+        len_ok("length of offset", offset.len(), self.offset.len())?;
+        if let Some(i) = offset.iter().position(|o| !o.is_finite()) {
+            return Err(signal_err("non-finite voltage offset", i));
+        }
+        self.offset.copy_from_slice(offset);
+        Ok(())
     }
 
     /// The acceleration filter inside (its configuration and margins).
@@ -414,7 +436,7 @@ impl MotorFilter {
             if !(u_nominal[i].is_finite() && qd[i].is_finite()) {
                 return Err(signal_err("non-finite u_nominal or qd", i));
             }
-            let v = mo.limit.apply(u_nominal[i]);
+            let v = mo.limit.apply(u_nominal[i]) + self.offset[i];
             self.base[i] = current[i] * e + (v - mo.back_emf * qd[i]) * t / mo.resistance
                 - mo.back_emf / mo.inductance * self.a0[i] * (g1 - gphi);
             self.a_nominal[i] = mo.torque_constant * self.base[i] - h[i];
@@ -451,7 +473,7 @@ impl MotorFilter {
             let drift = self.a0[i] * (g1 - gphi) + self.a1[i] * gphi;
             let v = mo.resistance * (i1 - current[i] * e + mo.back_emf / mo.inductance * drift) / t
                 + mo.back_emf * qd[i];
-            let (x, beyond) = mo.limit.invert(v);
+            let (x, beyond) = mo.limit.invert(v - self.offset[i]);
             u[i] = x;
             if beyond && !matches!(status, Status::NotViable(_)) {
                 status = Status::Saturated(i);

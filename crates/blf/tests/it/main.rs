@@ -10,6 +10,7 @@ mod barriers;
 mod controllers;
 mod feasibility;
 mod motor;
+mod residual;
 mod sampled;
 #[cfg(feature = "workspace-limits")]
 mod workspace;

@@ -7,8 +7,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use shri_blf::{
-    InputLimit, JointBounds, Motor, MotorFilter, PositionBound, SafetyConfig, SafetyFilter, Status,
-    VelocityBound,
+    InputLimit, JointBounds, Motor, MotorFilter, PositionBound, ResidualEstimate, SafetyConfig,
+    SafetyFilter, Status, VelocityBound, VoltageEstimate,
 };
 use shri_core::testing::allocations;
 
@@ -124,7 +124,16 @@ fn rk4(x: &mut [f64; 6], t: f64, h: f64, f: impl Fn(f64, &[f64; 6]) -> [f64; 6])
 /// Runs `steps` periods from rest with the voltage from `command(t, x)`;
 /// returns the smallest gap to the bounds (positions and velocities) over
 /// every substep.
-fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64 {
+fn run(steps: usize, command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64 {
+    run_on(steps, deriv, command)
+}
+
+/// [`run`] on the plant `f(x, u, t)`.
+fn run_on(
+    steps: usize,
+    f: impl Fn(&[f64; 6], &[f64; 2], f64) -> [f64; 6],
+    mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2],
+) -> f64 {
     let mut x = [0.0, 0.0, 0.0, 0.0, H[0] / 30.0, H[1] / 30.0];
     let mut worst = f64::INFINITY;
     let h = T / SUB as f64;
@@ -133,7 +142,7 @@ fn run(steps: usize, mut command: impl FnMut(f64, &[f64; 6]) -> [f64; 2]) -> f64
         let u = command(t0, &x);
         for s in 0..SUB {
             let t = t0 + s as f64 * h;
-            rk4(&mut x, t, h, |t, x| deriv(x, &u, t));
+            rk4(&mut x, t, h, |t, x| f(x, &u, t));
             let b = bounds_at(t + h);
             for j in 0..2 {
                 let p = b[j].position.unwrap();
@@ -416,4 +425,91 @@ fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
     let failure = first_failure(&mut bare);
     eprintln!("without margins: {failure:?}");
     assert!(failure.is_some());
+}
+
+/// The plant of [`deriv`] under disturbances far beyond the margins: 10
+/// to 11 N m and −8 N m on the joints (up to [23.5, 30.1] rad/s² through
+/// the plant's `M⁻¹`, against [`ABS_ESTIMATED`]), 1 and −0.6 V at the
+/// motors (up to [11.4, 12.7] rad/s² of current error a period, against
+/// [`CM`]).
+fn deriv_large(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
+    plant(x, u, [15.0 + 0.5 * (3.0 * t).sin(), -12.0], [1.0, -0.6])
+}
+
+/// The margin of the filter on the time-delay estimates: it covers the
+/// residual's change over a period — the model error carried from one
+/// period to the next, `2 abs_m + rel·A` (the adversary swings the command
+/// across the whole authority box: `|a/6|` of it each period), with
+/// `abs_m` the bias error's 1.1 rad/s² — and the disturbances' change, a
+/// few per mille.
+const ABS_ESTIMATED: f64 = 16.0;
+
+/// The adversary filtered with or without the estimates, on [`deriv_large`].
+fn estimated_adversary(estimate: bool) -> (f64, usize) {
+    let mut f = MotorFilter::new(
+        config(0.25, ABS_ESTIMATED, 0.8),
+        vec![motor(); 2],
+        vec![SLEW; 2],
+        vec![CM; 2],
+    )
+    .unwrap();
+    let mut res = ResidualEstimate::new(2, T).unwrap();
+    let mut volt = VoltageEstimate::new(&[motor(); 2], T).unwrap();
+    let (a, b) = ResidualEstimate::exponential_weights(f.decay()).unwrap();
+    let mut prev_tau = [0.0; 2];
+    let mut failed = 0;
+    let worst = run_on(5000, deriv_large, |t, x| {
+        let tau: [f64; 2] = std::array::from_fn(|j| 30.0 * x[4 + j]);
+        let mean: [f64; 2] = std::array::from_fn(|j| a * prev_tau[j] + b * tau[j]);
+        prev_tau = tau;
+        let mut h = H;
+        if estimate {
+            let ready = res.update(&x[2..4], &mean, &M, &H).unwrap();
+            res.compensate(&M, &H, &mut h).unwrap();
+            let mut acc = [tau[0] - h[0], tau[1] - h[1]];
+            if ready {
+                res.solve(&mut acc).unwrap();
+            }
+            volt.update(&x[4..], &x[2..4], ready.then_some(&acc[..]))
+                .unwrap();
+            f.set_voltage_offset(volt.offset()).unwrap();
+        }
+        let mut u = [0.0; 2];
+        let st = f
+            .filter_voltage(
+                &x[..2],
+                &x[2..4],
+                &x[4..],
+                &bounds_at(t),
+                &M,
+                &h,
+                &adversary(t, x),
+                &mut u,
+            )
+            .unwrap();
+        if matches!(st, Status::NotViable(_) | Status::Saturated(_)) {
+            failed += 1;
+        }
+        volt.sent(&u).unwrap();
+        u
+    });
+    (worst, failed)
+}
+
+/// Disturbances far beyond the margins: the filter on the time-delay
+/// estimates keeps the bounds at every substep; the same filter without
+/// them crosses.
+#[test]
+fn with_the_time_delay_estimates_disturbances_beyond_the_margins_are_kept() {
+    let (worst, failed) = estimated_adversary(true);
+    let (plain, _) = estimated_adversary(false);
+    eprintln!(
+        "large disturbances at 1 kHz: smallest gap with the estimates {worst:.3e} ({failed} samples not viable or saturated), without {plain:.3e}"
+    );
+    assert!(worst > 0.0, "crossed by {worst}");
+    assert_eq!(failed, 0);
+    assert!(
+        plain < 0.0,
+        "expected a crossing without the estimates: {plain}"
+    );
 }

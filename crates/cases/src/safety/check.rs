@@ -235,7 +235,43 @@ pub fn motor_authority_slack(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
+    let zero = vec![0.0; model.n_joints()];
+    let none = |_: &[f64], _: &[f64]| zero.clone();
+    let box_ = (q_box, qd_max);
+    motor_authority_slack_compensating(
+        model, motors, authority, slew, period, box_, &none, &zero, samples, seed,
+    )
+}
+
+/// [`motor_authority_slack`] for a filter on the time-delay estimate
+/// (`estimate = "time-delay"`), whose currents also cancel the measured
+/// residual: the torque box widened by the disturbance torques' bound
+/// `torque(q, q̇)` (N m: `K_N I = M a + h − d`, the disturbance itself, not
+/// through `M⁻¹`), the voltage by `voltage` (V per motor, the voltage
+/// disturbance the voltage estimate cancels). `box_` is `(q_box, qd_max)`.
+///
+/// # Errors
+/// As [`motor_authority_slack`].
+#[allow(clippy::too_many_arguments)]
+pub fn motor_authority_slack_compensating(
+    model: &Model,
+    motors: &[shri_blf::Motor],
+    authority: &[f64],
+    slew: &[f64],
+    period: f64,
+    (q_box, qd_max): (&[(f64, f64)], &[f64]),
+    torque: &DisturbanceBound<'_>,
+    voltage: &[f64],
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
     let n = model.n_joints();
+    if voltage.len() != n {
+        return Err(CaseError(format!(
+            "motor authority: {} voltage entries for {n} joints",
+            voltage.len()
+        )));
+    }
     finite_box("motor authority", q_box, qd_max, n)?;
     for (what, v) in [("authority", authority), ("slew", slew)] {
         if v.len() != n || v.iter().any(|x| !x.is_finite()) {
@@ -262,6 +298,7 @@ pub fn motor_authority_slack(
         let h = nonlinear_effects(model, &mut data, &q, &qd)
             .map_err(err)?
             .to_vec();
+        let d = torque(&q, &qd);
         for i in 0..n {
             let mo = &motors[i];
             let max = match mo.limit {
@@ -277,13 +314,17 @@ pub fn motor_authority_slack(
                 * (tau * period - tau * tau * (1.0 - e))
                 / (1.0 - e);
             let i0: f64 = (h[i].abs()
+                + d[i].abs()
                 + (0..n).map(|j| m[(i, j)].abs() * authority[j]).sum::<f64>())
                 / mo.torque_constant;
             let di: f64 = (0..n)
                 .map(|j| m[(i, j)].abs() * slew[j] * period)
                 .sum::<f64>()
                 / mo.torque_constant;
-            let u = mo.resistance * (i0 + di / (1.0 - e)) + mo.back_emf * qd[i].abs() + drift;
+            let u = mo.resistance * (i0 + di / (1.0 - e))
+                + mo.back_emf * qd[i].abs()
+                + drift
+                + voltage[i].abs();
             slack[i] = slack[i].min(max - u);
         }
     }
@@ -306,6 +347,74 @@ fn finite_box(what: &str, q_box: &[(f64, f64)], qd_max: &[f64], n: usize) -> Res
         }
     }
     Ok(())
+}
+
+/// Per joint, the disturbance torques at `(t, q, q̇)`.
+pub type DisturbanceValue<'a> = dyn Fn(f64, &[f64], &[f64]) -> Vec<f64> + 'a;
+
+/// The `abs` a filter on the time-delay estimate needs for a disturbance
+/// ([`shri_blf::ResidualEstimate`], `estimate = "time-delay"`): the
+/// residual a joint-torque disturbance `d` causes, `−M⁻¹(q) d(t, q, q̇)`,
+/// changes between the last period's mean (estimated at `t_k`) and any
+/// instant of the coming period: for a residual with rate `ρ`,
+/// `|r(s) − mean| ≤ ρ (s − t_k + T/2) ≤ 1.5 ρT`, so the change over
+/// `1.5 T` bounds it. Over `samples` seeded `(t, q, q̇)` (t in
+/// `[0, t_max]`, the box) and accelerations at a random corner of
+/// `±accel` (the largest the loop realises), the largest
+/// `|M⁻¹(x′) d(x′) − M⁻¹(x) d(x)|` per joint with `x′` the state `1.5 T`
+/// later under that acceleration (rad/s²). The model's own drift over a
+/// period is not in it (the current margin's [`model_drift_margin`]). A
+/// sampled check, not a proof, as [`check_assumptions`].
+///
+/// # Errors
+/// A dynamics error, a box that is not finite.
+#[allow(clippy::too_many_arguments)]
+pub fn residual_change_margin(
+    truth: &Model,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    d: &DisturbanceValue<'_>,
+    accel: &[f64],
+    period: f64,
+    t_max: f64,
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<f64>, CaseError> {
+    let n = truth.n_joints();
+    finite_box("residual change", q_box, qd_max, n)?;
+    let mut data = Data::new(truth);
+    let mut rng = shri_core::rng::SplitMix64::new(seed);
+    let mut need = vec![0.0f64; n];
+    let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+    let h = 1.5 * period;
+    let mut residual = |t: f64, q: &[f64], qd: &[f64]| -> Result<Vec<f64>, CaseError> {
+        let m = crba(truth, &mut data, q)
+            .map_err(|e| CaseError(format!("residual change: {e}")))?
+            .clone();
+        let chol = m
+            .cholesky()
+            .ok_or_else(|| CaseError("residual change: M(q) not positive definite".into()))?;
+        let r = chol.solve(&nalgebra::DVector::from_vec(d(t, q, qd)));
+        Ok(r.iter().copied().collect())
+    };
+    for _ in 0..samples {
+        draw_state(&mut rng, q_box, qd_max, &mut q, &mut qd);
+        let t = rng.range(0.0, t_max);
+        let a: Vec<f64> = accel
+            .iter()
+            .map(|a| if rng.uniform() < 0.5 { -a } else { *a })
+            .collect();
+        let q2: Vec<f64> = (0..n)
+            .map(|j| q[j] + qd[j] * h + 0.5 * a[j] * h * h)
+            .collect();
+        let qd2: Vec<f64> = (0..n).map(|j| qd[j] + a[j] * h).collect();
+        let r0 = residual(t, &q, &qd)?;
+        let r1 = residual(t + h, &q2, &qd2)?;
+        for i in 0..n {
+            need[i] = need[i].max((r1[i] - r0[i]).abs());
+        }
+    }
+    Ok(need)
 }
 
 /// The model's own drift over a period, for the current margin of

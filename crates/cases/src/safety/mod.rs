@@ -56,12 +56,11 @@
 //! human in the loop, each refused with a message naming the table.
 
 use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use serde::Deserialize;
 use shri_blf::{
     BoundLaw, Centre, JointBounds, Motor, MotorFilter, PositionBound, SafetyConfig, SafetyFilter,
-    Status, VelocityBound,
+    VelocityBound,
 };
 use shri_core::{ControlError, Controller, Reference};
 use shri_dynamics::{Data, Model, crba, nonlinear_effects};
@@ -70,12 +69,15 @@ use crate::CaseError;
 use crate::scenario::Scenario;
 
 mod check;
+mod stats;
 mod sweep;
 
 pub use check::{
-    AssumptionCheck, DisturbanceBound, check_assumptions, disturbance_margin, model_drift_margin,
-    motor_authority_slack,
+    AssumptionCheck, DisturbanceBound, DisturbanceValue, check_assumptions, disturbance_margin,
+    model_drift_margin, motor_authority_slack, motor_authority_slack_compensating,
+    residual_change_margin,
 };
+pub use stats::{Estimate, FilterStats};
 pub use sweep::{SafetyRun, safety_sweep, summarise};
 
 /// The `[safety]` table.
@@ -113,68 +115,16 @@ pub struct SafetySpec {
     /// no longer exceeds it (a table sized per rate is the remedy).
     #[serde(default)]
     pub current_margin: Option<Vec<f64>>,
+    /// What corrects the filter's model each sample (`"none"`, default, or
+    /// `"time-delay"`: the last period's measured residual, after which
+    /// `absolute_margin` covers the residual's change over a period, not
+    /// the residual; see [`shri_blf::sampled::residual`]).
+    #[serde(default)]
+    pub estimate: Estimate,
 }
 
 fn yes() -> bool {
     true
-}
-
-/// What the filter did over a run (shared with the runner, which reads it
-/// into the metrics).
-#[derive(Debug, Default)]
-pub struct FilterStats {
-    /// With motors, the back-EMF's share added to each absolute margin.
-    back_emf: std::sync::OnceLock<Vec<f64>>,
-    calls: AtomicU64,
-    active: AtomicU64,
-    not_viable: AtomicU64,
-    saturated: AtomicU64,
-}
-
-impl FilterStats {
-    fn count(&self, s: Status) {
-        self.calls.fetch_add(1, Ordering::Relaxed);
-        if s.active() {
-            self.active.fetch_add(1, Ordering::Relaxed);
-        }
-        match s {
-            Status::NotViable(_) => {
-                self.not_viable.fetch_add(1, Ordering::Relaxed);
-            }
-            Status::Saturated(_) => {
-                self.saturated.fetch_add(1, Ordering::Relaxed);
-            }
-            _ => {}
-        }
-    }
-
-    /// `filter_active_fraction` (the share of controller outputs the filter
-    /// changed), `filter_calls`, `filter_not_viable` and `filter_saturated`
-    /// (samples where an assumption failed) into `m`.
-    pub fn insert_into(&self, m: &mut shri_plant::Metrics) {
-        let calls = self.calls.load(Ordering::Relaxed);
-        let active = self.active.load(Ordering::Relaxed);
-        m.insert("filter_calls", calls as f64);
-        m.insert(
-            "filter_active_fraction",
-            if calls == 0 {
-                0.0
-            } else {
-                active as f64 / calls as f64
-            },
-        );
-        m.insert(
-            "filter_not_viable",
-            self.not_viable.load(Ordering::Relaxed) as f64,
-        );
-        m.insert(
-            "filter_saturated",
-            self.saturated.load(Ordering::Relaxed) as f64,
-        );
-        for (j, e) in self.back_emf.get().into_iter().flatten().enumerate() {
-            m.insert(format!("filter_back_emf_margin_{j}"), *e);
-        }
-    }
 }
 
 /// What the filter commands: joint torques (with their symmetric limits)
@@ -270,6 +220,9 @@ pub struct Filtered<C> {
     m: Vec<f64>,
     h: Vec<f64>,
     stats: Arc<FilterStats>,
+    /// With `estimate = "time-delay"`: the residual's estimate, and the
+    /// torque that acted.
+    tde: Option<(stats::Tde, Vec<f64>)>,
 }
 
 impl<C> std::fmt::Debug for Filtered<C> {
@@ -369,7 +322,17 @@ impl<C: Controller> Filtered<C> {
             m: vec![0.0; n * n],
             h: vec![0.0; n],
             stats,
+            tde: None,
         };
+        if spec.estimate == Estimate::TimeDelay {
+            let cm = spec.current_margin.clone().unwrap_or_else(|| vec![0.0; n]);
+            let motors = match &me.filter {
+                Inner::Motor(f) => Some((f.motors(), f.decay(), &cm[..])),
+                Inner::Torque(_) => None,
+            };
+            let tde = stats::Tde::new(n, period, &spec.absolute_margin, motors).map_err(e)?;
+            me.tde = Some((tde, vec![0.0; n]));
+        }
         me.plan.at(0.0, r0, &mut me.bounds);
         let (q, qd) = (&x0[..n], &x0[n..2 * n]);
         me.model_at(q, qd)
@@ -440,28 +403,42 @@ impl<C: Controller> Controller for Filtered<C> {
         };
         self.model_at(q, qd).map_err(|_| fault(0))?;
         self.plan.at(t, r, &mut self.bounds);
-        let status = match &mut self.filter {
-            Inner::Torque(f) => {
-                f.filter_torque(q, qd, &self.bounds, &self.m, &self.h, &self.nominal, u)
-            }
-            Inner::Motor(f) => {
-                let current = y.get(2 * n..3 * n).ok_or(fault(2 * n))?;
-                f.filter_voltage(
-                    q,
-                    qd,
-                    current,
-                    &self.bounds,
-                    &self.m,
-                    &self.h,
-                    &self.nominal,
-                    u,
-                )
-            }
-        }
-        .map_err(|e| match e {
+        let blf_fault = |e| match e {
             shri_blf::BlfError::FilterInput { joint, .. } => fault(joint),
             _ => fault(0),
-        })?;
+        };
+        let current = match &self.filter {
+            Inner::Motor(_) => Some(y.get(2 * n..3 * n).ok_or(fault(2 * n))?),
+            Inner::Torque(_) => None,
+        };
+        // the torque that acted up to now: the held command, or K_N I
+        if let Some((tde, tau)) = &mut self.tde {
+            if let (Inner::Motor(f), Some(c)) = (&self.filter, current) {
+                for (i, m) in f.motors().iter().enumerate() {
+                    tau[i] = m.torque_constant * c[i];
+                }
+            }
+            tde.step(qd, tau, current, &self.m, &self.h, &self.stats)
+                .map_err(blf_fault)?;
+            if let (Inner::Motor(f), Some(o)) = (&mut self.filter, tde.offset()) {
+                f.set_voltage_offset(o).map_err(blf_fault)?;
+            }
+        }
+        let h = self.tde.as_ref().map_or(&self.h, |(t, _)| &t.h_c);
+        let status = match &mut self.filter {
+            Inner::Motor(f) => {
+                let c = current.ok_or(fault(2 * n))?;
+                f.filter_voltage(q, qd, c, &self.bounds, &self.m, h, &self.nominal, u)
+            }
+            Inner::Torque(f) => f.filter_torque(q, qd, &self.bounds, &self.m, h, &self.nominal, u),
+        }
+        .map_err(blf_fault)?;
+        if let Some((tde, tau)) = &mut self.tde {
+            if matches!(self.filter, Inner::Torque(_)) {
+                tau.copy_from_slice(u);
+            }
+            tde.applied(tau, u).map_err(blf_fault)?;
+        }
         self.stats.count(status);
         Ok(())
     }

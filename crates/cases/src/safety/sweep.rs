@@ -160,6 +160,118 @@ fn disturbance_need(
     ))
 }
 
+/// With `estimate = "time-delay"`, what the run `s` on its plant `truth`
+/// needs ([`super::residual_change_margin`]): per joint, the joint-torque
+/// disturbances' residual change over 1.5 periods (for `absolute_margin`),
+/// the voltage disturbance's change over two periods as the current's
+/// error at a period's end (for `current_margin`, besides the model's
+/// drift), and the bounds the compensated currents and voltages must also
+/// deliver (`|d_r| + |f|` per state, N m, and `|d_a|`, V), all over
+/// [`DISTURBANCE_TIMES`] times of the run.
+#[allow(clippy::type_complexity)]
+fn estimated_need(
+    s: &Scenario,
+    truth: &Model,
+    q_box: &[(f64, f64)],
+    qd_max: &[f64],
+    accel: &[f64],
+    period: f64,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), CaseError> {
+    let n = truth.n_joints();
+    let Some(d) = &s.disturbance else {
+        return Ok((vec![0.0; n], vec![0.0; n], vec![0.0; n]));
+    };
+    let parse = |v: &Option<Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
+        v.iter()
+            .flatten()
+            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
+            .collect()
+    };
+    let (joint, force, voltage) = (parse(&d.joint)?, parse(&d.force)?, parse(&d.voltage)?);
+    let at = |v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]| {
+        v.get(j).map_or(0.0, |e| e.eval(t, q, qd))
+    };
+    let value = |t: f64, q: &[f64], qd: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| at(&joint, j, t, q, qd) + at(&force, j, t, q, qd))
+            .collect()
+    };
+    let change = super::residual_change_margin(
+        truth,
+        q_box,
+        qd_max,
+        &value,
+        accel,
+        period,
+        s.duration,
+        CHECK_STATES,
+        seed,
+    )?;
+    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
+        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
+        .collect();
+    let gain: Vec<f64> = s
+        .motors
+        .iter()
+        .flatten()
+        .map(|m| {
+            let e = (-period * m.resistance / m.inductance).exp();
+            m.torque_constant * (1.0 - e) / m.resistance
+        })
+        .collect();
+    // d_a's change over two periods as a current error, and its size, at
+    // the box's centre (d_a of §2.4 is a function of time)
+    let centre: Vec<f64> = q_box.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
+    let still = vec![0.0; n];
+    let mut da_size = vec![0.0f64; n];
+    let mut da_change = vec![0.0f64; n];
+    for &t in &times {
+        for j in 0..n {
+            let v0 = at(&voltage, j, t, &centre, &still);
+            let v1 = at(&voltage, j, t + 2.0 * period, &centre, &still);
+            da_size[j] = da_size[j].max(v0.abs());
+            da_change[j] = da_change[j].max(gain.get(j).copied().unwrap_or(0.0) * (v1 - v0).abs());
+        }
+    }
+    let current = |_: &[f64], _: &[f64]| da_change.clone();
+    let current = super::disturbance_margin(truth, q_box, qd_max, &current, CHECK_STATES, seed)?;
+    Ok((change, current, da_size))
+}
+
+/// The bound `|d_r| + |f|` per joint of the run `s` at a state, over
+/// [`DISTURBANCE_TIMES`] times (zeros without `[disturbance]`).
+fn disturbance_bound(
+    s: &Scenario,
+    n: usize,
+) -> Result<impl Fn(&[f64], &[f64]) -> Vec<f64> + use<>, CaseError> {
+    let parse = |v: Option<&Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
+        v.into_iter()
+            .flatten()
+            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
+            .collect()
+    };
+    let d = s.disturbance.as_ref();
+    let joint = parse(d.and_then(|d| d.joint.as_ref()))?;
+    let force = parse(d.and_then(|d| d.force.as_ref()))?;
+    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
+        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
+        .collect();
+    Ok(move |q: &[f64], qd: &[f64]| {
+        (0..n)
+            .map(|j| {
+                times
+                    .iter()
+                    .map(|&t| {
+                        joint.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
+                            + force.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect()
+    })
+}
+
 /// One run of a safety sweep.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SafetyRun {
@@ -305,6 +417,14 @@ pub fn safety_sweep(
     };
     let limits = scenario.torque_limit.clone().unwrap_or_default();
     let d = design_error(scenario);
+    // the largest acceleration the loop realises, for the residual's change
+    let accel: Vec<f64> = (0..nj)
+        .map(|j| {
+            spec.authority[j] * (1.0 + spec.relative_margin)
+                + spec.absolute_margin[j]
+                + current_margin[j]
+        })
+        .collect();
     let results = monte_carlo(
         n,
         seed,
@@ -351,21 +471,64 @@ pub fn safety_sweep(
                 CHECK_STATES,
                 rng.next_u64(),
             )?;
-            let (torque, current) =
-                disturbance_need(&s, &truth, &q_box, &qd_max, period, rng.next_u64())?;
-            let within = motors_ok
-                && check.authority_slack.iter().all(|s| *s >= 0.0)
-                && check
-                    .abs_needed
+            let within = if spec.estimate == super::Estimate::TimeDelay {
+                let exact = s.plant_inertia_scale.as_ref().is_some_and(|f| match f {
+                    InertiaScale::PerBody(v) => v.iter().all(|f| *f == 1.0),
+                    InertiaScale::Uniform(f) => *f == 1.0,
+                });
+                let (change, current, da) =
+                    estimated_need(&s, &truth, &q_box, &qd_max, &accel, period, rng.next_u64())?;
+                // the compensated currents and voltages within the motors' reach
+                let torque_bound = disturbance_bound(&s, nj)?;
+                let slack_ok = match crate::system::filter_motors(scenario) {
+                    None => true,
+                    Some(motors) => super::motor_authority_slack_compensating(
+                        model,
+                        &motors,
+                        &spec.authority,
+                        spec.slew.as_deref().unwrap_or(&[]),
+                        period,
+                        (&q_box, &qd_max),
+                        &torque_bound,
+                        &da,
+                        CHECK_STATES,
+                        run_seed,
+                    )?
                     .iter()
-                    .zip(&torque)
-                    .zip(&spec.absolute_margin)
-                    .all(|((need, dist), given)| need + dist <= *given)
-                && current
-                    .iter()
-                    .zip(&drift)
-                    .zip(&current_margin)
-                    .all(|((need, drift), given)| need + drift <= *given);
+                    .all(|s| *s >= 0.0),
+                };
+                // with model error the estimate carries the last period's
+                // C a′ into the next: |C a + c| ≤ rel|a| + abs_m for both
+                // periods, so abs must cover 2 abs_m + rel·A besides the
+                // change (none when the plant is the model)
+                slack_ok
+                    && check.authority_slack.iter().all(|s| *s >= 0.0)
+                    && (0..nj).all(|j| {
+                        let model_part = if exact {
+                            0.0
+                        } else {
+                            2.0 * check.abs_needed[j] + spec.relative_margin * spec.authority[j]
+                        };
+                        model_part + change[j] <= spec.absolute_margin[j]
+                            && current[j] + drift[j] <= current_margin[j]
+                    })
+            } else {
+                let (torque, current) =
+                    disturbance_need(&s, &truth, &q_box, &qd_max, period, rng.next_u64())?;
+                motors_ok
+                    && check.authority_slack.iter().all(|s| *s >= 0.0)
+                    && check
+                        .abs_needed
+                        .iter()
+                        .zip(&torque)
+                        .zip(&spec.absolute_margin)
+                        .all(|((need, dist), given)| need + dist <= *given)
+                    && current
+                        .iter()
+                        .zip(&drift)
+                        .zip(&current_margin)
+                        .all(|((need, drift), given)| need + drift <= *given)
+            };
             let r = crate::run(&s, model)?;
             Ok(SafetyRun {
                 seed: run_seed,
