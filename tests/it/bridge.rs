@@ -113,16 +113,18 @@ fn demo_with_stderr(name: &str, rate: &str, extra: &[&str]) -> (serde_json::Valu
     (m, err)
 }
 
-/// §2.4.1 at 5 kHz (the slowest of 1, 2, 5 kHz at which its sampled run
-/// keeps the constraint), remote lockstep vs local sampled: identical.
+/// §2.4.1 at 1 kHz with the safety filter on the time-delay estimates
+/// (unfiltered it crosses at 1 kHz, whatever the transport): remote
+/// lockstep vs local sampled, identical — the estimates' state included —
+/// and inside (2.45).
 #[test]
-fn ch2_case1_lockstep_at_5khz_is_identical_to_the_local_sampled_run() {
+fn ch2_case1_filtered_lockstep_at_1khz_is_identical_to_the_local_sampled_run() {
     let _cpu = crate::common::shared();
-    let m = demo("ch2-case1", "5000", &[]);
-    assert_identical_to_local(&m, 50001.0);
+    let m = demo("ch2-case1-1khz", "1000", &[]);
+    assert_identical_to_local(&m, 10001.0);
     // the constraint, from the remote trace and the scenario's bounds
     let xi = m["max_abs_xi"].as_f64().unwrap();
-    eprintln!("ch2-case1 over zenoh at 5 kHz: max |ξ| = {xi}");
+    eprintln!("ch2-case1-1khz over zenoh at 1 kHz: max |ξ| = {xi}");
     assert!(xi < 1.0, "{xi}");
 }
 

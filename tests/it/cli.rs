@@ -628,13 +628,20 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
         assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
     }
     // the same classes behind the DC motors' lag (§2.4.1's loop): max |ξ|;
-    // measured 134-142 within (0 crossed), 58-66 outside (2-5 crossed) per rate
-    for rate in ["500hz", "1000hz", "2000hz"] {
-        let dir = out.join("safety-sweep").join("rrp-motors").join(rate);
-        let m = crate::common::metrics_json(&dir);
-        let v = |k: &str| m[k].as_f64().unwrap_or_else(|| panic!("{rate}: no {k}"));
+    // measured 134-142 within (0 crossed), 58-66 outside (2-5 crossed) per
+    // rate for the 3 % file; for the thesis's own loop on the estimates
+    // (ch2-case1-1khz) 141 within (0 crossed), 59 outside (29-45 crossed)
+    for (dir, rate) in ["rrp-motors", "ch2-case1-1khz"]
+        .iter()
+        .flat_map(|d| ["500hz", "1000hz", "2000hz"].map(|r| (*d, r)))
+    {
+        let m = crate::common::metrics_json(&out.join("safety-sweep").join(dir).join(rate));
+        let v = |k: &str| {
+            m[k].as_f64()
+                .unwrap_or_else(|| panic!("{dir} {rate}: no {k}"))
+        };
         eprintln!(
-            "rrp motors sweep {rate}: {} within ({} crossed, largest {:.6}), {} outside ({} crossed, largest {:.3})",
+            "{dir} sweep {rate}: {} within ({} crossed, largest {:.6}), {} outside ({} crossed, largest {:.3})",
             v("runs_within_assumptions"),
             v("crossed_within_assumptions"),
             v("max_abs_xi_within_assumptions"),
@@ -643,11 +650,11 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
             v("max_abs_xi_outside_assumptions"),
         );
         assert_eq!(v("runs"), 200.0);
-        assert_eq!(v("crossed_within_assumptions"), 0.0, "{rate}");
-        assert!(v("max_abs_xi_within_assumptions") < 1.0, "{rate}");
-        assert!(v("runs_within_assumptions") >= 50.0, "{rate}");
-        assert!(v("runs_outside_assumptions") >= 30.0, "{rate}");
-        assert!(v("crossed_outside_assumptions") > 0.0, "{rate}");
+        assert_eq!(v("crossed_within_assumptions"), 0.0, "{dir} {rate}");
+        assert!(v("max_abs_xi_within_assumptions") < 1.0, "{dir} {rate}");
+        assert!(v("runs_within_assumptions") >= 50.0, "{dir} {rate}");
+        assert!(v("runs_outside_assumptions") >= 30.0, "{dir} {rate}");
+        assert!(v("crossed_outside_assumptions") > 0.0, "{dir} {rate}");
     }
     // the metrics the issues name, in each case's metrics.json
     let ch6 = ["max_abs_e_last_5s", "robot_work_share"];
@@ -675,7 +682,7 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
             ][..],
         ),
         (
-            "bridge-ch2-case1",
+            "bridge-ch2-case1-1khz",
             &["max_abs_diff_vs_local", "max_abs_xi"][..],
         ),
     ] {

@@ -17,7 +17,9 @@
 //!   solved with a constrained optimiser;
 //! * [`sampled`]: a sampled-data safety filter that keeps position and
 //!   velocity bounds between samples, under a zero-order hold and model
-//!   error, on top of any controller ([`SafetyFilter`]).
+//!   error, on top of any controller ([`SafetyFilter`]; behind DC motors'
+//!   current lag, [`MotorFilter`]; on the time-delay estimates of the last
+//!   period's residuals, [`ResidualEstimate`], [`VoltageEstimate`]).
 //!
 //! The equations are the thesis's as corrected in its errata; each item
 //! cites the equation it implements.

@@ -192,6 +192,66 @@ fn bridge_claims(completes: &'static str) -> Vec<Claim> {
     ]
 }
 
+/// The claims of a filtered DC-motor case: (2.45) kept at every
+/// substep, no failed assumption in the loop, and — on the time-delay
+/// estimate — the estimates' measured changes inside their margins.
+fn motor_filter_claims(estimated: bool) -> Vec<Claim> {
+    let mut c = vec![
+        below(
+            "q never leaves (k̲_o, k̄_o) at any integrator substep: max |ξ| < 1",
+            "max_abs_xi",
+            1.0,
+        ),
+        below(
+            "the filter's assumptions held at every sample: no non-viable state",
+            "filter_not_viable",
+            0.5,
+        ),
+        below(
+            "every filtered voltage within the motors' reach: no saturated sample",
+            "filter_saturated",
+            0.5,
+        ),
+    ];
+    if estimated {
+        c.push(below(
+            "the measured residual changed by less than absolute_margin from one sample to the next: largest change / margin < 1",
+            "filter_residual_change_ratio",
+            1.0,
+        ));
+        c.push(below(
+            "the voltage residual's change, as a current error over a period, inside current_margin: largest ratio < 1",
+            "filter_current_error_ratio",
+            1.0,
+        ));
+    }
+    c.push(reported(
+        "share of the samples the filter changed the command",
+        "filter_active_fraction",
+    ));
+    c.push(reported(
+        "max |e₁| for t ≥ 2 s (rad)",
+        "max_abs_e1_after_2s",
+    ));
+    c
+}
+
+/// A negative control: the same loop unfiltered crosses (2.45).
+fn crossing_control(name: &'static str, title: &'static str) -> CaseSpec {
+    CaseSpec {
+        name,
+        title,
+        errata: "none",
+        claims: vec![claim(
+            "without the filter the loop crosses (2.45): max |ξ| > 1, the value that stopped the run included",
+            "max_abs_xi",
+            Check::Crosses(1.0),
+        )],
+        bridge_rate_hz: None,
+        notes: "",
+    }
+}
+
 /// Every case of the reproduction, in report order.
 pub fn case_specs() -> Vec<CaseSpec> {
     vec![
@@ -265,82 +325,53 @@ pub fn case_specs() -> Vec<CaseSpec> {
             notes: "",
         },
         CaseSpec {
-            name: "safety-rrp-motors-1khz",
-            title: "sampled-data safety filter behind a current lag (issue 16): §2.4.1's tan-BLF loop on the DC-motor RRP arm at 1 kHz, its constraint (2.45), 3 % of §2.4's disturbances",
-            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::MotorFilter commands volts through the motors' L/R lag (margins from shri_cases::safety::disturbance_margin and motor_authority_slack; at §2.4's full disturbance bounds the motors cannot deliver the margins)",
-            claims: vec![
-                below(
-                    "q never leaves (k̲_o, k̄_o) at any integrator substep: max |ξ| < 1",
-                    "max_abs_xi",
-                    1.0,
-                ),
-                below(
-                    "the filter's assumptions held at every sample: no non-viable state",
-                    "filter_not_viable",
-                    0.5,
-                ),
-                below(
-                    "every filtered voltage within the motors' reach: no saturated sample",
-                    "filter_saturated",
-                    0.5,
-                ),
-                reported(
-                    "share of the samples the filter changed the command",
-                    "filter_active_fraction",
-                ),
-                reported("max |e₁| for t ≥ 2 s (rad)", "max_abs_e1_after_2s"),
-            ],
+            name: "ch2-case1-1khz",
+            title: "§2.4.1 sampled at 1 kHz with the safety filter behind the motors' current lag (issue 16): the thesis's own loop, its disturbances in full, the filter on the time-delay estimates",
+            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::MotorFilter commands volts through the motors' L/R lag, its model corrected each sample by the last period's measured residuals (ResidualEstimate, VoltageEstimate): the margins cover their change over a period (residual_change_margin), not §2.4's disturbances, which need [469, 1516, 327] rad/s²",
+            claims: motor_filter_claims(true),
             bridge_rate_hz: None,
-            notes: "",
+            notes: "Plant = model, as in the thesis; with model error the estimate carries the last period's error into the next, and the sweep counts such runs within its assumptions only when the margins cover that too.",
         },
+        crossing_control(
+            "ch2-case1-1khz-unfiltered",
+            "the negative control of ch2-case1-1khz: §2.4.1 sampled at 1 kHz, unfiltered",
+        ),
         CaseSpec {
-            name: "safety-rrp-motors-1khz-unfiltered",
-            title: "the negative control of safety-rrp-motors-1khz: the same loop without the filter",
-            errata: "none",
-            claims: vec![claim(
-                "without the filter the loop crosses (2.45): max |ξ| > 1, the value that stopped the run included",
-                "max_abs_xi",
-                Check::Crosses(1.0),
-            )],
+            name: "ch2-case2-1khz",
+            title: "§2.4.2 sampled at 1 kHz with the safety filter on the time-delay estimates: the thesis's tight (2.45) tube (a_o = 5–10 mrad), its disturbances in full",
+            errata: "not from the thesis: as ch2-case1-1khz; §2.4.2 has no voltage limit",
+            claims: motor_filter_claims(true),
             bridge_rate_hz: None,
             notes: "",
         },
+        crossing_control(
+            "ch2-case2-1khz-unfiltered",
+            "the negative control of ch2-case2-1khz: §2.4.2 sampled at 1 kHz, unfiltered",
+        ),
+        CaseSpec {
+            name: "safety-rrp-motors-1khz",
+            title: "sampled-data safety filter behind a current lag (issue 16): §2.4.1's tan-BLF loop on the DC-motor RRP arm at 1 kHz, its constraint (2.45), plant 15 % heavier, 3 % of §2.4's disturbances, no estimate",
+            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::MotorFilter commands volts through the motors' L/R lag, its margins covering the model error and the disturbances themselves (shri_cases::safety::disturbance_margin and motor_authority_slack)",
+            claims: motor_filter_claims(false),
+            bridge_rate_hz: None,
+            notes: "",
+        },
+        crossing_control(
+            "safety-rrp-motors-1khz-unfiltered",
+            "the negative control of safety-rrp-motors-1khz: the same loop without the filter",
+        ),
         CaseSpec {
             name: "safety-rrp-motors-case2-1khz",
-            title: "sampled-data safety filter behind a current lag (issue 16): §2.4.2's tan-BLF loop, its tight (2.45) tube (a_o = 5–10 mrad), at 1 kHz, 3 % of §2.4's disturbances",
+            title: "sampled-data safety filter behind a current lag (issue 16): §2.4.2's tan-BLF loop, its tight (2.45) tube (a_o = 5–10 mrad), at 1 kHz, plant 15 % heavier, 3 % of §2.4's disturbances, no estimate",
             errata: "not from the thesis: its guarantees are continuous-time; as safety-rrp-motors-1khz",
-            claims: vec![
-                below(
-                    "q never leaves (k̲_o, k̄_o) at any integrator substep: max |ξ| < 1",
-                    "max_abs_xi",
-                    1.0,
-                ),
-                below(
-                    "the filter's assumptions held at every sample: no non-viable state",
-                    "filter_not_viable",
-                    0.5,
-                ),
-                reported(
-                    "share of the samples the filter changed the command",
-                    "filter_active_fraction",
-                ),
-                reported("max |e₁| for t ≥ 2 s (rad)", "max_abs_e1_after_2s"),
-            ],
+            claims: motor_filter_claims(false),
             bridge_rate_hz: None,
             notes: "",
         },
-        CaseSpec {
-            name: "safety-rrp-motors-case2-1khz-unfiltered",
-            title: "the negative control of safety-rrp-motors-case2-1khz: the same loop without the filter",
-            errata: "none",
-            claims: vec![claim(
-                "without the filter the loop crosses (2.45): max |ξ| > 1, the value that stopped the run included",
-                "max_abs_xi",
-                Check::Crosses(1.0),
-            )],
-            bridge_rate_hz: None,
-            notes: "",
-        },
+        crossing_control(
+            "safety-rrp-motors-case2-1khz-unfiltered",
+            "the negative control of safety-rrp-motors-case2-1khz: the same loop without the filter",
+        ),
         CaseSpec {
             name: "ch2-case1",
             title: "§2.4.1: RRP arm with DC motors, (2.45) constraints, saturated inputs (continuous time)",
@@ -669,27 +700,9 @@ pub fn case_specs() -> Vec<CaseSpec> {
             notes: "",
         },
         CaseSpec {
-            name: "bridge-ch2-case1",
-            title: "ch2-case1 through the zenoh bridge: plant and controller nodes on loopback TCP, lockstep at 5 kHz (the slowest rate at which the local sampled run keeps the constraint)",
-            errata: "as ch2-case1; sampled at 1 or 2 kHz the thesis's gains cross the constraint (ERRATA), so the remote run is at 5 kHz",
-            claims: {
-                let mut c = bridge_claims(
-                    "the run completes (the controller stops if q leaves its constraint)",
-                );
-                c.push(below(
-                    "the remote trace keeps the constraint: max |ξ| < 1 (from the scenario's bounds and reference)",
-                    "max_abs_xi",
-                    1.0,
-                ));
-                c
-            },
-            bridge_rate_hz: Some(5000.0),
-            notes: "",
-        },
-        CaseSpec {
-            name: "bridge-safety-rrp-motors-1khz",
-            title: "safety-rrp-motors-1khz through the zenoh bridge: the filtered tan-BLF controller node drives the DC-motor plant node on loopback TCP, lockstep at 1 kHz",
-            errata: "as safety-rrp-motors-1khz; the remote trace is judged at its rows (1 ms), the local case at every substep",
+            name: "bridge-ch2-case1-1khz",
+            title: "ch2-case1-1khz through the zenoh bridge: the filtered tan-BLF controller node (on the time-delay estimates) drives the DC-motor plant node on loopback TCP, lockstep at 1 kHz",
+            errata: "as ch2-case1-1khz; the remote trace is judged at its rows (1 ms), the local case at every substep. Unfiltered, §2.4.1 crosses at 1 kHz whatever the transport: the bridge case ran at 5 kHz before the filter",
             claims: {
                 let mut c = bridge_claims(
                     "the run completes (the controller stops if q leaves its constraint)",
@@ -716,81 +729,5 @@ pub fn case_specs() -> Vec<CaseSpec> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn metrics(pairs: &[(&str, f64)]) -> BTreeMap<String, f64> {
-        pairs.iter().map(|(k, v)| (k.to_string(), *v)).collect()
-    }
-
-    #[test]
-    fn a_negative_control_crosses_even_when_the_crossing_stops_the_run() {
-        let c = [claim("x", "x", Check::Crosses(1.0)), below("y", "x", 2.0)];
-        // the crossing counts; an ordinary claim of a stopped run does not
-        let (_, t) = claims_table(&c, &metrics(&[("x", 1.07), ("completed", 0.0)]));
-        assert_eq!((t.held, t.failed), (1, vec!["y".to_string()]));
-        let (_, t) = claims_table(&c, &metrics(&[("x", 0.99), ("completed", 1.0)]));
-        assert_eq!(t.failed, vec!["x".to_string()]);
-    }
-
-    #[test]
-    fn claims_are_checked_strictly_and_missing_metrics_are_named() {
-        let claims = [
-            below("a below 1", "a", 1.0),
-            below("b below 1", "b", 1.0),
-            above("c above 0", "c", 0.0),
-            reported("d", "d"),
-            below("e below 1", "e", 1.0),
-            claim("a above c", "a", Check::AboveMetric("c")),
-            claim("c above a", "c", Check::AboveMetric("a")),
-            claim("a above f", "a", Check::AboveMetric("f")),
-        ];
-        let (md, tally) = claims_table(
-            &claims,
-            &metrics(&[("a", 0.5), ("b", 1.0), ("c", 2.0), ("d", 3.0)]),
-        );
-        assert_eq!(tally.held, 3);
-        assert_eq!(
-            tally.failed,
-            vec!["b below 1".to_string(), "a above c".to_string()]
-        );
-        assert_eq!(tally.missing, vec!["e".to_string(), "f".to_string()]);
-        assert_eq!(tally.reported, 1);
-        assert!(md.contains("| b below 1 | `b` | 1 | ✗ |"), "{md}");
-        assert!(md.contains("| e below 1 | `e` | — | missing |"), "{md}");
-    }
-
-    /// A run that stopped holds no claim, whatever its metrics say; its
-    /// reported values stay reported.
-    #[test]
-    fn a_stopped_run_holds_no_claim() {
-        let claims = [below("a below 1", "a", 1.0), reported("d", "d")];
-        let m = metrics(&[("a", 0.5), ("d", 3.0), ("completed", 0.0)]);
-        let (md, tally) = claims_table(&claims, &m);
-        assert_eq!(tally.held, 0);
-        assert_eq!(tally.failed, vec!["a below 1".to_string()]);
-        assert_eq!(tally.reported, 1);
-        assert!(md.contains("| ✗ (the run stopped) |"), "{md}");
-        let m = metrics(&[("a", 0.5), ("d", 3.0), ("completed", 1.0)]);
-        assert_eq!(claims_table(&claims, &m).1.held, 1);
-    }
-
-    #[test]
-    fn every_case_has_a_scenario_file_and_unique_name() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-        let specs = case_specs();
-        for s in &specs {
-            let file = s.scenario_stem();
-            assert!(
-                dir.join(format!("{file}.toml")).exists(),
-                "{}: no scenario file",
-                s.name
-            );
-            assert!(!s.claims.is_empty(), "{}: no claims", s.name);
-        }
-        let mut names: Vec<&str> = specs.iter().map(|s| s.name).collect();
-        names.sort_unstable();
-        names.dedup();
-        assert_eq!(names.len(), specs.len());
-    }
-}
+#[path = "claims_tests.rs"]
+mod tests;
