@@ -5,7 +5,8 @@
 //! `M`), and the acceleration path alone; ≤ 2 µs with `M(q)` (CRBA) and
 //! `h(q, q̇)` (RNEA) evaluated on the §2.4 RRP arm's model in the step
 //! (`safety_filter_with_model_rrp`, what `shri_cases::safety::Filtered`
-//! does each sample).
+//! does each sample); behind DC motors, given `M` and `h`, without and
+//! with the time-delay estimates (`motor_filter_voltage_estimated_n3`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -125,6 +126,39 @@ fn bench(c: &mut Criterion) {
             let st = mf
                 .filter_voltage(&s.q, &s.qd, &current[i], &s.bounds, &m, &h, &s.tau, &mut u)
                 .unwrap();
+            std::hint::black_box((st, &u));
+        })
+    });
+    // the same on the time-delay estimates: both residuals measured, the
+    // bias forces compensated, the voltage offset set, then the filter
+    // (what `Filtered` does each sample with `estimate = "time-delay"`)
+    let mut res = shri_blf::ResidualEstimate::new(3, 1e-3).unwrap();
+    let mut volt = shri_blf::VoltageEstimate::new(&[motor; 3], 1e-3).unwrap();
+    let (wa, wb) = shri_blf::ResidualEstimate::exponential_weights(mf.decay()).unwrap();
+    let (mut hc, mut acc, mut mean) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    res.update(&samples[0].qd, &[0.0; 3], &m, &h).unwrap();
+    volt.update(&current[0], &samples[0].qd, None).unwrap();
+    volt.sent(&[0.0; 3]).unwrap();
+    c.bench_function("motor_filter_voltage_estimated_n3", |b| {
+        b.iter(|| {
+            let i = k % samples.len();
+            let (s, prev) = (&samples[i], &current[(i + 63) % 64]);
+            k += 1;
+            for j in 0..3 {
+                mean[j] = 30.0 * (wa * prev[j] + wb * current[i][j]);
+            }
+            res.update(&s.qd, &mean, &m, &h).unwrap();
+            res.compensate(&m, &h, &mut hc).unwrap();
+            for j in 0..3 {
+                acc[j] = 30.0 * current[i][j] - hc[j];
+            }
+            res.solve(&mut acc).unwrap();
+            volt.update(&current[i], &s.qd, Some(&acc)).unwrap();
+            mf.set_voltage_offset(volt.offset()).unwrap();
+            let st = mf
+                .filter_voltage(&s.q, &s.qd, &current[i], &s.bounds, &m, &hc, &s.tau, &mut u)
+                .unwrap();
+            volt.sent(&u).unwrap();
             std::hint::black_box((st, &u));
         })
     });
