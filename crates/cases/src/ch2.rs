@@ -226,7 +226,8 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
 /// The chapter-2 metrics: constraint margins (`max_abs_xi`, per joint and
 /// overall, over the rows and the value that stopped the run, then
 /// [`Worst::fold_into`] adds every integrator step; `min_margin_*` in joint
-/// units, over the rows), errors (`max_abs_e1_after_2s`),
+/// units, over the rows), errors (`max_abs_e1_after_2s`; `rms_e1_*` over
+/// the rows of a completed run),
 /// when the error enters `a_o` for good (`settle_time_*`, (2.45) laws only),
 /// adaptive-parameter sizes (`max_weight_norm`, `max_dr_hat`, `max_da_hat`)
 /// and efforts (`peak_input` = largest |u| commanded, `peak_torque`).
@@ -264,6 +265,12 @@ fn metrics(
             let e = max_abs_from(trace, &format!("e1[{name}]"), 2.0);
             m.insert(format!("max_abs_e1_after_2s_{j}"), e);
             e_all = e_all.max(e);
+        }
+        // the RMS tracking error over the rows, of a completed run only
+        if outcome.is_ok() {
+            let e1 = column(trace, &format!("e1[{name}]"));
+            let ss = e1.iter().map(|e| e * e).sum::<f64>();
+            m.insert(format!("rms_e1_{j}"), (ss / e1.len().max(1) as f64).sqrt());
         }
         if let Some(BoundLaw::Relaxed { a_o, .. }) = laws.get(j) {
             // the last time |e₁| ≥ a_o (0 if never)

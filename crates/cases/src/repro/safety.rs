@@ -106,6 +106,41 @@ pub(super) fn safety_section(
             None => md.push_str(&format!("| {label} | did not run | | | | | | | |\n")),
         }
     }
+    // the tracking cost of safety: §2.4.1 filtered at 1 kHz against the
+    // thesis's continuous run and the unfiltered loop at 5 kHz, the
+    // slowest rate at which it holds (ERRATA ch. 2)
+    md.push_str(
+        "\nThe tracking cost of safety on §2.4.1: RMS of e₁ over the rows of the run, and its largest \
+         value after 2 s, filtered at 1 kHz, unfiltered at 5 kHz (the slowest of 1, 2 and 5 kHz at which \
+         the unfiltered loop holds) and in continuous time (`ch2-case1`):\n\n\
+         | §2.4.1 | RMS e₁ joint 1 (rad) | joint 2 (rad) | joint 3 (m) | max \\|e₁\\| after 2 s |\n|---|---|---|---|---|\n",
+    );
+    let fast = crate::load(&scenarios.join("ch2-case1-1khz.toml")).and_then(|(mut s, model)| {
+        if let crate::scenario::ModeSpec::Sampled { period, .. } = &mut s.mode {
+            *period = 2e-4;
+        }
+        if let Some(f) = &mut s.safety {
+            f.enabled = false;
+        }
+        Ok(crate::run(&s, &model)?.metrics)
+    });
+    let fast = fast.ok().map(|m| m.0);
+    for (label, m) in [
+        ("filtered, 1 kHz", metrics("ch2-case1-1khz")),
+        ("unfiltered, 5 kHz", fast.as_ref()),
+        ("continuous (the thesis's run)", metrics("ch2-case1")),
+    ] {
+        match m {
+            Some(m) => md.push_str(&format!(
+                "| {label} | {} | {} | {} | {} |\n",
+                cell(m, "rms_e1_0", 4),
+                cell(m, "rms_e1_1", 4),
+                cell(m, "rms_e1_2", 4),
+                cell(m, "max_abs_e1_after_2s", 4),
+            )),
+            None => md.push_str(&format!("| {label} | did not run | | | |\n")),
+        }
+    }
     md.push_str(
         "\nThe Monte-Carlo classes of `ch2-case1-1khz` (the disturbances at a share in [0, 1] of the \
          thesis's, plant = model; 30 % of the runs with inertias in [0.6, 1.6] and disturbances at 1 \
