@@ -198,10 +198,16 @@ pub(super) fn safety_section(
         "max_abs_xi",
     );
     md.push_str(
-        "\nNot yet in this section: `ch3-case1` (at 1 kHz it keeps its velocity limit unfiltered; at \
-         500 Hz its run stops on the controller's own barrier on z = q̇ − α, which the filter does not \
-         keep), and the 10⁴-run sweeps per rate (`cargo xtask sweep`, run for the notes). Through the \
-         zenoh bridge at 1 kHz: `bridge-ch2-case1-1khz`.\n\n",
+        "\nNot in this section: `ch3-case1` sampled. At 1 kHz its loop keeps the velocity limit \
+         unfiltered (max |q̇|/k_v = 0.40, max |z|/k_c = 0.31); where it stops (200 Hz and 10 kHz with \
+         the previous-sample acceleration, 1 kHz with the inertia-weighted option, ERRATA ch. 3) it is \
+         on the controller's own barrier on z = q̇ − α (or √(zᵀMz)), at speed ratios of 0.36 to 0.72. \
+         Keeping that tube needs braking faster than α can move (its bound c₁(k_v + ẋ̄_d) + ẍ̄_d = \
+         5.3 rad/s²), and the torque limit T = 50 N m leaves \
+         joint 1 about 1 rad/s² against gravity at the speeds the loop reaches and none at |q̇| = 3 \
+         (`check_assumptions`; the loop commands up to 83 N m into the saturation (3.7)): no margins \
+         make that a guarantee. The 10⁴-run sweeps per rate (`cargo xtask sweep`) are run for the \
+         notes. Through the zenoh bridge at 1 kHz: `bridge-ch2-case1-1khz`.\n\n",
     );
     md
 }
