@@ -455,3 +455,40 @@ fn the_estimated_filter_numbers_pass_the_offline_checks() {
     offline_checks_estimated("ch2-case1-1khz", 2e-3);
     offline_checks_estimated("ch2-case2-1khz", 1e-3);
 }
+
+/// The filtered loop on the time-delay estimates allocates nothing once
+/// built: the tan-BLF controller, the model's `M(q)` and `h`, both
+/// estimates, the motor filter, the plant with §2.4's disturbance
+/// expressions, the substep monitor.
+#[test]
+fn a_run_on_the_estimates_allocates_nothing_after_setup() {
+    let _cpu = shared();
+    let (mut s, model) = at("ch2-case1-1khz", 1000.0, true);
+    s.duration = 0.5;
+    let sys = shri_cases::system::build(&s, &model).unwrap();
+    let stats = sys.safety.clone().expect("the filter is in the loop");
+    let mut sim = sys.simulation().unwrap();
+    let (n, r) = shri_core::testing::allocations_with(|| sim.run());
+    r.unwrap();
+    assert_eq!(n, 0, "{n} allocations in a run on the estimates");
+    let mut m = shri_plant::Metrics::default();
+    stats.insert_into(&mut m);
+    assert!(m.get("filter_calls").unwrap() > 400.0);
+    assert!(m.get("filter_residual_change_ratio").unwrap() < 1.0);
+    assert_eq!(m.get("filter_estimate_restarts"), Some(0.0));
+}
+
+/// The estimate differentiates the measured speed: with `[noise]` the file
+/// is refused, naming the field.
+#[test]
+fn the_estimate_with_sensor_noise_is_refused() {
+    let (mut s, model) = load("ch2-case1-1khz");
+    s.noise = Some(
+        toml::from_str("sigma = [0.0, 0.0, 0.0, 1e-3, 1e-3, 1e-3, 0.0, 0.0, 0.0]\nseed = 1")
+            .unwrap(),
+    );
+    let e = shri_cases::system::build(&s, &model)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("safety.estimate"), "{e}");
+}

@@ -215,7 +215,7 @@ fn motor_filter_claims(estimated: bool) -> Vec<Claim> {
     ];
     if estimated {
         c.push(below(
-            "the measured residual changed by less than absolute_margin from one sample to the next: largest change / margin < 1",
+            "the measured residual changed by less than absolute_margin from one sample to the next (necessary for the margin's assumption, which is pointwise): largest change / margin < 1",
             "filter_residual_change_ratio",
             1.0,
         ));
@@ -327,7 +327,7 @@ pub fn case_specs() -> Vec<CaseSpec> {
         CaseSpec {
             name: "ch2-case1-1khz",
             title: "§2.4.1 sampled at 1 kHz with the safety filter behind the motors' current lag (issue 16): the thesis's own loop, its disturbances in full, the filter on the time-delay estimates",
-            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::MotorFilter commands volts through the motors' L/R lag, its model corrected each sample by the last period's measured residuals (ResidualEstimate, VoltageEstimate): the margins cover their change over a period (residual_change_margin), not §2.4's disturbances, which need [469, 1516, 327] rad/s²",
+            errata: "not from the thesis: its guarantees are continuous-time; shri_blf::MotorFilter commands volts through the motors' L/R lag, its model corrected each sample by the last period's measured residuals (ResidualEstimate, VoltageEstimate): the margins cover their change over a period (residual_change_margin), not §2.4's disturbances, which need [225, 794, 234] rad/s² of absolute margin and [122, 373, 46] of current margin",
             claims: motor_filter_claims(true),
             bridge_rate_hz: None,
             notes: "Plant = model, as in the thesis; with model error the estimate carries the last period's error into the next, and the sweep counts such runs within its assumptions only when the margins cover that too.",

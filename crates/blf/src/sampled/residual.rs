@@ -5,16 +5,19 @@
 //! error, disturbance torques, saturation — at its worst over the whole
 //! state space. Where that is large, the margins exceed the authority and
 //! no command is admissible: §2.4's disturbances at their full bounds need
-//! [469, 1516, 327] rad/s² on the RRP arm, against the 110 to 240 its
-//! motors can swing in a period. Most of that is slow: the disturbance and
+//! [225, 794, 234] rad/s² of absolute margin (and [122, 373, 46] of
+//! current margin) on the RRP arm, against the 110 to 240 its motors can
+//! swing in a period. Most of that is slow: the disturbance and
 //! the model error at one sample are close to those of the last.
 //!
 //! [`ResidualEstimate`] measures the residual of the last period,
 //!
-//! `r̂ₖ = (q̇ₖ − q̇ₖ₋₁)/T − M̂⁻¹(τ̄ − ĥ)`,
+//! `r̂ₖ = (q̇ₖ − q̇ₖ₋₁)/T − ½ [M̂ₖ⁻¹(τ̄ − ĥₖ) + M̂ₖ₋₁⁻¹(τ̄ − ĥₖ₋₁)]`,
 //!
 //! the realised mean acceleration less the one the model predicts for the
-//! mean torque `τ̄` that acted (a held torque; for DC motors, whose current
+//! mean torque `τ̄` that acted (the model at both ends of the period,
+//! averaged: at one end alone `r̂` would carry half a period of the
+//! model's own drift) (a held torque; for DC motors, whose current
 //! is continuous, the mean of the current's exponential path from its two
 //! ends, [`ResidualEstimate::exponential_weights`]: the trapezoid would be
 //! off by 2.8 % of the current's change at `T/τₑ = 1/3`). Given to the filter as the bias
@@ -31,7 +34,14 @@
 //!   `|r̂|`), which the caller checks offline and the filter reports at
 //!   run time ([`Status::Saturated`](super::Status::Saturated));
 //! * the first period runs without an estimate (`r̂ = 0`): the start must
-//!   stay inside, and viable, under the residual itself for one period.
+//!   stay inside, and viable, under the residual itself for one period
+//!   (not checked offline: a run's substep metrics and its non-viable
+//!   samples show it);
+//! * each estimate covers the period just before the sample (a loop that
+//!   skips or repeats a sample must [`reset`](ResidualEstimate::reset) and
+//!   start again; `shri_cases` does, and counts it), with the command sent
+//!   at a sample acting over the next period (a lockstep or local loop; in
+//!   real time a late command breaks it).
 //!
 //! For DC motors the voltage side has its residual too: the voltage
 //! disturbance `d_a` of `L İ + R I + K_e q̇ + d_a = U(u)` moves the current
@@ -51,8 +61,10 @@
 //! the `current_margin` then covers the residual's change over a period.
 //!
 //! A time-delay estimate differentiates the measured speed: sensor noise
-//! `σ` on `q̇` enters `r̂` as about `√2 σ / T`, which the margin must cover
-//! too (none in simulation). It needs the torque that acted, not the one
+//! `σ` on `q̇` enters `r̂` as about `√2 σ / T`, and current noise enters
+//! `ô` as about `R √(1 + e²) / (1 − e)` times it (6.9 Ω at §2.4's 1 kHz),
+//! which the margins would have to cover: `[safety]` refuses `[noise]`
+//! with the estimate. It needs the torque that acted, not the one
 //! commanded, where a limit or a lag comes between them — for DC motors,
 //! the measured currents.
 //!
@@ -70,8 +82,12 @@ pub struct ResidualEstimate {
     qd: Vec<f64>,
     r: Vec<f64>,
     a: Vec<f64>,
+    b: Vec<f64>,
     chol: Vec<f64>,
-    /// `chol` holds the factor of a ready update's `M`.
+    /// The last sample's factor of `M` and its `h`.
+    prev_chol: Vec<f64>,
+    prev_h: Vec<f64>,
+    /// `chol` holds the factor of the last update's `M`.
     factored: bool,
     ready: bool,
 }
@@ -94,7 +110,10 @@ impl ResidualEstimate {
             qd: vec![0.0; n],
             r: vec![0.0; n],
             a: vec![0.0; n],
+            b: vec![0.0; n],
             chol: vec![0.0; n * n],
+            prev_chol: vec![0.0; n * n],
+            prev_h: vec![0.0; n],
             factored: false,
             ready: false,
         })
@@ -104,6 +123,7 @@ impl ResidualEstimate {
     /// again, and the estimate is zero until the one after.
     pub fn reset(&mut self) {
         self.ready = false;
+        self.factored = false;
         self.r.iter_mut().for_each(|r| *r = 0.0);
     }
 
@@ -133,22 +153,31 @@ impl ResidualEstimate {
                 return Err(signal_err("non-finite qd, tau_mean or h", i));
             }
         }
-        if !self.ready {
-            self.qd.copy_from_slice(qd);
-            self.ready = true;
-            return Ok(false);
-        }
         self.factored = false;
         cholesky(m, n, &mut self.chol)?;
         self.factored = true;
+        if !self.ready {
+            self.qd.copy_from_slice(qd);
+            self.prev_chol.copy_from_slice(&self.chol);
+            self.prev_h.copy_from_slice(h);
+            self.ready = true;
+            return Ok(false);
+        }
+        // the model's acceleration for the mean torque at both ends of the
+        // period, averaged: the trapezoid of its path (at one end alone the
+        // estimate would carry half a period of the model's own drift)
         for i in 0..n {
             self.a[i] = tau_mean[i] - h[i];
+            self.b[i] = tau_mean[i] - self.prev_h[i];
         }
         chol_solve(&self.chol, n, &mut self.a);
+        chol_solve(&self.prev_chol, n, &mut self.b);
         for i in 0..n {
-            self.r[i] = (qd[i] - self.qd[i]) / self.period - self.a[i];
+            self.r[i] = (qd[i] - self.qd[i]) / self.period - 0.5 * (self.a[i] + self.b[i]);
         }
         self.qd.copy_from_slice(qd);
+        self.prev_chol.copy_from_slice(&self.chol);
+        self.prev_h.copy_from_slice(h);
         Ok(true)
     }
 
@@ -175,12 +204,12 @@ impl ResidualEstimate {
     }
 
     /// `out = |M⁻¹| x` (entry by entry), with the mass matrix of the last
-    /// ready [`update`](Self::update): what a per-joint torque (or current)
+    /// [`update`](Self::update): what a per-joint torque (or current)
     /// error `x` can do to each joint's acceleration at most. Allocates
     /// nothing.
     ///
     /// # Errors
-    /// Lengths, no ready update yet.
+    /// Lengths, no update since the last reset.
     pub fn through_inverse(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), BlfError> {
         let n = self.n;
         self.factor_ok()?;
@@ -198,11 +227,11 @@ impl ResidualEstimate {
         Ok(())
     }
 
-    /// In place, `x ← M⁻¹ x` with the mass matrix of the last ready
+    /// In place, `x ← M⁻¹ x` with the mass matrix of the last
     /// [`update`](Self::update). Allocates nothing.
     ///
     /// # Errors
-    /// A length, no ready update yet.
+    /// A length, no update since the last reset.
     pub fn solve(&self, x: &mut [f64]) -> Result<(), BlfError> {
         len_ok("length of x", x.len(), self.n)?;
         self.factor_ok()?;
@@ -260,6 +289,9 @@ pub struct VoltageEstimate {
     has_accel: bool,
     sent: Vec<f64>,
     offset: Vec<f64>,
+    /// An update has stored currents and speeds.
+    history: bool,
+    /// A voltage was sent since the last update.
     ready: bool,
 }
 
@@ -302,15 +334,17 @@ impl VoltageEstimate {
             has_accel: false,
             sent: vec![0.0; n],
             offset: vec![0.0; n],
+            history: false,
             ready: false,
         })
     }
 
     /// Takes sample `k`: the measured currents and speeds and, if known,
     /// the accelerations (for the speed's cubic path over the period; the
-    /// straight line when either end has none). Returns whether the
-    /// estimate is ready (after a [`sent`](Self::sent) and the next
-    /// sample; before, it is zero). Allocates nothing.
+    /// straight line when either end has none). Returns whether a new
+    /// estimate was made: it needs an update, then a [`sent`](Self::sent),
+    /// then this one; otherwise the estimate is kept (zero at first).
+    /// Allocates nothing.
     ///
     /// # Errors
     /// Lengths, a non-finite input (naming the joint); the history is kept.
@@ -332,7 +366,8 @@ impl VoltageEstimate {
         if let Some(i) = (0..n).find(|&i| !(current[i].is_finite() && qd[i].is_finite())) {
             return Err(signal_err("non-finite current or qd", i));
         }
-        if self.ready {
+        let ready = self.history && self.ready;
+        if ready {
             let (e, (a, b), c, t) = (self.decay, self.weights, self.hermite, self.period);
             for i in 0..n {
                 let mo = &self.motors[i];
@@ -359,7 +394,10 @@ impl VoltageEstimate {
             }
             None => self.has_accel = false,
         }
-        Ok(self.ready)
+        self.history = true;
+        // the next estimate needs the voltage sent after this sample
+        self.ready = false;
+        Ok(ready)
     }
 
     /// The voltage `u` commanded at this sample, held until the next.
@@ -399,6 +437,7 @@ impl VoltageEstimate {
 
     /// Forgets the history.
     pub fn reset(&mut self) {
+        self.history = false;
         self.ready = false;
         self.offset.iter_mut().for_each(|o| *o = 0.0);
     }

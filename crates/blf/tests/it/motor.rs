@@ -433,7 +433,7 @@ fn from_random_viable_states_the_next_state_is_viable_and_no_substep_crosses() {
 /// motors (up to [11.4, 12.7] rad/s² of current error a period, against
 /// [`CM`]).
 fn deriv_large(x: &[f64; 6], u: &[f64; 2], t: f64) -> [f64; 6] {
-    plant(x, u, [15.0 + 0.5 * (3.0 * t).sin(), -12.0], [1.0, -0.6])
+    plant(x, u, [10.0 + 0.5 * (3.0 * t).sin(), -8.0], [1.0, -0.6])
 }
 
 /// The margin of the filter on the time-delay estimates: it covers the

@@ -134,13 +134,16 @@ fn the_estimates_refuse_what_is_wrong_and_allocate_nothing() {
     let e = est.update(&[0.0, f64::NAN], &[0.0; 2], &M, &H).unwrap_err();
     assert!(e.to_string().contains("non-finite"), "{e}");
     assert!(est.update(&[0.0], &[0.0; 2], &M, &H).is_err());
-    let e = est.update(&[0.0; 2], &[0.0; 2], &[1.0, 0.0, 0.0, -1.0], &H);
-    // the first sample only stores; the second factors M
-    assert!(e.is_ok());
+    // every update factors M, the first one too
     let e = est
         .update(&[0.0; 2], &[0.0; 2], &[1.0, 0.0, 0.0, -1.0], &H)
         .unwrap_err();
     assert!(e.to_string().contains("positive definite"), "{e}");
+    assert!(!est.update(&[0.0; 2], &[0.0; 2], &M, &H).unwrap());
+    let mut x = [1.0, 1.0];
+    assert!(est.solve(&mut x).is_ok());
+    est.reset();
+    assert!(est.solve(&mut x).is_err(), "no factor after a reset");
     let mut other = motor();
     other.inductance = 0.006;
     let e = VoltageEstimate::new(&[motor(), other], 1e-3).unwrap_err();
@@ -148,13 +151,20 @@ fn the_estimates_refuse_what_is_wrong_and_allocate_nothing() {
     let mut v = VoltageEstimate::new(&[motor(); 2], 1e-3).unwrap();
     assert!(v.sent(&[0.0, f64::INFINITY]).is_err());
     assert!(v.update(&[0.0, 0.0], &[0.0], None).is_err());
+    // a voltage sent before any update has no currents to start from, and
+    // an update without a voltage sent since the last one estimates nothing
+    v.sent(&[1.0, 1.0]).unwrap();
+    assert!(!v.update(&[0.1, 0.1], &[0.0; 2], None).unwrap());
+    assert!(!v.update(&[0.1, 0.1], &[0.0; 2], None).unwrap());
+    v.sent(&[1.0, 1.0]).unwrap();
+    assert!(v.update(&[0.1, 0.1], &[0.0; 2], None).unwrap());
 
     let mut est = ResidualEstimate::new(2, 1e-3).unwrap();
     let mut v = VoltageEstimate::new(&[motor(); 2], 1e-3).unwrap();
     let (mut hc, mut acc, mut out) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-    // before a ready update there is no mass matrix to solve with
-    est.update(&[0.0, 0.0], &[1.0, 2.0], &M, &H).unwrap();
+    // before any update there is no mass matrix to solve with
     assert!(est.solve(&mut acc).is_err());
+    est.update(&[0.0, 0.0], &[1.0, 2.0], &M, &H).unwrap();
     let n = allocations(|| {
         for k in 1..100 {
             let x = k as f64 * 1e-3;

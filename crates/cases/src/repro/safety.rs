@@ -78,7 +78,7 @@ pub(super) fn safety_section(
         "\n§2.4.1's and §2.4.2's own loops sampled at 1 kHz behind the DC motors' current lag \
          (`MotorFilter`, volts through `L/R` = 3 ms), their disturbances in full, plant = model \
          (`ch2-case1-1khz`, `ch2-case2-1khz`), and their unfiltered controls. At their bounds §2.4's \
-         disturbances need [469, 1516, 327] rad/s² of margin, beyond any braking the motors can \
+         disturbances need [225, 794, 234] rad/s² of absolute margin and [122, 373, 46] of current margin, beyond any braking the motors can \
          swing; the filter runs on the time-delay estimates (`estimate = \"time-delay\"`: the last \
          period's measured acceleration and voltage residuals correct its model), and its margins \
          cover their change over a period. The last two columns are the largest measured change \

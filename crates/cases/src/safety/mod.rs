@@ -325,12 +325,20 @@ impl<C: Controller> Filtered<C> {
             tde: None,
         };
         if spec.estimate == Estimate::TimeDelay {
+            // the estimate differentiates the measured speed: sensor noise
+            // σ would enter it as about √2 σ/T, which no margin here covers
+            if sc.noise.is_some() {
+                return Err(sc.err(
+                    "safety.estimate: \"time-delay\" differentiates the measured speed, and the margins do not cover [noise] (about √2 σ/T of it): not supported together",
+                ));
+            }
             let cm = spec.current_margin.clone().unwrap_or_else(|| vec![0.0; n]);
             let motors = match &me.filter {
                 Inner::Motor(f) => Some((f.motors(), f.decay(), &cm[..])),
                 Inner::Torque(_) => None,
             };
             let tde = stats::Tde::new(n, period, &spec.absolute_margin, motors).map_err(e)?;
+            tde.publish(&me.stats);
             me.tde = Some((tde, vec![0.0; n]));
         }
         me.plan.at(0.0, r0, &mut me.bounds);
@@ -418,7 +426,7 @@ impl<C: Controller> Controller for Filtered<C> {
                     tau[i] = m.torque_constant * c[i];
                 }
             }
-            tde.step(qd, tau, current, &self.m, &self.h, &self.stats)
+            tde.step(t, qd, tau, current, &self.m, &self.h, &self.stats)
                 .map_err(blf_fault)?;
             if let (Inner::Motor(f), Some(o)) = (&mut self.filter, tde.offset()) {
                 f.set_voltage_offset(o).map_err(blf_fault)?;

@@ -38,6 +38,8 @@ pub struct FilterStats {
 
 #[derive(Debug, Clone)]
 struct Residuals {
+    /// Samples not one period after the last (the history was restarted).
+    restarts: u64,
     change: Vec<f64>,
     peak: Vec<f64>,
     margin: Vec<f64>,
@@ -59,6 +61,7 @@ struct VoltageRecord {
 impl Residuals {
     /// Copies the maxima into `dst` (of the same shape) without allocating.
     fn copy_into(&self, dst: &mut Residuals) {
+        dst.restarts = self.restarts;
         dst.change.copy_from_slice(&self.change);
         dst.peak.copy_from_slice(&self.peak);
         if let (Some(a), Some(b)) = (&self.voltage, &mut dst.voltage) {
@@ -93,7 +96,10 @@ impl FilterStats {
     /// estimate between samples, rad/s²), `filter_residual_peak_<j>` (its
     /// largest magnitude) and `filter_residual_change_ratio` (the largest
     /// change over its joint's `absolute_margin`: above 1, the margin's
-    /// assumption failed somewhere in the run); with motors also
+    /// assumption failed somewhere in the run; below 1 is necessary, not
+    /// sufficient: it compares consecutive periods' means, the assumption
+    /// is pointwise), `filter_estimate_restarts` (samples not one period
+    /// after the last, where the estimates started again); with motors also
     /// `filter_voltage_residual_change_<j>` (V), `filter_voltage_residual_peak_<j>`,
     /// `filter_current_error_<j>` (the change's share of the current's
     /// tracking error over a period, `K_N |Δô| (1 − e^{−T/τₑ}) / R` through
@@ -129,20 +135,33 @@ impl FilterStats {
             for j in 0..r.change.len() {
                 m.insert(format!("filter_residual_change_{j}"), r.change[j]);
                 m.insert(format!("filter_residual_peak_{j}"), r.peak[j]);
-                ratio = ratio.max(r.change[j] / r.margin[j]);
+                ratio = ratio.max(over(r.change[j], r.margin[j]));
             }
             m.insert("filter_residual_change_ratio", ratio);
+            m.insert("filter_estimate_restarts", r.restarts as f64);
             if let Some(v) = &r.voltage {
                 let mut ratio = 0.0f64;
                 for j in 0..v.change.len() {
                     m.insert(format!("filter_voltage_residual_change_{j}"), v.change[j]);
                     m.insert(format!("filter_voltage_residual_peak_{j}"), v.peak[j]);
                     m.insert(format!("filter_current_error_{j}"), v.effect[j]);
-                    ratio = ratio.max(v.effect[j] / v.margin[j]);
+                    ratio = ratio.max(over(v.effect[j], v.margin[j]));
                 }
                 m.insert("filter_current_error_ratio", ratio);
             }
         }
+    }
+}
+
+/// `x / margin`, `+∞` for a positive `x` over a zero margin (never NaN,
+/// which `f64::max` would drop).
+fn over(x: f64, margin: f64) -> f64 {
+    if margin > 0.0 {
+        x / margin
+    } else if x > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
     }
 }
 
@@ -163,6 +182,9 @@ pub(super) struct Tde {
     pub(super) h_c: Vec<f64>,
     record: Residuals,
     started: bool,
+    period: f64,
+    /// The last sample's time.
+    last_t: Option<f64>,
 }
 
 impl Tde {
@@ -191,6 +213,7 @@ impl Tde {
             weights,
             h_c: vec![0.0; n],
             record: Residuals {
+                restarts: 0,
                 change: vec![0.0; n],
                 peak: vec![0.0; n],
                 margin: margin.to_vec(),
@@ -202,16 +225,28 @@ impl Tde {
                 }),
             },
             started: false,
+            period,
+            last_t: None,
         })
     }
 
-    /// Sample `k`: the speed, the torque acting just before the sample
+    /// Publishes the (empty) record into `stats`, once at setup: every
+    /// later update copies into it without allocating.
+    pub(super) fn publish(&self, stats: &FilterStats) {
+        if let Ok(mut g) = stats.residual.lock() {
+            *g = Some(self.record.clone());
+        }
+    }
+
+    /// Sample `k` at `t`: the speed, the torque acting just before the sample
     /// (the held command, or `K_N I`), with motors the currents, the
     /// model's `m` and `h`; computes [`h_c`](Self::h_c) and the voltage
     /// offset and records the estimates' changes into `stats`. Allocates
     /// nothing.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn step(
         &mut self,
+        t: f64,
         qd: &[f64],
         tau_before: &[f64],
         current: Option<&[f64]>,
@@ -220,6 +255,20 @@ impl Tde {
         stats: &FilterStats,
     ) -> Result<(), BlfError> {
         let n = self.tau_mean.len();
+        // the estimates assume one period since the last sample (a loop
+        // that skipped or repeated a sample — a bridge's gap, a rerun —
+        // restarts them: the next period runs without an estimate again)
+        if let Some(t0) = self.last_t
+            && ((t - t0) - self.period).abs() > 1e-6 * self.period
+        {
+            self.est.reset();
+            if let Some((v, ..)) = &mut self.volt {
+                v.reset();
+            }
+            self.started = false;
+            self.record.restarts += 1;
+        }
+        self.last_t = Some(t);
         for i in 0..n {
             self.tau_mean[i] = self.weights.0 * self.tau_start[i] + self.weights.1 * tau_before[i];
         }
@@ -270,11 +319,10 @@ impl Tde {
             }
             self.last.copy_from_slice(r);
             self.started = true;
-            if let Ok(mut g) = stats.residual.lock() {
-                match &mut *g {
-                    Some(rec) => self.record.copy_into(rec),
-                    slot => *slot = Some(self.record.clone()),
-                }
+            if let Ok(mut g) = stats.residual.lock()
+                && let Some(rec) = &mut *g
+            {
+                self.record.copy_into(rec);
             }
         }
         Ok(())
@@ -294,5 +342,39 @@ impl Tde {
             Some((v, ..)) => v.sent(sent),
             None => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sample not one period after the last restarts the estimates (and
+    /// is counted); one period apart they run on.
+    #[test]
+    fn a_gap_between_samples_restarts_the_estimates() {
+        let stats = FilterStats::default();
+        let mut tde = Tde::new(2, 1e-3, &[1.0, 1.0], None).unwrap();
+        tde.publish(&stats);
+        let (m, h) = ([1.0, 0.0, 0.0, 1.0], [0.0, 0.0]);
+        for (k, t) in [0.0, 1e-3, 2e-3, 4e-3, 5e-3].into_iter().enumerate() {
+            let qd = [0.5 * t, 0.0];
+            tde.step(t, &qd, &[0.0, 0.0], None, &m, &h, &stats).unwrap();
+            tde.applied(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
+            // after the gap (t = 4 ms) the estimate is zero again
+            if k == 3 {
+                assert_eq!(tde.est.residual(), &[0.0, 0.0]);
+            }
+        }
+        assert_eq!(tde.record.restarts, 1);
+        // the history runs on after the restart: 0.5 rad/s² measured
+        assert!(
+            (tde.est.residual()[0] - 0.5).abs() < 1e-9,
+            "{:?}",
+            tde.est.residual()
+        );
+        let mut out = shri_plant::Metrics::default();
+        stats.insert_into(&mut out);
+        assert_eq!(out.get("filter_estimate_restarts"), Some(1.0));
     }
 }

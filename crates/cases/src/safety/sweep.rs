@@ -24,6 +24,15 @@
 //! ([`super::model_drift_margin`]) inside `current_margin`, and the voltage
 //! authority of the slew ([`super::motor_authority_slack`], the model's,
 //! for every run).
+//! With `estimate = "time-delay"` (motors only) the margins cover the
+//! estimates' change instead, and the checks are those of the estimate:
+//! the residual's change over 1.5 periods for the run's disturbances
+//! ([`super::residual_change_margin`]), plus, when the plant is not the
+//! model, `2 abs_m + rel·(A + change)` (the model error the estimate
+//! carries from one period into the next) inside `abs`; `d_a`'s change over
+//! two periods with the model's drift inside `current_margin`; and the
+//! voltage authority with the compensated currents and voltages
+//! ([`super::motor_authority_slack_compensating`]).
 //! *Within* when all pass, *outside* when one does not. *Crossed*: a joint
 //! outside its bounds at any integrator substep (`max_joint_limit_ratio`
 //! or, for laws, `max_abs_xi` ≥ 1), or a run that stopped. The largest
@@ -481,7 +490,11 @@ pub fn safety_sweep(
                 // the compensated currents and voltages within the motors' reach
                 let torque_bound = disturbance_bound(&s, nj)?;
                 let slack_ok = match crate::system::filter_motors(scenario) {
-                    None => true,
+                    None => {
+                        return Err(scenario.err(
+                            "a safety sweep on the time-delay estimate needs [[motors]]: the compensated torques' authority check is written for motors only",
+                        ));
+                    }
                     Some(motors) => super::motor_authority_slack_compensating(
                         model,
                         &motors,
@@ -499,15 +512,18 @@ pub fn safety_sweep(
                 };
                 // with model error the estimate carries the last period's
                 // C a′ into the next: |C a + c| ≤ rel|a| + abs_m for both
-                // periods, so abs must cover 2 abs_m + rel·A besides the
-                // change (none when the plant is the model)
+                // periods, and C acts on the estimate's change too (at most
+                // rel times it), so abs must cover 2 abs_m + rel·A +
+                // rel·change besides the change (none when the plant is the
+                // model)
                 slack_ok
                     && check.authority_slack.iter().all(|s| *s >= 0.0)
                     && (0..nj).all(|j| {
                         let model_part = if exact {
                             0.0
                         } else {
-                            2.0 * check.abs_needed[j] + spec.relative_margin * spec.authority[j]
+                            2.0 * check.abs_needed[j]
+                                + spec.relative_margin * (spec.authority[j] + change[j])
                         };
                         model_part + change[j] <= spec.absolute_margin[j]
                             && current[j] + drift[j] <= current_margin[j]
