@@ -88,3 +88,16 @@ pub fn alone() -> std::sync::RwLockWriteGuard<'static, ()> {
 pub fn shared() -> std::sync::RwLockReadGuard<'static, ()> {
     CPU.read().unwrap_or_else(|e| e.into_inner())
 }
+
+/// Builds `s` (with `[safety]`), runs it once counting allocations, and
+/// returns their number with the filter's counters as metrics.
+pub fn filtered_run_allocations(s: &Scenario, model: &Model) -> (usize, shri_plant::Metrics) {
+    let sys = shri_cases::system::build(s, model).unwrap();
+    let stats = sys.safety.clone().expect("the filter is in the loop");
+    let mut sim = sys.simulation().unwrap();
+    let (n, r) = shri_core::testing::allocations_with(|| sim.run());
+    r.unwrap();
+    let mut m = shri_plant::Metrics::default();
+    stats.insert_into(&mut m);
+    (n, m)
+}

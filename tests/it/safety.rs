@@ -119,14 +119,8 @@ fn a_filtered_run_allocates_nothing_after_setup() {
     let _cpu = shared();
     let (mut s, model) = at(1000.0, true);
     s.duration = 0.5;
-    let sys = shri_cases::system::build(&s, &model).unwrap();
-    let stats = sys.safety.clone().expect("the filter is in the loop");
-    let mut sim = sys.simulation().unwrap();
-    let (n, r) = shri_core::testing::allocations_with(|| sim.run());
-    r.unwrap();
+    let (n, m) = crate::common::filtered_run_allocations(&s, &model);
     assert_eq!(n, 0, "{n} allocations in a filtered run");
-    let mut m = shri_plant::Metrics::default();
-    stats.insert_into(&mut m);
     assert!(m.get("filter_calls").unwrap() > 500.0);
 }
 

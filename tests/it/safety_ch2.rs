@@ -222,13 +222,18 @@ fn filtered_the_motor_arm_keeps_2_45_at_every_substep_unfiltered_it_crosses() {
 
 #[test]
 fn filtered_the_tight_tube_of_2_4_2_holds_at_1_and_2_khz_and_500_hz_is_refused() {
+    tube_holds_fast_and_is_refused_at_500_hz("safety-rrp-motors-case2-1khz");
+}
+
+/// §2.4.2's file `name`: kept at 1 and 2 kHz, crossed unfiltered; at
+/// 500 Hz no command keeps the first period, and the start is refused
+/// before it runs.
+fn tube_holds_fast_and_is_refused_at_500_hz(name: &str) {
     let _cpu = shared();
-    let name = "safety-rrp-motors-case2-1khz";
     for rate in [1000.0, 2000.0] {
         let unfiltered = holds_filtered(name, rate);
         assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
     }
-    // at 500 Hz no command keeps the first period: refused before it runs
     let (s, model) = at(name, 500.0, true);
     let e = shri_cases::system::build(&s, &model)
         .err()
@@ -257,17 +262,7 @@ fn filtered_the_thesis_loop_of_2_4_1_keeps_2_45_at_every_rate_unfiltered_it_cros
 /// unfiltered; at 500 Hz the start is refused, as for the 3 % file.
 #[test]
 fn filtered_the_thesis_tube_of_2_4_2_holds_at_1_and_2_khz_and_500_hz_is_refused() {
-    let _cpu = shared();
-    let name = "ch2-case2-1khz";
-    for rate in [1000.0, 2000.0] {
-        let unfiltered = holds_filtered(name, rate);
-        assert!(unfiltered > 1.0, "{rate} Hz unfiltered: {unfiltered}");
-    }
-    let (s, model) = at(name, 500.0, true);
-    let e = shri_cases::system::build(&s, &model)
-        .err()
-        .expect("refused");
-    assert!(e.to_string().contains("initial state cannot stop"), "{e}");
+    tube_holds_fast_and_is_refused_at_500_hz("ch2-case2-1khz");
 }
 
 /// The negative control is its scenario but for the name and `enabled`;
@@ -465,14 +460,8 @@ fn a_run_on_the_estimates_allocates_nothing_after_setup() {
     let _cpu = shared();
     let (mut s, model) = at("ch2-case1-1khz", 1000.0, true);
     s.duration = 0.5;
-    let sys = shri_cases::system::build(&s, &model).unwrap();
-    let stats = sys.safety.clone().expect("the filter is in the loop");
-    let mut sim = sys.simulation().unwrap();
-    let (n, r) = shri_core::testing::allocations_with(|| sim.run());
-    r.unwrap();
+    let (n, m) = crate::common::filtered_run_allocations(&s, &model);
     assert_eq!(n, 0, "{n} allocations in a run on the estimates");
-    let mut m = shri_plant::Metrics::default();
-    stats.insert_into(&mut m);
     assert!(m.get("filter_calls").unwrap() > 400.0);
     assert!(m.get("filter_residual_change_ratio").unwrap() < 1.0);
     assert_eq!(m.get("filter_estimate_restarts"), Some(0.0));

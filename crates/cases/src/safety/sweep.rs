@@ -111,6 +111,58 @@ fn draw_start(
     }
 }
 
+/// The run's `[disturbance]` expressions, parsed: joint torques, forces
+/// (as joint torques) and motor voltages (empty where absent).
+struct Expressions {
+    joint: Vec<crate::expr::Expr>,
+    force: Vec<crate::expr::Expr>,
+    voltage: Vec<crate::expr::Expr>,
+}
+
+impl Expressions {
+    fn of(s: &Scenario) -> Result<Self, CaseError> {
+        let parse = |v: Option<&Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
+            v.into_iter()
+                .flatten()
+                .map(|e| {
+                    crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}")))
+                })
+                .collect()
+        };
+        let d = s.disturbance.as_ref();
+        Ok(Self {
+            joint: parse(d.and_then(|d| d.joint.as_ref()))?,
+            force: parse(d.and_then(|d| d.force.as_ref()))?,
+            voltage: parse(d.and_then(|d| d.voltage.as_ref()))?,
+        })
+    }
+}
+
+/// The value of `v[j]` at `(t, q, q̇)` (0 where there is none).
+fn at(v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]) -> f64 {
+    v.get(j).map_or(0.0, |e| e.eval(t, q, qd))
+}
+
+/// [`DISTURBANCE_TIMES`] times spread over the run.
+fn sample_times(s: &Scenario) -> Vec<f64> {
+    (0..DISTURBANCE_TIMES)
+        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
+        .collect()
+}
+
+/// Per motor, the current's torque error at a period's end per volt of
+/// voltage error, `K_N (1 − e^{−T/τₑ}) / R` (empty without motors).
+fn current_gain(s: &Scenario, period: f64) -> Vec<f64> {
+    s.motors
+        .iter()
+        .flatten()
+        .map(|m| {
+            let e = (-period * m.resistance / m.inductance).exp();
+            m.torque_constant * (1.0 - e) / m.resistance
+        })
+        .collect()
+}
+
 /// The disturbances' shares of the realisation error of the run `s` on its
 /// plant `truth` ([`super::disturbance_margin`]), sampled over
 /// [`DISTURBANCE_TIMES`] times of the run at each state: the joint
@@ -127,31 +179,18 @@ fn disturbance_need(
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>), CaseError> {
     let n = truth.n_joints();
-    let Some(d) = &s.disturbance else {
+    if s.disturbance.is_none() {
         return Ok((vec![0.0; n], vec![0.0; n]));
-    };
-    let parse = |v: &Option<Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
-        v.iter()
-            .flatten()
-            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
-            .collect()
-    };
-    let (joint, force, voltage) = (parse(&d.joint)?, parse(&d.force)?, parse(&d.voltage)?);
-    let gain: Vec<f64> = s
-        .motors
-        .iter()
-        .flatten()
-        .map(|m| {
-            let e = (-period * m.resistance / m.inductance).exp();
-            m.torque_constant * (1.0 - e) / m.resistance
-        })
-        .collect();
-    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
-        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
-        .collect();
-    let e = |v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]| {
-        v.get(j).map_or(0.0, |e| e.eval(t, q, qd).abs())
-    };
+    }
+    let Expressions {
+        joint,
+        force,
+        voltage,
+    } = Expressions::of(s)?;
+    let gain = current_gain(s, period);
+    let times = sample_times(s);
+    let e =
+        |v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]| at(v, j, t, q, qd).abs();
     // per joint, the largest |…| over the sampled times
     let largest = |f: &dyn Fn(usize, f64) -> f64| -> Vec<f64> {
         (0..n)
@@ -188,19 +227,14 @@ fn estimated_need(
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), CaseError> {
     let n = truth.n_joints();
-    let Some(d) = &s.disturbance else {
+    if s.disturbance.is_none() {
         return Ok((vec![0.0; n], vec![0.0; n], vec![0.0; n]));
-    };
-    let parse = |v: &Option<Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
-        v.iter()
-            .flatten()
-            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
-            .collect()
-    };
-    let (joint, force, voltage) = (parse(&d.joint)?, parse(&d.force)?, parse(&d.voltage)?);
-    let at = |v: &[crate::expr::Expr], j: usize, t: f64, q: &[f64], qd: &[f64]| {
-        v.get(j).map_or(0.0, |e| e.eval(t, q, qd))
-    };
+    }
+    let Expressions {
+        joint,
+        force,
+        voltage,
+    } = Expressions::of(s)?;
     let value = |t: f64, q: &[f64], qd: &[f64]| -> Vec<f64> {
         (0..n)
             .map(|j| at(&joint, j, t, q, qd) + at(&force, j, t, q, qd))
@@ -217,18 +251,8 @@ fn estimated_need(
         CHECK_STATES,
         seed,
     )?;
-    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
-        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
-        .collect();
-    let gain: Vec<f64> = s
-        .motors
-        .iter()
-        .flatten()
-        .map(|m| {
-            let e = (-period * m.resistance / m.inductance).exp();
-            m.torque_constant * (1.0 - e) / m.resistance
-        })
-        .collect();
+    let times = sample_times(s);
+    let gain = current_gain(s, period);
     // d_a's change over two periods as a current error, and its size, at
     // the box's centre (d_a of §2.4 is a function of time)
     let centre: Vec<f64> = q_box.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
@@ -254,18 +278,8 @@ fn disturbance_bound(
     s: &Scenario,
     n: usize,
 ) -> Result<impl Fn(&[f64], &[f64]) -> Vec<f64> + use<>, CaseError> {
-    let parse = |v: Option<&Vec<String>>| -> Result<Vec<crate::expr::Expr>, CaseError> {
-        v.into_iter()
-            .flatten()
-            .map(|e| crate::expr::Expr::parse(e).map_err(|e| s.err(format!("disturbance: {e}"))))
-            .collect()
-    };
-    let d = s.disturbance.as_ref();
-    let joint = parse(d.and_then(|d| d.joint.as_ref()))?;
-    let force = parse(d.and_then(|d| d.force.as_ref()))?;
-    let times: Vec<f64> = (0..DISTURBANCE_TIMES)
-        .map(|k| s.duration * k as f64 / (DISTURBANCE_TIMES - 1) as f64)
-        .collect();
+    let Expressions { joint, force, .. } = Expressions::of(s)?;
+    let times = sample_times(s);
     Ok(move |q: &[f64], qd: &[f64]| {
         (0..n)
             .map(|j| {
