@@ -12,6 +12,9 @@
 //! # velocity_limit = [5.0, 4.0]   # the filter's own speed limits
 //! # with [[motors]]:
 //! # slew = [8e4, 2.5e5]           # J per joint (rad/s³): one period changes the command by J·T
+//! # current_margin = [10.0, 33.0] # the current's tracking error over a period (rad/s²)
+//! # estimate = "time-delay"       # correct the model by the last period's measured residuals:
+//! #                               # the margins then cover their change (see below)
 //! ```
 //!
 //! The bounds the filter keeps: the URDF's position and velocity limits of
@@ -47,6 +50,17 @@
 //! file's `absolute_margin` here, at the run's period, as the largest
 //! [`shri_blf::back_emf_margin`] over the box the bounds sweep (reported as
 //! `filter_back_emf_margin_<j>`), so one table serves every rate.
+//!
+//! With `estimate = "time-delay"` ([`shri_blf::sampled::residual`]) the
+//! last period's measured acceleration residual corrects the bias forces
+//! the filter is given (`h − M r̂`) and, with motors, the measured voltage
+//! residual its voltage (`MotorFilter::set_voltage_offset`): where the
+//! disturbances are too large for any margin (§2.4's at their bounds),
+//! `absolute_margin` and `current_margin` cover how much the residuals
+//! change over a period. Each run reports the changes against the margins
+//! (`filter_residual_change_ratio`, `filter_current_error_ratio`) and the
+//! restarts of the estimates (`filter_estimate_restarts`, a sample not one
+//! period after the last); `[noise]` with the estimate is refused.
 //!
 //! For the tan-BLF controller (chapter 2) the bounds are the scenario's
 //! `[constraints]` laws ((2.45)), time-varying, around `x_d(t)`, with the
