@@ -26,24 +26,23 @@ fn scenario(name: &str) -> (shri_cases::Scenario, shri_dynamics::Model) {
     shri_cases::load(&path).unwrap()
 }
 
+/// One 10 s run of `s`, which must complete.
+fn run(s: &shri_cases::Scenario, model: &shri_dynamics::Model) -> Option<f64> {
+    let r = shri_cases::run(s, model).unwrap();
+    assert!(r.outcome.is_ok());
+    r.metrics.get("max_abs_xi")
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("loops");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     let (cont, model) = scenario("ch2-case1");
     g.bench_function("ch2_case1_continuous_10s", |b| {
-        b.iter(|| {
-            let r = shri_cases::run(&cont, &model).unwrap();
-            assert!(r.outcome.is_ok());
-            std::hint::black_box(r.metrics.get("max_abs_xi"))
-        })
+        b.iter(|| std::hint::black_box(run(&cont, &model)))
     });
     let (filtered, model) = scenario("ch2-case1-1khz");
     g.bench_function("ch2_case1_1khz_filtered_10s", |b| {
-        b.iter(|| {
-            let r = shri_cases::run(&filtered, &model).unwrap();
-            assert!(r.outcome.is_ok());
-            std::hint::black_box(r.metrics.get("max_abs_xi"))
-        })
+        b.iter(|| std::hint::black_box(run(&filtered, &model)))
     });
     let mut fast = filtered.clone();
     fast.mode = ModeSpec::Sampled {
@@ -52,11 +51,7 @@ fn bench(c: &mut Criterion) {
     };
     fast.safety.as_mut().unwrap().enabled = false;
     g.bench_function("ch2_case1_5khz_unfiltered_10s", |b| {
-        b.iter(|| {
-            let r = shri_cases::run(&fast, &model).unwrap();
-            assert!(r.outcome.is_ok());
-            std::hint::black_box(r.metrics.get("max_abs_xi"))
-        })
+        b.iter(|| std::hint::black_box(run(&fast, &model)))
     });
     g.finish();
 }

@@ -26,7 +26,8 @@ const HEAVIER: f64 = 1.2;
 /// V, plus the back-EMF, inside the 20 V limit.
 const SLEW: f64 = 4e4;
 
-fn motor() -> Motor {
+/// §2.4's motor (`L/R` = 3 ms, 20 V tanh limit); also the estimates' tests'.
+pub(crate) fn motor() -> Motor {
     Motor {
         inductance: 0.0048,
         resistance: 1.6,

@@ -4,21 +4,13 @@
 //! the loop is in `motor.rs` (disturbances beyond the margins kept).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use shri_blf::{InputLimit, Motor, ResidualEstimate, VoltageEstimate};
+use shri_blf::{ResidualEstimate, VoltageEstimate};
 use shri_core::testing::allocations;
 
 const M: [f64; 4] = [0.5, 0.1, 0.1, 0.3];
 const H: [f64; 2] = [2.0, -1.0];
 
-fn motor() -> Motor {
-    Motor {
-        inductance: 0.0048,
-        resistance: 1.6,
-        back_emf: 0.19,
-        torque_constant: 30.0,
-        limit: InputLimit::Tanh { max: 20.0 },
-    }
-}
+use crate::motor::motor;
 
 /// `M⁻¹ x` for the 2×2 `M`.
 fn solve(x: [f64; 2]) -> [f64; 2] {
