@@ -161,6 +161,40 @@ const E: [f64; 7] = [
     -1.0 / 40.0,
 ];
 
+/// Coefficients of the continuous extension of order 4 (Hairer, Nørsett &
+/// Wanner, *Solving ODEs I*, §II.6, the `dopri5` dense output): the fifth
+/// term of the interpolant is `h Σ D_j k_j`.
+const D: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+/// Exponents of the PI step-size controller (Gustafsson; Hairer & Wanner's
+/// `dopri5`: `β = 0.04`, `α = 1/5 − 0.75 β`): fewer rejections where the
+/// step is bounded by stability rather than accuracy, as in the thesis's
+/// motor loops (an electromechanical mode near 600 Hz).
+const PI_ALPHA: f64 = 0.2 - 0.75 * PI_BETA;
+const PI_BETA: f64 = 0.04;
+
+/// `out = x + h Σ_j c_j k_j` over the stages `j < c.len()` whose
+/// coefficient is not zero.
+fn combine(out: &mut [f64], x: &[f64], h: f64, c: &[f64], k: &[Vec<f64>; 7]) {
+    out.copy_from_slice(x);
+    for (cj, kj) in c.iter().zip(k) {
+        if *cj != 0.0 {
+            let w = h * cj;
+            for (o, v) in out.iter_mut().zip(kj) {
+                *o += w * v;
+            }
+        }
+    }
+}
+
 /// Counters of an adaptive integration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Stats {
@@ -173,15 +207,29 @@ pub struct Stats {
 }
 
 /// Adaptive Dormand–Prince 5(4) with the usual mixed error norm
-/// `‖e_i / (atol + rtol·max(|x_i|, |x̂_i|))‖_rms ≤ 1` and step control
-/// `h ← h · clamp(0.9 err^(−1/5), 0.2, 5)`; first-same-as-last.
+/// `‖e_i / (atol + rtol·max(|x_i|, |x̂_i|))‖_rms ≤ 1`, PI step control
+/// `h ← h · clamp(0.9 err^(−α) err_prev^β, 0.2, 10)` (no growth right
+/// after a rejection), first-same-as-last, and the order-4 continuous
+/// extension ([`dense`](Self::dense)) over the last accepted step.
+///
+/// Use it as a stepper — [`start`](Self::start), then [`step`](Self::step)
+/// until the end, reading states between steps with `dense` — or let
+/// [`integrate`](Self::integrate) land on an end time.
 #[derive(Debug, Clone)]
 pub struct DormandPrince54 {
     cfg: DormandPrinceConfig,
+    /// Stage derivatives; after an accepted step `k[0]` is the derivative
+    /// at the new state (FSAL) and `k[6]` the one at the step's start.
     k: [Vec<f64>; 7],
     tmp: Vec<f64>,
     x5: Vec<f64>,
+    /// The state at the start of the last accepted step.
+    prev: Vec<f64>,
+    /// The last accepted step `[t, t + h]`.
+    last: (f64, f64),
     h: f64,
+    err_prev: f64,
+    rejected_last: bool,
     /// Counters since construction.
     pub stats: Stats,
 }
@@ -198,9 +246,137 @@ impl DormandPrince54 {
             k: std::array::from_fn(|_| vec![0.0; n]),
             tmp: vec![0.0; n],
             x5: vec![0.0; n],
+            prev: vec![0.0; n],
+            last: (0.0, 0.0),
             h: cfg.h_init,
+            err_prev: 1e-4,
+            rejected_last: false,
             stats: Stats::default(),
         })
+    }
+
+    /// Starts an integration at `(t, x)`: evaluates the derivative there and
+    /// resets the step size to `h_init`.
+    ///
+    /// # Errors
+    /// Whatever `f` returns, and [`SimError::NonFinite`].
+    pub fn start<F>(&mut self, f: &mut F, t: f64, x: &[f64]) -> Result<(), SimError>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>,
+    {
+        f(t, x, &mut self.k[0])?;
+        self.stats.evaluations += 1;
+        self.h = self.cfg.h_init;
+        self.err_prev = 1e-4;
+        self.rejected_last = false;
+        self.last = (t, 0.0);
+        check_finite("dx", t, &self.k[0])
+    }
+
+    /// One accepted step from `(t, x)`, not past `t_end` (a step that would
+    /// pass it is shortened to land on it); returns the new time. `x` must
+    /// be the state [`start`](Self::start) or the previous `step` left.
+    ///
+    /// # Errors
+    /// Whatever `f` returns, [`SimError::NonFinite`], and
+    /// [`SimError::StepTooSmall`] when the error cannot be controlled.
+    pub fn step<F>(&mut self, f: &mut F, t: f64, t_end: f64, x: &mut [f64]) -> Result<f64, SimError>
+    where
+        F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>,
+    {
+        let n = x.len();
+        loop {
+            let mut h = self.h.min(self.cfg.h_max);
+            let last = t + h >= t_end;
+            if last {
+                h = t_end - t;
+            }
+            for s in 1..7 {
+                combine(&mut self.tmp, x, h, &A[s][..s], &self.k);
+                f(t + C[s] * h, &self.tmp, &mut self.k[s])?;
+                self.stats.evaluations += 1;
+                check_finite("dx", t + C[s] * h, &self.k[s])?;
+            }
+            // the 7th stage was evaluated at the 5th-order solution (FSAL)
+            std::mem::swap(&mut self.x5, &mut self.tmp);
+            let k = &self.k;
+            let mut err2 = 0.0;
+            for i in 0..n {
+                let e = E[0] * k[0][i]
+                    + E[2] * k[2][i]
+                    + E[3] * k[3][i]
+                    + E[4] * k[4][i]
+                    + E[5] * k[5][i]
+                    + E[6] * k[6][i];
+                let sc = self.cfg.atol + self.cfg.rtol * x[i].abs().max(self.x5[i].abs());
+                err2 += (h * e / sc).powi(2);
+            }
+            let err = (err2 / n.max(1) as f64).sqrt();
+            if err <= 1.0 {
+                let mut factor = if err == 0.0 {
+                    10.0
+                } else {
+                    (0.9 * err.powf(-PI_ALPHA) * self.err_prev.powf(PI_BETA)).clamp(0.2, 10.0)
+                };
+                if self.rejected_last {
+                    factor = factor.min(1.0);
+                }
+                self.err_prev = err.max(1e-4);
+                self.rejected_last = false;
+                let t_new = if last { t_end } else { t + h };
+                self.prev.copy_from_slice(x);
+                x.copy_from_slice(&self.x5);
+                self.k.swap(0, 6);
+                self.last = (t, t_new - t);
+                self.stats.accepted += 1;
+                if !last {
+                    self.h = h * factor;
+                }
+                return Ok(t_new);
+            }
+            self.stats.rejected += 1;
+            self.rejected_last = true;
+            self.h = h * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+            if self.h < self.cfg.h_min {
+                return Err(SimError::StepTooSmall {
+                    t,
+                    h: self.h,
+                    h_min: self.cfg.h_min,
+                });
+            }
+        }
+    }
+
+    /// The state at `t` inside the last accepted step `[t₀, t₀ + h]`, by
+    /// the order-4 continuous extension (exact at both ends):
+    /// `x(t₀ + θh) = x₀ + θ(Δ + (1 − θ)(b + θ(Δ − h k₇ − b + (1 − θ) h Σ D_j k_j)))`
+    /// with `Δ = x₁ − x₀`, `b = h k₁ − Δ`. `t` outside the step is
+    /// extrapolated; allocation-free.
+    pub fn dense(&self, t: f64, x: &[f64], out: &mut [f64]) {
+        let (t0, h) = self.last;
+        if h == 0.0 {
+            out.copy_from_slice(x);
+            return;
+        }
+        let th = (t - t0) / h;
+        let th1 = 1.0 - th;
+        // after the accepted step's swap: k[6] is k₁ (start), k[0] is k₇ (end)
+        let k1 = &self.k[6];
+        let k7 = &self.k[0];
+        for i in 0..out.len() {
+            let x0 = self.prev[i];
+            let dy = x[i] - x0;
+            let b = h * k1[i] - dy;
+            let c4 = dy - h * k7[i] - b;
+            let c5 = h
+                * (D[0] * k1[i]
+                    + D[2] * self.k[2][i]
+                    + D[3] * self.k[3][i]
+                    + D[4] * self.k[4][i]
+                    + D[5] * self.k[5][i]
+                    + D[6] * k7[i]);
+            out[i] = x0 + th * (dy + th1 * (b + th * (c4 + th1 * c5)));
+        }
     }
 
     /// Advances `x` from `t0` to exactly `t1` (the last step is shortened).
@@ -239,68 +415,16 @@ impl DormandPrince54 {
         F: FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError>,
         O: FnMut(f64, &[f64]),
     {
-        let n = x.len();
+        let h = self.h;
+        self.start(f, t0, x)?;
+        // keep the step size of an earlier call (integration piecewise)
+        if self.stats.accepted > 0 {
+            self.h = h;
+        }
         let mut t = t0;
-        f(t, x, &mut self.k[0])?;
-        self.stats.evaluations += 1;
-        check_finite("dx", t, &self.k[0])?;
         while t < t1 {
-            let mut h = self.h.min(self.cfg.h_max);
-            let last = t + h >= t1;
-            if last {
-                h = t1 - t;
-            }
-            for s in 1..7 {
-                for i in 0..n {
-                    let mut acc = 0.0;
-                    for (j, a) in A[s].iter().enumerate().take(s) {
-                        acc += a * self.k[j][i];
-                    }
-                    self.tmp[i] = x[i] + h * acc;
-                }
-                f(t + C[s] * h, &self.tmp, &mut self.k[s])?;
-                self.stats.evaluations += 1;
-                check_finite("dx", t + C[s] * h, &self.k[s])?;
-                if s == 6 {
-                    self.x5.copy_from_slice(&self.tmp);
-                }
-            }
-            // the 7th stage was evaluated at the 5th-order solution (FSAL)
-            let mut err2 = 0.0;
-            for i in 0..n {
-                let mut e = 0.0;
-                for (j, ej) in E.iter().enumerate() {
-                    e += ej * self.k[j][i];
-                }
-                let sc = self.cfg.atol + self.cfg.rtol * x[i].abs().max(self.x5[i].abs());
-                err2 += (h * e / sc).powi(2);
-            }
-            let err = (err2 / n.max(1) as f64).sqrt();
-            let factor = if err == 0.0 {
-                5.0
-            } else {
-                (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
-            };
-            if err <= 1.0 {
-                t = if last { t1 } else { t + h };
-                x.copy_from_slice(&self.x5);
-                self.k.swap(0, 6);
-                self.stats.accepted += 1;
-                on_step(t, x);
-                if !last {
-                    self.h = h * factor;
-                }
-            } else {
-                self.stats.rejected += 1;
-                self.h = h * factor.min(1.0);
-                if self.h < self.cfg.h_min {
-                    return Err(SimError::StepTooSmall {
-                        t,
-                        h: self.h,
-                        h_min: self.cfg.h_min,
-                    });
-                }
-            }
+            t = self.step(f, t, t1, x)?;
+            on_step(t, x);
         }
         check_finite("x", t1, x)
     }
@@ -353,6 +477,68 @@ mod tests {
                 dp.stats
             );
         }
+    }
+
+    /// One accepted step of size `h` of the oscillator from `[1, 0]`.
+    fn one_step(h: f64) -> (DormandPrince54, [f64; 2]) {
+        let cfg = DormandPrinceConfig {
+            rtol: 1.0,
+            atol: 1.0,
+            h_init: h,
+            h_min: 1e-12,
+            h_max: h,
+        };
+        let mut dp = DormandPrince54::new(2, cfg).unwrap();
+        let mut x = [1.0, 0.0];
+        dp.start(&mut oscillator, 0.0, &x).unwrap();
+        let t = dp.step(&mut oscillator, 0.0, 10.0, &mut x).unwrap();
+        assert_eq!(t, h);
+        (dp, x)
+    }
+
+    #[test]
+    fn the_continuous_extension_is_of_order_four_and_exact_at_the_ends() {
+        let mut errs = Vec::new();
+        for h in [0.4, 0.2, 0.1, 0.05] {
+            let (dp, x) = one_step(h);
+            let mut out = [0.0; 2];
+            dp.dense(0.0, &x, &mut out);
+            assert_eq!(out, [1.0, 0.0]);
+            dp.dense(h, &x, &mut out);
+            assert!((out[0] - x[0]).abs() < 1e-15 && (out[1] - x[1]).abs() < 1e-15);
+            // the worst of three interior points: a local error O(h⁵)
+            let mut worst: f64 = 0.0;
+            for th in [0.25, 0.5, 0.75] {
+                let t = th * h;
+                dp.dense(t, &x, &mut out);
+                worst = worst.max(((out[0] - t.cos()).powi(2) + (out[1] + t.sin()).powi(2)).sqrt());
+            }
+            errs.push(worst);
+        }
+        for w in errs.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!(order > 4.7, "interpolation error order {order} ({errs:?})");
+        }
+    }
+
+    #[test]
+    fn pi_control_keeps_the_steps_and_lands_on_the_end() {
+        // a stiff-ish decay the step is bounded by stability on
+        let mut f = |_t: f64, x: &[f64], dx: &mut [f64]| -> Result<(), SimError> {
+            dx[0] = -2000.0 * (x[0] - 1.0);
+            dx[1] = x[0];
+            Ok(())
+        };
+        let mut dp =
+            DormandPrince54::new(2, DormandPrinceConfig::with_tolerances(1e-8, 1e-8)).unwrap();
+        let mut x = [0.0, 0.0];
+        dp.integrate(&mut f, 0.0, 1.0, &mut x).unwrap();
+        assert!((x[0] - 1.0).abs() < 1e-8, "{x:?}");
+        // exact: x₁ = t − (1 − e^{−2000t})/2000
+        assert!((x[1] - (1.0 - 1.0 / 2000.0)).abs() < 1e-8, "{x:?}");
+        // stability bounds h·2000 ≤ 3.3: ~600 steps; rejections stay few
+        let s = dp.stats;
+        assert!(s.accepted < 1000 && s.rejected * 10 < s.accepted, "{s:?}");
     }
 
     #[test]

@@ -100,6 +100,10 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
     cfg: SimConfig,
     nx: usize,
     z: Vec<f64>,
+    /// A state between integrator steps, for a row.
+    z_row: Vec<f64>,
+    /// A plant state between integrator steps, for the monitor.
+    z_mon: Vec<f64>,
     y: Vec<f64>,
     u: Vec<f64>,
     dxi: Vec<f64>,
@@ -116,6 +120,11 @@ pub struct Simulation<P: Plant, C: Controller, R: ReferenceSource> {
     oversize: Option<SimError>,
 }
 
+/// A Dormand–Prince step is shown to the [`Monitor`] at this many evenly
+/// spaced times (its end and the interior ones): a smooth maximum between
+/// steps of length `h` is then missed by `O((h/8)²)`, not `O((h/2)²)`.
+pub const MONITOR_POINTS: usize = 4;
+
 /// Extra trace columns computed at every recorded row from
 /// `(t, x, ξ, u, r)` into the columns' slice (e.g. an adaptive controller's
 /// weight norms, or the constraint bounds for a plot). Must not allocate.
@@ -123,7 +132,9 @@ pub type Probe = Box<dyn FnMut(f64, &[f64], &[f64], &[f64], &Reference, &mut [f6
 
 /// Called with `(t, x)` at the start of a run and after **every integrator
 /// step of the plant**: each RK4 substep in sampled mode, each step of
-/// continuous RK4, each accepted Dormand–Prince step. The trace holds a row
+/// continuous RK4, each accepted Dormand–Prince step — and, for
+/// Dormand–Prince, at [`MONITOR_POINTS`]` − 1` evenly spaced times inside
+/// each step as well, from its continuous extension (in time order). The trace holds a row
 /// per sample (or output period); a constraint crossed and left again
 /// between two rows shows only here. Must not allocate.
 pub type Monitor = Box<dyn FnMut(f64, &[f64]) + Send>;
@@ -288,6 +299,8 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
             reference,
             nx,
             z: vec![0.0; nx + nxi],
+            z_row: vec![0.0; nx + nxi],
+            z_mon: vec![0.0; nx],
             y: vec![0.0; ny],
             u: vec![0.0; nu],
             dxi: vec![0.0; nxi],
@@ -466,6 +479,64 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         Ok(())
     }
 
+    /// The closed loop's right-hand side over `z = (x, ξ)`, counting
+    /// controller calls into `calls`, beside the state, the monitor and the
+    /// monitor's buffer.
+    #[allow(clippy::type_complexity)]
+    fn split<'a>(
+        &'a mut self,
+        calls: &'a mut usize,
+    ) -> (
+        impl FnMut(f64, &[f64], &mut [f64]) -> Result<(), SimError> + 'a,
+        &'a mut [f64],
+        &'a mut Option<Monitor>,
+        &'a mut [f64],
+    ) {
+        let nx = self.nx;
+        let Self {
+            plant,
+            controller,
+            reference,
+            y,
+            u,
+            r,
+            dxi,
+            z,
+            monitor,
+            z_mon,
+            ..
+        } = self;
+        let f = move |t: f64, z: &[f64], dz: &mut [f64]| -> Result<(), SimError> {
+            let (x, xi) = z.split_at(nx);
+            let (dx, dxi_out) = dz.split_at_mut(nx);
+            plant.output(t, x, y);
+            check_finite("y", t, y)?;
+            reference.eval(t, r);
+            controller
+                .output(t, xi, y, r, u)
+                .map_err(|source| SimError::Control { t, source })?;
+            *calls += 1;
+            check_finite("u", t, u)?;
+            plant.derivative(t, x, u, dx);
+            controller.derivative(t, xi, y, r, dxi);
+            dxi_out.copy_from_slice(dxi);
+            Ok(())
+        };
+        (f, z, monitor, z_mon)
+    }
+
+    /// Records the row at `t` of the state in `z_row` (a state between
+    /// integrator steps).
+    fn record_between(&mut self, t: f64) -> Result<(), SimError> {
+        std::mem::swap(&mut self.z, &mut self.z_row);
+        let res = self.command(t, false);
+        if res.is_ok() {
+            self.record(t);
+        }
+        std::mem::swap(&mut self.z, &mut self.z_row);
+        res
+    }
+
     fn run_continuous(
         &mut self,
         integrator: Integrator,
@@ -475,66 +546,89 @@ impl<P: Plant, C: Controller, R: ReferenceSource> Simulation<P, C, R> {
         let nx = self.nx;
         let duration = self.cfg.duration;
         let n_out = (duration / output_period - 1e-9).ceil().max(1.0) as usize;
+        let row_time = |k: usize| (k as f64 * output_period).min(duration);
         self.command(0.0, false)?;
         self.record(0.0);
-        for k in 0..n_out {
-            let t0 = k as f64 * output_period;
-            let t1 = ((k + 1) as f64 * output_period).min(duration);
-            {
-                let Self {
-                    plant,
-                    controller,
-                    reference,
-                    y,
-                    u,
-                    r,
-                    dxi,
-                    ..
-                } = self;
-                let calls = &mut stats.controller_calls;
-                let mut f = |t: f64, z: &[f64], dz: &mut [f64]| -> Result<(), SimError> {
-                    let (x, xi) = z.split_at(nx);
-                    let (dx, dxi_out) = dz.split_at_mut(nx);
-                    plant.output(t, x, y);
-                    check_finite("y", t, y)?;
-                    reference.eval(t, r);
-                    controller
-                        .output(t, xi, y, r, u)
-                        .map_err(|source| SimError::Control { t, source })?;
-                    *calls += 1;
-                    check_finite("u", t, u)?;
-                    plant.derivative(t, x, u, dx);
-                    controller.derivative(t, xi, y, r, dxi);
-                    dxi_out.copy_from_slice(dxi);
-                    Ok(())
-                };
-                match integrator {
-                    Integrator::Rk4 { h } => {
-                        let steps = ((t1 - t0) / h - 1e-9).ceil().max(1.0) as usize;
-                        let hh = (t1 - t0) / steps as f64;
+        match integrator {
+            Integrator::Rk4 { h } => {
+                for k in 0..n_out {
+                    let (t0, t1) = (row_time(k), row_time(k + 1));
+                    let steps = ((t1 - t0) / h - 1e-9).ceil().max(1.0) as usize;
+                    let hh = (t1 - t0) / steps as f64;
+                    let mut rk = std::mem::replace(&mut self.rk_all, Rk4::new(0));
+                    let res = (|| -> Result<(), SimError> {
+                        let (mut f, z, monitor, _) = self.split(&mut stats.controller_calls);
                         for s in 0..steps {
-                            self.rk_all
-                                .step(&mut f, t0 + s as f64 * hh, hh, &mut self.z)?;
-                            if let Some(m) = &mut self.monitor {
-                                m(t0 + (s + 1) as f64 * hh, &self.z[..nx]);
+                            rk.step(&mut f, t0 + s as f64 * hh, hh, z)?;
+                            if let Some(m) = monitor {
+                                m(t0 + (s + 1) as f64 * hh, &z[..nx]);
                             }
                         }
-                    }
-                    Integrator::DormandPrince(_) => {
-                        if let Some(dp) = self.dp.as_mut() {
-                            let monitor = &mut self.monitor;
-                            let mut on_step = |t: f64, z: &[f64]| {
-                                if let Some(m) = monitor {
-                                    m(t, &z[..nx]);
-                                }
-                            };
-                            dp.integrate_observed(&mut f, t0, t1, &mut self.z, &mut on_step)?;
-                        }
-                    }
+                        Ok(())
+                    })();
+                    self.rk_all = rk;
+                    res?;
+                    self.command(t1, false)?;
+                    self.record(t1);
                 }
+                Ok(())
             }
-            self.command(t1, false)?;
-            self.record(t1);
+            Integrator::DormandPrince(_) => {
+                // One integration over the whole run; the rows between steps
+                // come from the continuous extension, so the step size is the
+                // error control's alone (no step shortened to land on a row).
+                let Some(mut dp) = self.dp.take() else {
+                    return Ok(());
+                };
+                let res = self.run_dormand_prince(&mut dp, n_out, &row_time, stats);
+                self.dp = Some(dp);
+                res
+            }
+        }
+    }
+
+    fn run_dormand_prince(
+        &mut self,
+        dp: &mut DormandPrince54,
+        n_out: usize,
+        row_time: &dyn Fn(usize) -> f64,
+        stats: &mut RunStats,
+    ) -> Result<(), SimError> {
+        let nx = self.nx;
+        let duration = self.cfg.duration;
+        {
+            let (mut f, z, _, _) = self.split(&mut stats.controller_calls);
+            dp.start(&mut f, 0.0, z)?;
+        }
+        let (mut t, mut k) = (0.0, 1);
+        while k <= n_out {
+            t = {
+                let (mut f, z, monitor, z_mon) = self.split(&mut stats.controller_calls);
+                let t_new = dp.step(&mut f, t, duration, z)?;
+                if let Some(m) = monitor {
+                    // the plant between the step's ends too, from the
+                    // continuous extension: a maximum between steps is
+                    // found to O(h²/64) instead of O(h²/4)
+                    for j in 1..MONITOR_POINTS {
+                        let tj = t + (t_new - t) * j as f64 / MONITOR_POINTS as f64;
+                        dp.dense(tj, z, z_mon);
+                        m(tj, z_mon);
+                    }
+                    m(t_new, &z[..nx]);
+                }
+                t_new
+            };
+            while k <= n_out && (row_time(k) <= t || t >= duration) {
+                let tr = row_time(k);
+                if tr < t {
+                    dp.dense(tr, &self.z, &mut self.z_row);
+                    self.record_between(tr)?;
+                } else {
+                    self.command(tr, false)?;
+                    self.record(tr);
+                }
+                k += 1;
+            }
         }
         Ok(())
     }
