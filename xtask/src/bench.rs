@@ -271,6 +271,18 @@ pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
         ));
     }
     md.push_str(&table);
+    // Pinocchio side by side, when its bench is built (a skip line otherwise)
+    let mut pin_args = vec!["--out".to_string(), o.out.display().to_string()];
+    if o.quick {
+        pin_args.extend(["--rounds".to_string(), "1".to_string()]);
+    }
+    let pin = crate::pinocchio::compare(ws, &pin_args)?;
+    md.push_str(if pin.is_empty() {
+        "\nPinocchio: not compared (no `tools/pinocchio-bench` binary; `cargo xtask pinocchio` says how).\n"
+    } else {
+        "\n"
+    });
+    md.push_str(&pin);
     let doc = serde_json::json!({
         "machine": machine,
         "quick": o.quick,

@@ -26,6 +26,12 @@
 //! cargo xtask conformance [ROBOTS_DIR]
 //!                      opt-in: compare `shri dynamics eval` with Pinocchio
 //!                      (needs Python and `pip install pin numpy`)
+//! cargo xtask pinocchio [--rounds 5] [--robots DIR] [--pinocchio BIN] [--shri BIN] [--label L] [--out DIR]
+//!                      opt-in: shri's dynamics beside the C++ Pinocchio bench of
+//!                      tools/pinocchio-bench, interleaved rounds on iiwa14, ur5,
+//!                      panda, g1_29dof → DIR/PINOCCHIO-<L>.md|json (default
+//!                      out/bench, label native); a skip line without the binary.
+//!                      `bench` runs it too.
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -33,6 +39,7 @@ use std::process::{Command, ExitCode};
 
 mod bench;
 mod ci;
+mod pinocchio;
 #[cfg(test)]
 mod tidy;
 mod workspace;
@@ -198,8 +205,9 @@ fn main() -> ExitCode {
         "repro" => repro(&ws, &rest),
         "sweep" => sweep(&ws, &rest),
         "conformance" => conformance(&ws, rest.first().cloned()),
+        "pinocchio" => pinocchio::compare(&ws, &rest).map(|_| ()),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]>"
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio>"
                 .into(),
         ),
     });
