@@ -10,8 +10,14 @@
 //! * `ch2_case1_5khz_unfiltered_10s`: the same file unfiltered at 5 kHz, the
 //!   slowest rate at which the unfiltered loop keeps (2.45).
 //!
+//! * `ch2_case1_monte_carlo_8_runs_{1,2}_threads`: `shri sim
+//!   scenarios/ch2-case1.toml --monte-carlo 8` (the §2.4.1 robustness
+//!   sweep, continuous) on a pool of one thread and of two: runs per second
+//!   are `8 / time`, the speed-up from one thread to two the ratio.
+//!
 //! Targets (issue 17): ≤ 100 ms continuous, ≤ 40 ms sampled at 1 kHz with
-//! the filter.
+//! the filter; 10⁴ Monte-Carlo runs in ≤ 10 min on two cores, ≥ 1.8× from
+//! one thread to two.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::time::Duration;
@@ -53,6 +59,28 @@ fn bench(c: &mut Criterion) {
     g.bench_function("ch2_case1_5khz_unfiltered_10s", |b| {
         b.iter(|| std::hint::black_box(run(&fast, &model)))
     });
+    g.finish();
+    let mut g = c.benchmark_group("monte_carlo");
+    g.sample_size(10).measurement_time(Duration::from_secs(30));
+    let (cont, model) = scenario("ch2-case1");
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        g.bench_function(
+            format!("ch2_case1_monte_carlo_8_runs_{threads}_threads"),
+            |b| {
+                b.iter(|| {
+                    pool.install(|| {
+                        let s =
+                            shri_cases::sweep::scenario_sweep(&cont, &model, 8, 1, |_| {}).unwrap();
+                        std::hint::black_box(s.summary.get("runs"))
+                    })
+                })
+            },
+        );
+    }
     g.finish();
 }
 
