@@ -106,9 +106,9 @@ fn human_time(ns: f64) -> (String, &'static str) {
     }
 }
 
-/// The machine, for BENCH.md: CPU model and logical cores.
-fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+/// The CPU model (`/proc/cpuinfo`), or the architecture.
+pub(crate) fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|t| {
             t.lines()
@@ -116,7 +116,12 @@ fn machine() -> String {
                 .and_then(|l| l.split(':').nth(1))
                 .map(|s| s.trim().to_string())
         })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+/// The machine, for BENCH.md: CPU model and logical cores.
+fn machine() -> String {
+    let cpu = cpu_model();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let load = std::fs::read_to_string("/proc/loadavg")
         .ok()

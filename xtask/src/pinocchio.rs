@@ -280,15 +280,7 @@ fn table(
     shri: &Path,
     pin: &Path,
 ) -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| std::env::consts::ARCH.to_string());
+    let cpu = crate::bench::cpu_model();
     let mut md = format!(
         "## shri beside Pinocchio ({label})\n\n{cpu}; {rounds} interleaved rounds of `{shri} dynamics bench \
          --json --calls 500000` and `{pin} URDF --frame EE --min-time 1` (ns per call, mean over the \

@@ -44,7 +44,8 @@ pub use integrate::{DormandPrince54, DormandPrinceConfig, Rk4, Stats};
 pub use motor::{MotorArm, MotorParams, TimeSignal};
 pub use saturation::Saturation;
 pub use sim::{
-    Integrator, MAX_TRACE_VALUES, Mode, Monitor, Noise, Probe, RunStats, SimConfig, Simulation,
+    Integrator, MAX_TRACE_VALUES, MONITOR_POINTS, Mode, Monitor, Noise, Probe, RunStats, SimConfig,
+    Simulation,
 };
 pub use task_view::TaskSpaceArm;
 pub use trace::{Metrics, Trace};
