@@ -536,9 +536,11 @@ mod tests {
         assert!((x[0] - 1.0).abs() < 1e-8, "{x:?}");
         // exact: x₁ = t − (1 − e^{−2000t})/2000
         assert!((x[1] - (1.0 - 1.0 / 2000.0)).abs() < 1e-8, "{x:?}");
-        // stability bounds h·2000 ≤ 3.3: ~600 steps; rejections stay few
+        // stability bounds h·2000 ≤ 3.3: ~600 steps. At that limit the PI
+        // controller rejects under 1 % of them (measured: 2 of 653); the
+        // same stepper without its β term and growth cap rejected 20 of 648
         let s = dp.stats;
-        assert!(s.accepted < 1000 && s.rejected * 10 < s.accepted, "{s:?}");
+        assert!(s.accepted < 1000 && s.rejected * 100 < s.accepted, "{s:?}");
     }
 
     #[test]
