@@ -14,8 +14,12 @@
 //! func   := sin | cos | tan | exp | ln | sqrt | abs | tanh | sign
 //! ```
 //!
-//! Joint indices are 0-based. Parsing allocates; evaluation does not (a
-//! tree in a flat arena, walked recursively).
+//! Joint indices are 0-based. Parsing allocates; evaluation does not: the
+//! parse is a postfix program (its subtrees of constants already folded)
+//! run on a stack of at most [`MAX_DEPTH`] values, so a disturbance costs
+//! one pass over a few instructions per evaluation, not a recursive walk.
+//! Nesting is bounded (an expression nested deeper than [`MAX_DEPTH`] is
+//! refused when parsed, with the column), so no file can overflow a stack.
 
 use shri_plant::SimError;
 
@@ -32,6 +36,22 @@ enum Func {
     Sign,
 }
 
+/// The deepest an expression may nest: parentheses and calls, unary minus
+/// and `^` each count a level, and no more operands than this may wait on
+/// the evaluation stack at once.
+pub const MAX_DEPTH: usize = 32;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Bin {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+/// One instruction of the postfix program: leaves push a value, operators
+/// replace the top one or two.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Node {
     Num(f64),
@@ -40,20 +60,16 @@ enum Node {
     Qd(usize),
     NormQ,
     NormQd,
-    Neg(usize),
-    Add(usize, usize),
-    Sub(usize, usize),
-    Mul(usize, usize),
-    Div(usize, usize),
-    Pow(usize, usize),
-    Call(Func, usize),
+    Neg,
+    Bin(Bin),
+    Call(Func),
 }
 
 /// A parsed expression `f(t, q, q̇)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Expr {
+    /// Postfix: every operand's instructions come right before its operator.
     nodes: Vec<Node>,
-    root: usize,
     max_joint: Option<usize>,
 }
 
@@ -62,6 +78,41 @@ struct Parser<'a> {
     pos: usize,
     nodes: Vec<Node>,
     max_joint: Option<usize>,
+    depth: usize,
+}
+
+#[inline]
+fn binary(op: Bin, a: f64, b: f64) -> f64 {
+    match op {
+        Bin::Add => a + b,
+        Bin::Sub => a - b,
+        Bin::Mul => a * b,
+        Bin::Div => a / b,
+        Bin::Pow => a.powf(b),
+    }
+}
+
+#[inline]
+fn call(f: Func, x: f64) -> f64 {
+    match f {
+        Func::Sin => x.sin(),
+        Func::Cos => x.cos(),
+        Func::Tan => x.tan(),
+        Func::Exp => shri_core::math::exp(x),
+        Func::Ln => x.ln(),
+        Func::Sqrt => x.sqrt(),
+        Func::Abs => x.abs(),
+        Func::Tanh => shri_core::math::tanh(x),
+        Func::Sign => {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        }
+    }
 }
 
 impl Parser<'_> {
@@ -85,50 +136,87 @@ impl Parser<'_> {
             false
         }
     }
-    fn push(&mut self, n: Node) -> usize {
-        self.nodes.push(n);
-        self.nodes.len() - 1
+    /// Appends an instruction, folding it into a constant when its operands
+    /// are constants (the last one or two instructions), computed by the
+    /// same code evaluation runs.
+    fn push(&mut self, n: Node) {
+        let len = self.nodes.len();
+        let last = |k: usize| match self.nodes.get(len.wrapping_sub(k)) {
+            Some(Node::Num(x)) => Some(*x),
+            _ => None,
+        };
+        let folded = match n {
+            Node::Neg => last(1).map(|x| (1, -x)),
+            Node::Call(f) => last(1).map(|x| (1, call(f, x))),
+            Node::Bin(op) => match (last(2), last(1)) {
+                (Some(a), Some(b)) => Some((2, binary(op, a, b))),
+                _ => None,
+            },
+            _ => None,
+        };
+        match folded {
+            Some((k, v)) => {
+                self.nodes.truncate(len - k);
+                self.nodes.push(Node::Num(v));
+            }
+            None => self.nodes.push(n),
+        }
     }
-    fn expr(&mut self) -> Result<usize, SimError> {
-        let mut a = self.term()?;
+    /// Enters one level of nesting; refused beyond [`MAX_DEPTH`].
+    fn nest(&mut self) -> Result<(), SimError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(self.err(&format!("nested deeper than {MAX_DEPTH} levels")));
+        }
+        Ok(())
+    }
+    fn expr(&mut self) -> Result<(), SimError> {
+        self.nest()?;
+        self.term()?;
         loop {
             if self.eat("+") {
-                let b = self.term()?;
-                a = self.push(Node::Add(a, b));
+                self.term()?;
+                self.push(Node::Bin(Bin::Add));
             } else if self.eat("-") {
-                let b = self.term()?;
-                a = self.push(Node::Sub(a, b));
+                self.term()?;
+                self.push(Node::Bin(Bin::Sub));
             } else {
-                return Ok(a);
+                self.depth -= 1;
+                return Ok(());
             }
         }
     }
-    fn term(&mut self) -> Result<usize, SimError> {
-        let mut a = self.unary()?;
+    fn term(&mut self) -> Result<(), SimError> {
+        self.unary()?;
         loop {
             if self.eat("*") {
-                let b = self.unary()?;
-                a = self.push(Node::Mul(a, b));
+                self.unary()?;
+                self.push(Node::Bin(Bin::Mul));
             } else if self.eat("/") {
-                let b = self.unary()?;
-                a = self.push(Node::Div(a, b));
+                self.unary()?;
+                self.push(Node::Bin(Bin::Div));
             } else {
-                return Ok(a);
+                return Ok(());
             }
         }
     }
-    fn unary(&mut self) -> Result<usize, SimError> {
+    fn unary(&mut self) -> Result<(), SimError> {
         if self.eat("-") {
-            let a = self.unary()?;
-            return Ok(self.push(Node::Neg(a)));
+            self.nest()?;
+            self.unary()?;
+            self.depth -= 1;
+            self.push(Node::Neg);
+        } else {
+            self.eat("+");
+            self.atom()?;
+            if self.eat("^") {
+                self.nest()?;
+                self.unary()?;
+                self.depth -= 1;
+                self.push(Node::Bin(Bin::Pow));
+            }
         }
-        self.eat("+");
-        let a = self.atom()?;
-        if self.eat("^") {
-            let b = self.unary()?;
-            return Ok(self.push(Node::Pow(a, b)));
-        }
-        Ok(a)
+        Ok(())
     }
     fn index(&mut self) -> Result<usize, SimError> {
         self.skip_ws();
@@ -145,7 +233,7 @@ impl Parser<'_> {
         self.max_joint = Some(self.max_joint.map_or(i, |m| m.max(i)));
         Ok(i)
     }
-    fn atom(&mut self) -> Result<usize, SimError> {
+    fn atom(&mut self) -> Result<(), SimError> {
         self.skip_ws();
         let rest = &self.src[self.pos..];
         if rest.starts_with(|c: char| c.is_ascii_digit() || c == '.') {
@@ -169,14 +257,15 @@ impl Parser<'_> {
                 .parse()
                 .map_err(|_| self.err("malformed number"))?;
             self.pos += end;
-            return Ok(self.push(Node::Num(v)));
+            self.push(Node::Num(v));
+            return Ok(());
         }
         if self.eat("(") {
-            let a = self.expr()?;
+            self.expr()?;
             if !self.eat(")") {
                 return Err(self.err("expected ')'"));
             }
-            return Ok(a);
+            return Ok(());
         }
         let word_len = rest
             .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
@@ -184,14 +273,21 @@ impl Parser<'_> {
         let word = &rest[..word_len];
         self.pos += word_len;
         match word {
-            "t" => Ok(self.push(Node::Time)),
-            "pi" => Ok(self.push(Node::Num(std::f64::consts::PI))),
+            "t" => {
+                self.push(Node::Time);
+                Ok(())
+            }
+            "pi" => {
+                self.push(Node::Num(std::f64::consts::PI));
+                Ok(())
+            }
             "q" | "qd" => {
                 if !self.eat("[") {
                     return Err(self.err("expected '[' after q or qd"));
                 }
                 let i = self.index()?;
-                Ok(self.push(if word == "q" { Node::Q(i) } else { Node::Qd(i) }))
+                self.push(if word == "q" { Node::Q(i) } else { Node::Qd(i) });
+                Ok(())
             }
             "norm" => {
                 let n = if self.eat("(") && self.eat("qd") {
@@ -205,7 +301,8 @@ impl Parser<'_> {
                     return Err(self.err("expected ')'"));
                 }
                 self.max_joint = Some(self.max_joint.unwrap_or(0));
-                Ok(self.push(n))
+                self.push(n);
+                Ok(())
             }
             _ => {
                 let f = match word {
@@ -224,11 +321,12 @@ impl Parser<'_> {
                 if !self.eat("(") {
                     return Err(self.err("expected '(' after a function name"));
                 }
-                let a = self.expr()?;
+                self.expr()?;
                 if !self.eat(")") {
                     return Err(self.err("expected ')'"));
                 }
-                Ok(self.push(Node::Call(f, a)))
+                self.push(Node::Call(f));
+                Ok(())
             }
         }
     }
@@ -245,15 +343,28 @@ impl Expr {
             pos: 0,
             nodes: Vec::new(),
             max_joint: None,
+            depth: 0,
         };
-        let root = p.expr()?;
+        p.expr()?;
         p.skip_ws();
         if p.pos != src.len() {
             return Err(p.err("unexpected text"));
         }
+        // the evaluation stack's high-water mark
+        let (mut sp, mut deepest) = (0usize, 0usize);
+        for n in &p.nodes {
+            match n {
+                Node::Neg | Node::Call(_) => {}
+                Node::Bin(_) => sp -= 1,
+                _ => sp += 1,
+            }
+            deepest = deepest.max(sp);
+        }
+        if deepest > MAX_DEPTH {
+            return Err(p.err(&format!("more than {MAX_DEPTH} operands pending at once")));
+        }
         Ok(Self {
             nodes: p.nodes,
-            root,
             max_joint: p.max_joint,
         })
     }
@@ -270,47 +381,34 @@ impl Expr {
 
     /// `f(t, q, q̇)`; `q` and `qd` must be longer than [`Expr::max_joint`].
     pub fn eval(&self, t: f64, q: &[f64], qd: &[f64]) -> f64 {
-        self.node(self.root, t, q, qd)
-    }
-
-    fn node(&self, k: usize, t: f64, q: &[f64], qd: &[f64]) -> f64 {
-        let v = |i: usize| self.node(i, t, q, qd);
-        match self.nodes[k] {
-            Node::Num(x) => x,
-            Node::Time => t,
-            Node::Q(i) => q[i],
-            Node::Qd(i) => qd[i],
-            Node::NormQ => q.iter().map(|x| x * x).sum::<f64>().sqrt(),
-            Node::NormQd => qd.iter().map(|x| x * x).sum::<f64>().sqrt(),
-            Node::Neg(a) => -v(a),
-            Node::Add(a, b) => v(a) + v(b),
-            Node::Sub(a, b) => v(a) - v(b),
-            Node::Mul(a, b) => v(a) * v(b),
-            Node::Div(a, b) => v(a) / v(b),
-            Node::Pow(a, b) => v(a).powf(v(b)),
-            Node::Call(f, a) => {
-                let x = v(a);
-                match f {
-                    Func::Sin => x.sin(),
-                    Func::Cos => x.cos(),
-                    Func::Tan => x.tan(),
-                    Func::Exp => x.exp(),
-                    Func::Ln => x.ln(),
-                    Func::Sqrt => x.sqrt(),
-                    Func::Abs => x.abs(),
-                    Func::Tanh => x.tanh(),
-                    Func::Sign => {
-                        if x > 0.0 {
-                            1.0
-                        } else if x < 0.0 {
-                            -1.0
-                        } else {
-                            0.0
-                        }
-                    }
+        let mut st = [0.0f64; MAX_DEPTH];
+        let mut sp = 0;
+        for n in &self.nodes {
+            let leaf = match *n {
+                Node::Num(x) => x,
+                Node::Time => t,
+                Node::Q(i) => q[i],
+                Node::Qd(i) => qd[i],
+                Node::NormQ => q.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                Node::NormQd => qd.iter().map(|x| x * x).sum::<f64>().sqrt(),
+                Node::Neg => {
+                    st[sp - 1] = -st[sp - 1];
+                    continue;
                 }
-            }
+                Node::Call(f) => {
+                    st[sp - 1] = call(f, st[sp - 1]);
+                    continue;
+                }
+                Node::Bin(op) => {
+                    sp -= 1;
+                    st[sp - 1] = binary(op, st[sp - 1], st[sp]);
+                    continue;
+                }
+            };
+            st[sp] = leaf;
+            sp += 1;
         }
+        st[0]
     }
 }
 
@@ -350,6 +448,25 @@ mod tests {
     }
 
     #[test]
+    fn constants_are_folded_and_the_rest_kept_in_order() {
+        // −2·t: the constant folded into one instruction, then t, then ·
+        let e = Expr::parse("-2*t").unwrap();
+        assert_eq!(e.nodes, [Node::Num(-2.0), Node::Time, Node::Bin(Bin::Mul)]);
+        let e = Expr::parse("(1 + 2) * sqrt(4) - q[0] / 2^3").unwrap();
+        assert_eq!(e.nodes.len(), 5, "{:?}", e.nodes);
+        assert_eq!(e.eval(0.0, &[8.0], &[]), 5.0);
+        // 1 − 2 − 3 is (1 − 2) − 3; 2^3^2 is 2^(3^2)
+        assert_eq!(Expr::parse("t - 2 - 3").unwrap().eval(1.0, &[], &[]), -4.0);
+        assert_eq!(Expr::parse("t^3^2").unwrap().eval(2.0, &[], &[]), 512.0);
+        // an expression may nest up to the limit, and evaluates there
+        let deep = format!("{}t{}", "(".repeat(31), ")".repeat(31));
+        assert_eq!(Expr::parse(&deep).unwrap().eval(0.5, &[], &[]), 0.5);
+        // 33 pending operands: 1+(1+(1+…))
+        let wide = format!("{}1{}", "t+(".repeat(33), ")".repeat(33));
+        assert!(Expr::parse(&wide).is_err());
+    }
+
+    #[test]
     fn malformed_expressions_name_the_column() {
         for (src, what) in [
             ("2*", "expected a number"),
@@ -359,6 +476,8 @@ mod tests {
             ("(1 + 2", "expected ')'"),
             ("1 2", "unexpected text"),
             ("norm(t)", "norm takes q or qd"),
+            (&"(".repeat(40), "nested deeper than 32"),
+            (&"-".repeat(100_000), "nested deeper than 32"),
         ] {
             let e = Expr::parse(src).unwrap_err().to_string();
             assert!(e.contains(what) && e.contains("column"), "{src}: {e}");
