@@ -237,9 +237,37 @@ pub(crate) fn sinc(y: f64) -> f64 {
     }
 }
 
+/// `sinc(2u) = sin(2u)/(2u)` from `sin u` and `cos u`, which the caller
+/// already has (`sin 2u = 2 sin u cos u`): one `sin_cos` for both the
+/// `sec²(πξ²/2)` and the `sinc(πξ²)` of (2.10). The same series as
+/// [`sinc`] near 0.
+#[inline]
+pub(crate) fn sinc_of_double(u: f64, sin_u: f64, cos_u: f64) -> f64 {
+    if (2.0 * u).abs() < 1e-3 {
+        sinc(2.0 * u)
+    } else {
+        sin_u * cos_u / u
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sinc_of_double_is_sinc_of_twice() {
+        for u in [
+            -2.0, -0.7, -4.9e-4, -1e-9, 0.0, 3e-4, 5.1e-4, 0.01, 1.3, 1.5,
+        ] {
+            let (s, c) = f64::sin_cos(u);
+            let want = sinc(2.0 * u);
+            assert!(
+                (sinc_of_double(u, s, c) - want).abs() <= 4e-16,
+                "{u}: {} against {want}",
+                sinc_of_double(u, s, c)
+            );
+        }
+    }
 
     #[test]
     fn sinc_is_smooth_across_its_series_switch() {

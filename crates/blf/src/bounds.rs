@@ -127,7 +127,7 @@ impl BoundLaw {
                 a_o,
                 rate,
             } => {
-                let e = (-rate * t).exp();
+                let e = shri_core::math::exp(-rate * t);
                 (
                     -a_l * e - a_o,
                     a_u * e + a_o,

@@ -38,7 +38,7 @@ use shri_core::{ControlError, Controller, Reference, check_finite_output};
 use shri_nn::{NetworkConfig, RbfNetwork};
 
 use crate::BlfError;
-use crate::barrier::sinc;
+use crate::barrier::sinc_of_double;
 use crate::bounds::{BoundSource, Bounds, Interval};
 
 /// Builds `network` on `n_inputs` inputs, the error naming the field.
@@ -340,14 +340,15 @@ impl<B: BoundSource> TanBlfController<B> {
                 });
             }
             let u = std::f64::consts::FRAC_PI_2 * x * x;
+            let (sin_u, c) = u.sin_cos();
+            // sinc(πξ²) = sinc(2u)
             let alpha = r.vel[i] - self.cfg.k1[i] * e1
-                + (kbd / kb) * e1 * (1.0 - sinc(std::f64::consts::PI * x * x));
+                + (kbd / kb) * e1 * (1.0 - sinc_of_double(u, sin_u, c));
             self.sig.xi[i] = x;
             self.sig.e1[i] = e1;
             self.sig.alpha[i] = alpha;
             self.sig.e2[i] = qd[i] - alpha;
             // Ξ = e₁ sec²(πξ²/2), kept in tau_d until the NN term is known
-            let c = u.cos();
             self.sig.tau_d[i] = e1 / (c * c);
             self.z1[i] = q[i];
             self.z1[n + i] = qd[i];
@@ -359,12 +360,12 @@ impl<B: BoundSource> TanBlfController<B> {
         for i in 0..n {
             let e2 = self.sig.e2[i];
             let tau_l = self.nn1[i]
-                - xi[o_dr + i] * (e2 / self.cfg.eta1[i]).tanh()
-                - self.cfg.f_bar[i] * (e2 / self.cfg.eta2[i]).tanh();
+                - xi[o_dr + i] * shri_core::math::tanh(e2 / self.cfg.eta1[i])
+                - self.cfg.f_bar[i] * shri_core::math::tanh(e2 / self.cfg.eta2[i]);
             let big_xi = self.sig.tau_d[i];
             let tau_d = (tau_l - self.cfg.k2[i] * e2 - big_xi) / self.cfg.torque_constant[i];
             let t_d = match &self.cfg.current_limit {
-                Some(m) => m[i] * (tau_d / m[i]).tanh(),
+                Some(m) => m[i] * shri_core::math::tanh(tau_d / m[i]),
                 None => tau_d,
             };
             self.sig.tau_d[i] = tau_d;
@@ -407,7 +408,7 @@ impl<B: BoundSource> Controller for TanBlfController<B> {
             let e3 = self.sig.e3[i];
             // (2.20)–(2.21)
             u[i] = self.nn2[i]
-                - xi[o_da + i] * (e3 / self.cfg.eta3[i]).tanh()
+                - xi[o_da + i] * shri_core::math::tanh(e3 / self.cfg.eta3[i])
                 - self.cfg.k3[i] * e3
                 - self.cfg.torque_constant[i] * self.sig.e2[i];
         }

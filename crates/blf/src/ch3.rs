@@ -385,7 +385,7 @@ impl<B: BoundSource> SecBlfController<B> {
         }
         for i in 0..n {
             let e = q[i] - r.pos[i];
-            let th = e.tanh();
+            let th = shri_core::math::tanh(e);
             let alpha = -self.cfg.c1[i] * th + r.vel[i];
             let alpha_dot = -self.cfg.c1[i] * (1.0 - th * th) * (qd[i] - r.vel[i]) + r.acc[i];
             let z = qd[i] - alpha;
@@ -526,7 +526,10 @@ impl<B: BoundSource> Controller for SecBlfController<B> {
             } else {
                 position
             };
-            u[i] = -self.nn[i] - xi[o_f + i] * (z / c.phi[i]).tanh() - c.c2[i] * z - coupling
+            u[i] = -self.nn[i]
+                - xi[o_f + i] * shri_core::math::tanh(z / c.phi[i])
+                - c.c2[i] * z
+                - coupling
                 + barrier;
         }
         check_finite_output(t, u)
@@ -551,8 +554,8 @@ impl<B: BoundSource> Controller for SecBlfController<B> {
         for i in 0..n {
             let z = self.sig.z[i];
             // (3.22), ERRATA: f̂ estimates the bound
-            dxi[o_f + i] =
-                scale * z * (z / self.cfg.phi[i]).tanh() - self.cfg.sigma_f[i] * xi[o_f + i];
+            dxi[o_f + i] = scale * z * shri_core::math::tanh(z / self.cfg.phi[i])
+                - self.cfg.sigma_f[i] * xi[o_f + i];
             dxi[o_v + i] = match self.cfg.acceleration {
                 Acceleration::Filtered { time_constant } => {
                     (y[n + i] - xi[o_v + i]) / time_constant

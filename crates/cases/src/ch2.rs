@@ -183,7 +183,7 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
             o[9] = if ok { s.tau_d[j] } else { f64::NAN };
             o[10] = if ok { s.t_d[j] } else { f64::NAN };
             o[11] = match limits.get(j).copied().flatten() {
-                Some(m) => m * (u[j] / m).tanh(),
+                Some(m) => m * shri_core::math::tanh(u[j] / m),
                 None => u[j],
             };
         }

@@ -56,6 +56,7 @@
 
 pub mod config;
 mod error;
+pub mod math;
 pub mod reference;
 pub mod rng;
 mod step;

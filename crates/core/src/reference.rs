@@ -80,7 +80,11 @@ impl Term {
     /// the term is the imaginary (sin) or real (cos) part of
     /// `A e^{st + iφ}`, and its k-th derivative that of `A sᵏ e^{st + iφ}`.
     pub fn eval(&self, t: f64) -> [f64; 4] {
-        let mag = self.amplitude * (self.rate * t).exp();
+        let mag = if self.rate == 0.0 {
+            self.amplitude
+        } else {
+            self.amplitude * crate::math::exp(self.rate * t)
+        };
         let (sn, cs) = (self.omega * t + self.phase).sin_cos();
         // z = mag·(cs + i sn); multiply by s = (λ + iω) repeatedly
         let (mut re, mut im) = (mag * cs, mag * sn);

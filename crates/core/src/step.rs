@@ -6,7 +6,7 @@
 
 use crate::{ControlError, Reference};
 
-/// The arguments of the last successful evaluation (exact equality is the
+/// The arguments of the last successful evaluation (bit equality is the
 /// key; a NaN never matches, so a refused input is always re-checked).
 #[derive(Debug, Clone, Default)]
 pub struct StepMemo {
@@ -35,16 +35,19 @@ impl StepMemo {
     }
 
     /// Whether the scratch buffers hold the evaluation at these arguments
-    /// (exact equality; NaN never matches).
+    /// (the same bits; NaN never matches).
     #[inline]
     pub fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
+        use crate::math::same_bits;
+        // bit equality: what is stored passed the finiteness checks, so a
+        // NaN never matches; −0 against +0 only costs a re-evaluation
         self.valid
-            && t == self.t
-            && y == &self.y[..]
-            && r.pos == self.pos
-            && r.vel == self.vel
-            && r.acc == self.acc
-            && xi == &self.xi[..]
+            && t.to_bits() == self.t.to_bits()
+            && same_bits(y, &self.y)
+            && same_bits(&r.pos, &self.pos)
+            && same_bits(&r.vel, &self.vel)
+            && same_bits(&r.acc, &self.acc)
+            && same_bits(xi, &self.xi)
     }
 
     /// Records the arguments of a successful evaluation (sizes already
@@ -98,7 +101,7 @@ pub fn check_step_inputs(
         ("r.vel", &r.vel[..]),
         ("r.acc", acc),
     ] {
-        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        if let Some(index) = crate::math::first_non_finite(v) {
             return Err(ControlError::NonFiniteInput {
                 signal,
                 index,

@@ -28,14 +28,21 @@ pub struct RbfNetwork {
     n_nodes: usize,
     /// Row-major `n_nodes × n_inputs`.
     centres: Vec<f64>,
+    /// The same, input-major in blocks of [`LANES`] nodes (block `b` holds
+    /// `n_inputs × LANES` entries, input by input; the last block padded
+    /// with zeros): the basis keeps one block's sums in registers.
+    centres_by_input: Vec<f64>,
     /// `ψ_j`, one per node.
     widths: Vec<f64>,
     /// `1/ψ_j²`, one per node (the hot loop multiplies).
     inv_width_sq: Vec<f64>,
 }
 
+/// Nodes per block of the basis computation (one AVX-512 register).
+const LANES: usize = 8;
+
 /// The most centre components (`n_nodes × n_inputs`) a network may have:
-/// 80 MB of centres.
+/// 80 MB of centres (held twice, node-major and input-major: 160 MB).
 pub const MAX_CENTRE_ENTRIES: usize = 10_000_000;
 
 impl RbfNetwork {
@@ -78,10 +85,19 @@ impl RbfNetwork {
         }
         let centres = layout.centres(n_inputs, n_nodes)?;
         debug_assert_eq!(centres.len(), n_inputs * n_nodes);
+        let blocks = n_nodes.div_ceil(LANES);
+        let mut centres_by_input = vec![0.0; blocks * LANES * n_inputs];
+        for (j, c) in centres.chunks_exact(n_inputs).enumerate() {
+            let (b, k) = (j / LANES, j % LANES);
+            for (d, v) in c.iter().enumerate() {
+                centres_by_input[(b * n_inputs + d) * LANES + k] = *v;
+            }
+        }
         Ok(Self {
             n_inputs,
             n_nodes,
             centres,
+            centres_by_input,
             widths: vec![width; n_nodes],
             inv_width_sq: vec![1.0 / (width * width); n_nodes],
         })
@@ -143,7 +159,8 @@ impl RbfNetwork {
     /// The basis vector (1.2): `h[j] = exp(−|z − ϑ_j|² / ψ_j²)`.
     ///
     /// Every `h[j]` is in `[0, 1]`: it is 1 at the centre, positive wherever
-    /// `|z − ϑ_j|²/ψ_j² < 745` (below that `exp` underflows to 0). A
+    /// `|z − ϑ_j|²/ψ_j² < 745` (below that `exp` underflows to 0), with
+    /// [`shri_core::math::exp`] (within 1 ulp; vectorised over the nodes). A
     /// non-finite entry in `z` (NaN or ±∞) makes every `h[j]` NaN, so the
     /// controller's own output check sees it. Allocates nothing.
     ///
@@ -166,29 +183,26 @@ impl RbfNetwork {
         // 0 when z is finite, NaN otherwise: an infinite z would give
         // exp(−∞) = 0, a finite-looking basis; poison it instead.
         let poison: f64 = z.iter().map(|v| v * 0.0).sum();
+        // |z − ϑ_j|² for LANES nodes at a time, their sums in registers, one
+        // input after the other; each node's sum still runs in input order
+        // from 0, so the result is the naive one to the bit
         let m = self.n_inputs;
-        // four nodes at a time: four independent sums in registers (each
-        // still summed in input order, so the result is the naive one)
-        let (h4, h_rest) = h.as_chunks_mut::<4>();
-        let (inv4, inv_rest) = self.inv_width_sq.as_chunks::<4>();
-        let (c4, c_rest) = self.centres.split_at(h4.len() * 4 * m);
-        for ((hb, inv), c) in h4.iter_mut().zip(inv4).zip(c4.chunks_exact(4 * m)) {
-            let (c0, c) = c.split_at(m);
-            let (c1, c) = c.split_at(m);
-            let (c2, c3) = c.split_at(m);
-            let mut acc = [0.0f64; 4];
-            for ((((zd, x0), x1), x2), x3) in z.iter().zip(c0).zip(c1).zip(c2).zip(c3) {
-                let e = [zd - x0, zd - x1, zd - x2, zd - x3];
-                for k in 0..4 {
-                    acc[k] += e[k] * e[k];
+        for (hb, cb) in h
+            .chunks_mut(LANES)
+            .zip(self.centres_by_input.chunks_exact(m * LANES))
+        {
+            let mut acc = [0.0f64; LANES];
+            for (zd, c) in z.iter().zip(cb.chunks_exact(LANES)) {
+                for k in 0..LANES {
+                    let e = zd - c[k];
+                    acc[k] += e * e;
                 }
             }
-            for k in 0..4 {
-                hb[k] = (-acc[k] * inv[k]).exp() + poison;
-            }
+            hb.copy_from_slice(&acc[..hb.len()]);
         }
-        for ((hj, inv), c) in h_rest.iter_mut().zip(inv_rest).zip(c_rest.chunks_exact(m)) {
-            *hj = (-squared_distance(z, c) * inv).exp() + poison;
+        // the exponentials in one vectorised pass
+        for (hj, inv) in h.iter_mut().zip(&self.inv_width_sq) {
+            *hj = shri_core::math::exp(-*hj * inv) + poison;
         }
     }
 
@@ -385,7 +399,7 @@ mod tests {
                 for j in 0..l {
                     let d2 = squared_distance(&z, net.centre(j));
                     let inv = 1.0 / (widths[j] * widths[j]);
-                    assert_eq!(h[j], (-d2 * inv).exp(), "l {l} m {m} j {j}");
+                    assert_eq!(h[j], shri_core::math::exp(-d2 * inv), "l {l} m {m} j {j}");
                 }
             }
         }

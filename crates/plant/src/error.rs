@@ -54,7 +54,7 @@ pub enum SimError {
 
 /// `Err(NonFinite)` naming the first non-finite entry of `v`.
 pub(crate) fn check_finite(signal: &'static str, t: f64, v: &[f64]) -> Result<(), SimError> {
-    match v.iter().position(|x| !x.is_finite()) {
+    match shri_core::math::first_non_finite(v) {
         None => Ok(()),
         Some(index) => Err(SimError::NonFinite {
             signal,

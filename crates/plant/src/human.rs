@@ -50,7 +50,7 @@ impl HumanLimb {
 
     /// `K_in(t)`.
     pub fn ramp_gain(&self, t: f64) -> f64 {
-        1.0 - (-(self.ramp * self.ramp) * t * t).exp()
+        1.0 - shri_core::math::exp(-(self.ramp * self.ramp) * t * t)
     }
 
     /// `f_H` per task coordinate for position `x` and velocity `xd` (task

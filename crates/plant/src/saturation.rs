@@ -25,7 +25,7 @@ impl Saturation {
     pub fn apply(&self, u: f64) -> f64 {
         match *self {
             Saturation::None => u,
-            Saturation::Tanh { max } => max * (u / max).tanh(),
+            Saturation::Tanh { max } => max * shri_core::math::tanh(u / max),
             Saturation::Clamp { max } => u.clamp(-max, max),
         }
     }

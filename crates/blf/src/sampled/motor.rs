@@ -96,7 +96,7 @@ impl InputLimit {
         match *self {
             InputLimit::None => x,
             InputLimit::Clamp { max } => x.clamp(-max, max),
-            InputLimit::Tanh { max } => max * (x / max).tanh(),
+            InputLimit::Tanh { max } => max * shri_core::math::tanh(x / max),
         }
     }
 

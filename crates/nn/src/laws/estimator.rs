@@ -48,7 +48,7 @@ pub fn bound_estimator(eta: &[f64], sigma: &[f64], err: &[f64], d_hat: &[f64], d
     assert_eq!(d_hat.len(), n, "bound_estimator: d_hat.len() != err.len()");
     assert_eq!(dd.len(), n, "bound_estimator: dd.len() != err.len()");
     for i in 0..n {
-        dd[i] = err[i] * (err[i] / eta[i]).tanh() - sigma[i] * d_hat[i];
+        dd[i] = err[i] * shri_core::math::tanh(err[i] / eta[i]) - sigma[i] * d_hat[i];
     }
 }
 
