@@ -215,6 +215,10 @@ pub struct TanBlfController<B = Bounds> {
     z2: Vec<f64>,
     h1: Vec<f64>,
     h2: Vec<f64>,
+    /// `tanh(e₂/η₁)` and `tanh(e₃/η₃)`: the robust terms' factors, which the
+    /// control and the bound laws (2.24) share.
+    th_r: Vec<f64>,
+    th_a: Vec<f64>,
     nn1: Vec<f64>,
     nn2: Vec<f64>,
     sig: TanBlfSignals,
@@ -248,6 +252,8 @@ impl<B: BoundSource> TanBlfController<B> {
             z2: vec![0.0; 5 * n],
             h1: vec![0.0; l],
             h2: vec![0.0; l],
+            th_r: v(),
+            th_a: v(),
             nn1: v(),
             nn2: v(),
             sig: TanBlfSignals {
@@ -359,8 +365,9 @@ impl<B: BoundSource> TanBlfController<B> {
             .output(&xi[o_w1..o_w1 + l * n], &self.h1, &mut self.nn1);
         for i in 0..n {
             let e2 = self.sig.e2[i];
+            self.th_r[i] = shri_core::math::tanh(e2 / self.cfg.eta1[i]);
             let tau_l = self.nn1[i]
-                - xi[o_dr + i] * shri_core::math::tanh(e2 / self.cfg.eta1[i])
+                - xi[o_dr + i] * self.th_r[i]
                 - self.cfg.f_bar[i] * shri_core::math::tanh(e2 / self.cfg.eta2[i]);
             let big_xi = self.sig.tau_d[i];
             let tau_d = (tau_l - self.cfg.k2[i] * e2 - big_xi) / self.cfg.torque_constant[i];
@@ -371,6 +378,7 @@ impl<B: BoundSource> TanBlfController<B> {
             self.sig.tau_d[i] = tau_d;
             self.sig.t_d[i] = t_d;
             self.sig.e3[i] = cur[i] - t_d;
+            self.th_a[i] = shri_core::math::tanh(self.sig.e3[i] / self.cfg.eta3[i]);
             self.z2[i] = q[i];
             self.z2[n + i] = qd[i];
             self.z2[2 * n + i] = cur[i];
@@ -408,7 +416,7 @@ impl<B: BoundSource> Controller for TanBlfController<B> {
             let e3 = self.sig.e3[i];
             // (2.20)–(2.21)
             u[i] = self.nn2[i]
-                - xi[o_da + i] * shri_core::math::tanh(e3 / self.cfg.eta3[i])
+                - xi[o_da + i] * self.th_a[i]
                 - self.cfg.k3[i] * e3
                 - self.cfg.torque_constant[i] * self.sig.e2[i];
         }
@@ -441,15 +449,16 @@ impl<B: BoundSource> Controller for TanBlfController<B> {
             &xi[o_w2..o_w2 + w],
             &mut dxi[o_w2..o_w2 + w],
         );
-        shri_nn::laws::bound_estimator(
-            &c.eta1,
+        // (2.24) lines 3–4, with the tanh factors the control used
+        shri_nn::laws::bound_estimator_given_tanh(
+            &self.th_r,
             &c.sigma_r,
             &self.sig.e2,
             &xi[o_dr..o_dr + n],
             &mut dxi[o_dr..o_dr + n],
         );
-        shri_nn::laws::bound_estimator(
-            &c.eta3,
+        shri_nn::laws::bound_estimator_given_tanh(
+            &self.th_a,
             &c.sigma_a,
             &self.sig.e3,
             &xi[o_da..o_da + n],

@@ -52,9 +52,64 @@ pub fn bound_estimator(eta: &[f64], sigma: &[f64], err: &[f64], d_hat: &[f64], d
     }
 }
 
+/// [`bound_estimator`] with its `tanh(err_i/η_i)` already computed (`th`),
+/// for a controller whose robust control term uses the same factor
+/// (e.g. (2.17)–(2.21)): `dd[i] = err_i th_i − σ_i d_hat[i]`, the same bits
+/// as [`bound_estimator`] when `th[i] = shri_core::math::tanh(err[i]/eta[i])`.
+/// Allocates nothing.
+///
+/// # Panics
+/// When `th`, `sigma`, `err`, `d_hat` and `dd` are not all of one length.
+#[inline]
+pub fn bound_estimator_given_tanh(
+    th: &[f64],
+    sigma: &[f64],
+    err: &[f64],
+    d_hat: &[f64],
+    dd: &mut [f64],
+) {
+    let n = err.len();
+    assert_eq!(
+        th.len(),
+        n,
+        "bound_estimator_given_tanh: th.len() != err.len()"
+    );
+    assert_eq!(
+        sigma.len(),
+        n,
+        "bound_estimator_given_tanh: sigma.len() != err.len()"
+    );
+    assert_eq!(
+        d_hat.len(),
+        n,
+        "bound_estimator_given_tanh: d_hat.len() != err.len()"
+    );
+    assert_eq!(
+        dd.len(),
+        n,
+        "bound_estimator_given_tanh: dd.len() != err.len()"
+    );
+    for i in 0..n {
+        dd[i] = err[i] * th[i] - sigma[i] * d_hat[i];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_given_tanh_form_is_the_same_law_to_the_bit() {
+        let (eta, sigma) = ([0.1, 0.5, 2.0], [0.05, 0.0, 1.0]);
+        let (err, d_hat) = ([0.03, -1.7, 4.0], [0.2, 1.0, -0.3]);
+        let th: Vec<f64> = (0..3)
+            .map(|i| shri_core::math::tanh(err[i] / eta[i]))
+            .collect();
+        let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+        bound_estimator(&eta, &sigma, &err, &d_hat, &mut a);
+        bound_estimator_given_tanh(&th, &sigma, &err, &d_hat, &mut b);
+        assert_eq!(a, b);
+    }
 
     #[test]
     fn hand_computation() {

@@ -28,6 +28,6 @@ pub mod impedance;
 pub mod sigma;
 
 pub use aan::{AanGains, aan_learning_signal, assist_as_needed, basis_projection};
-pub use estimator::bound_estimator;
+pub use estimator::{bound_estimator, bound_estimator_given_tanh};
 pub use impedance::{ImpedanceGains, impedance_backprop, impedance_estimate};
 pub use sigma::{sigma_modification, sigma_modification_matrix_gain};
