@@ -37,6 +37,23 @@ fn mul6(m: &Matrix6<f64>, v: &Motion) -> Force {
     )
 }
 
+/// `I^a S` for a one-degree-of-freedom subspace: `S = (0, a)` (revolute)
+/// reads only the angular columns of `I^a`, `S = (a, 0)` (prismatic) only
+/// the linear ones (18 products, not 36; the same sums, as the skipped
+/// terms are exact zeros, except that `0 · ∞` no longer makes a NaN).
+#[inline]
+fn ia_times_subspace(m: &Matrix6<f64>, s: &Motion, prismatic: bool) -> Force {
+    let (a, c0) = if prismatic { (&s.lin, 0) } else { (&s.ang, 3) };
+    let mut y = [0.0; 6];
+    for (r, yr) in y.iter_mut().enumerate() {
+        *yr = m[(r, c0)] * a.x + m[(r, c0 + 1)] * a.y + m[(r, c0 + 2)] * a.z;
+    }
+    Force::new(
+        Vector3::new(y[0], y[1], y[2]),
+        Vector3::new(y[3], y[4], y[5]),
+    )
+}
+
 /// `X* I X⁻¹`: a 6 × 6 (articulated) inertia from a child frame into its
 /// parent, `x` mapping child to parent coordinates. With `I = [[A, B], [Bᵀ, D]]`,
 /// rotated blocks `A₁ = R A Rᵀ` (etc.) and `P = [p]×`:
@@ -100,7 +117,7 @@ pub fn aba<'a>(
     }
     for i in (1..=n).rev() {
         let s = &model.subspaces[i];
-        let u = mul6(&data.ia[i], s);
+        let u = ia_times_subspace(&data.ia[i], s, model.prismatic[i]);
         let d = s.dot(&u);
         if !(d > 0.0 && d.is_finite()) {
             return Err(Error::SingularMassMatrix {
@@ -115,8 +132,10 @@ pub fn aba<'a>(
         let parent = model.parents[i];
         if parent != 0 {
             let uv = nalgebra::Vector6::new(u.lin.x, u.lin.y, u.lin.z, u.ang.x, u.ang.y, u.ang.z);
-            let ia = data.ia[i] - uv * uv.transpose() / d;
-            let pa = data.pa[i] + mul6(&ia, &data.c_aba[i]) + u.scaled(uu / d);
+            // one division, not 36: I^a − (U/D) Uᵀ
+            let inv_d = 1.0 / d;
+            let ia = data.ia[i] - (uv * inv_d) * uv.transpose();
+            let pa = data.pa[i] + mul6(&ia, &data.c_aba[i]) + u.scaled(uu * inv_d);
             let li = data.li_mi[i];
             transform_inertia6(&li, &ia, &mut data.ia[parent]);
             data.pa[parent] += li.act_force(&pa);
