@@ -238,9 +238,11 @@ pub(crate) fn sinc(y: f64) -> f64 {
 }
 
 /// `sinc(2u) = sin(2u)/(2u)` from `sin u` and `cos u`, which the caller
-/// already has (`sin 2u = 2 sin u cos u`): one `sin_cos` for both the
-/// `sec²(πξ²/2)` and the `sinc(πξ²)` of (2.10). The same series as
-/// [`sinc`] near 0.
+/// already has (`sin 2u = 2 sin u cos u`): `sin` and `cos` of one argument
+/// (which LLVM merges into one `sincos` call on glibc) for both the
+/// `sec²(πξ²/2)` and the `sinc(πξ²)` of (2.10), where `sin(πξ²)` and
+/// `cos(πξ²/2)` took two. The same series as [`sinc`] near 0; elsewhere
+/// within a few ulp of it.
 #[inline]
 pub(crate) fn sinc_of_double(u: f64, sin_u: f64, cos_u: f64) -> f64 {
     if (2.0 * u).abs() < 1e-3 {

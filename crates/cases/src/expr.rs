@@ -36,9 +36,10 @@ enum Func {
     Sign,
 }
 
-/// The deepest an expression may nest: parentheses and calls, unary minus
-/// and `^` each count a level, and no more operands than this may wait on
-/// the evaluation stack at once.
+/// The deepest an expression may nest: the whole expression, each
+/// parenthesis and call, each unary minus and each `^` count a level (so
+/// 31 parentheses fit), and no more operands than this may wait on the
+/// evaluation stack at once.
 pub const MAX_DEPTH: usize = 32;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -461,9 +462,11 @@ mod tests {
         // an expression may nest up to the limit, and evaluates there
         let deep = format!("{}t{}", "(".repeat(31), ")".repeat(31));
         assert_eq!(Expr::parse(&deep).unwrap().eval(0.5, &[], &[]), 0.5);
-        // 33 pending operands: 1+(1+(1+…))
-        let wide = format!("{}1{}", "t+(".repeat(33), ")".repeat(33));
-        assert!(Expr::parse(&wide).is_err());
+        // 31 levels but 46 operands pending at once: refused by the stack
+        // bound, not the nesting one
+        let wide = format!("{}t{}", "t+t*t^(".repeat(15), ")".repeat(15));
+        let e = Expr::parse(&wide).unwrap_err().to_string();
+        assert!(e.contains("operands pending"), "{e}");
     }
 
     #[test]

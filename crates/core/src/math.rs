@@ -110,7 +110,7 @@ pub fn exp_in_place(v: &mut [f64]) {
 /// `|x| < 0.625`: Cephes' rational approximation `x + x³ P(x²)/Q(x²)`
 /// (S. Moshier's `tanh.c`); beyond, `1 − 2/(e^{2|x|} + 1)` with [`exp`],
 /// whose result is at least 0.55 so the subtraction loses nothing (and is
-/// exactly `±1` beyond `|x| ≈ 22`). NaN in, NaN out.
+/// exactly `±1` from `|x| ≈ 19.1`, `55 ln2 / 2`). NaN in, NaN out.
 #[inline]
 #[allow(clippy::excessive_precision)] // the published coefficients, digit for digit
 pub fn tanh(x: f64) -> f64 {
@@ -195,7 +195,8 @@ mod tests {
         for _ in 0..n {
             let x = lo + (hi - lo) * rng.uniform();
             let e = ulps(f(x), g(x));
-            if e > w.0 {
+            // a NaN result counts as the worst (NaN > w is false)
+            if e.is_nan() || e > w.0 {
                 w = (e, x);
             }
         }
@@ -210,6 +211,8 @@ mod tests {
             (-40.0, 40.0),
             (-700.0, 0.0),
             (0.0, 709.7),
+            // n = 1024: finite only because 2ⁿ is applied in two halves
+            (709.7, 709.782),
             (-1e-8, 1e-8),
         ] {
             let (e, x) = worst(exp, f64::exp, lo, hi, 1_000_000);
@@ -224,9 +227,12 @@ mod tests {
         assert_eq!(exp(f64::INFINITY), f64::INFINITY);
         assert!(exp(f64::NAN).is_nan());
         assert_eq!(exp(709.8), f64::INFINITY);
+        assert_eq!(exp(709.782_712_893_384), 709.782_712_893_384f64.exp());
+        assert!(exp(709.782_712_893_384) < f64::INFINITY);
         assert_eq!(exp(-800.0), 0.0);
         assert!(ulps(exp(1.0), std::f64::consts::E) <= 1.0);
-        // results below f64::MIN_POSITIVE round once, like libm's
+        // results below f64::MIN_POSITIVE (rounded twice: the sum, then
+        // the scaling into the subnormals) stay within 1 ulp of libm's
         let (e, x) = worst(exp, f64::exp, -745.0, -708.0, 100_000);
         assert!(e <= 1.0, "exp({x:e}) is {e} ulp off in the subnormals");
         let mut v = [-1.0, 0.0, 1.0, f64::NAN, -3.5];

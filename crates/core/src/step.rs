@@ -7,7 +7,7 @@
 use crate::{ControlError, Reference};
 
 /// The arguments of the last successful evaluation (bit equality is the
-/// key; a NaN never matches, so a refused input is always re-checked).
+/// key; a refused input is never stored, so it is always re-checked).
 #[derive(Debug, Clone, Default)]
 pub struct StepMemo {
     valid: bool,
@@ -35,12 +35,14 @@ impl StepMemo {
     }
 
     /// Whether the scratch buffers hold the evaluation at these arguments
-    /// (the same bits; NaN never matches).
+    /// (the same bits).
     #[inline]
     pub fn hit(&self, t: f64, xi: &[f64], y: &[f64], r: &Reference) -> bool {
         use crate::math::same_bits;
-        // bit equality: what is stored passed the finiteness checks, so a
-        // NaN never matches; −0 against +0 only costs a re-evaluation
+        // bit equality: the same bits in give the same evaluation out (a
+        // NaN in a checked signal never gets stored; one in `t` or an
+        // unchecked `r.acc` matches only itself); −0 against +0 only costs a
+        // re-evaluation
         self.valid
             && t.to_bits() == self.t.to_bits()
             && same_bits(y, &self.y)

@@ -132,9 +132,9 @@ pub fn aba<'a>(
         let parent = model.parents[i];
         if parent != 0 {
             let uv = nalgebra::Vector6::new(u.lin.x, u.lin.y, u.lin.z, u.ang.x, u.ang.y, u.ang.z);
-            // one division, not 36: I^a − (U/D) Uᵀ
+            // one division, not 36: I^a − (U Uᵀ)/D, U Uᵀ exactly symmetric
             let inv_d = 1.0 / d;
-            let ia = data.ia[i] - (uv * inv_d) * uv.transpose();
+            let ia = data.ia[i] - (uv * uv.transpose()) * inv_d;
             let pa = data.pa[i] + mul6(&ia, &data.c_aba[i]) + u.scaled(uu * inv_d);
             let li = data.li_mi[i];
             transform_inertia6(&li, &ia, &mut data.ia[parent]);

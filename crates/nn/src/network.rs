@@ -41,8 +41,9 @@ pub struct RbfNetwork {
 /// Nodes per block of the basis computation (one AVX-512 register).
 const LANES: usize = 8;
 
-/// The most centre components (`n_nodes × n_inputs`) a network may have:
-/// 80 MB of centres (held twice, node-major and input-major: 160 MB).
+/// The most centre components (`n_nodes × n_inputs`, `n_nodes` rounded up
+/// to a multiple of 8) a network may have: 80 MB of centres, held twice
+/// (node-major and input-major), so at most 160 MB.
 pub const MAX_CENTRE_ENTRIES: usize = 10_000_000;
 
 impl RbfNetwork {
@@ -52,8 +53,8 @@ impl RbfNetwork {
     /// # Errors
     /// * [`Error::Zero`] when `n_inputs` or `n_nodes` is 0;
     /// * [`Error::Width`] when `width` is not finite and positive;
-    /// * [`Error::TooLarge`] when `n_nodes × n_inputs` exceeds
-    ///   [`MAX_CENTRE_ENTRIES`];
+    /// * [`Error::TooLarge`] when `n_nodes × n_inputs`, with `n_nodes`
+    ///   rounded up to a multiple of 8, exceeds [`MAX_CENTRE_ENTRIES`];
     /// * the layout's errors: [`Error::Size`] (`lo`/`hi` not of length
     ///   `n_inputs`, or not `n_nodes` explicit centres),
     ///   [`Error::NonFiniteBound`], [`Error::EmptyBox`] (`lo > hi`),
@@ -75,7 +76,11 @@ impl RbfNetwork {
         if !(width.is_finite() && width > 0.0) {
             return Err(Error::Width { value: width });
         }
-        let entries = n_nodes.saturating_mul(n_inputs);
+        // counted as the basis stores them: nodes padded to whole blocks
+        let entries = n_nodes
+            .div_ceil(LANES)
+            .saturating_mul(LANES)
+            .saturating_mul(n_inputs);
         if entries > MAX_CENTRE_ENTRIES {
             return Err(Error::TooLarge {
                 what: "n_nodes × n_inputs",
@@ -379,8 +384,30 @@ mod tests {
     }
 
     #[test]
+    fn the_size_bound_counts_the_padded_blocks() {
+        let lay = |m: usize| Layout::Random {
+            lo: vec![0.0; m],
+            hi: vec![1.0; m],
+            seed: 1,
+        };
+        // one node on 2·10⁶ inputs: 16·10⁶ stored entries once padded to 8
+        let err = RbfNetwork::new(2_000_000, 1, &lay(2_000_000), 1.0).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::TooLarge {
+                    value: 16_000_000,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        assert!(RbfNetwork::new(1_000_000, 1, &lay(1_000_000), 1.0).is_ok());
+    }
+
+    #[test]
     fn blocked_kernel_equals_the_naive_sum_for_every_node_count() {
-        // nodes in blocks of four plus a remainder of 0–3
+        // nodes in blocks of eight, the last one partly padding
         for l in 1..=9 {
             for m in [1, 2, 5, 9] {
                 let layout = Layout::Random {

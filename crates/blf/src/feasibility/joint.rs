@@ -60,12 +60,12 @@ impl JointProblem {
             }
             // (3.27): k_c − z(0)|_{e=b}, z(0) = s + c₁ tanh e
             ConstraintKind::ZBarrierUpper => {
-                let t = b.tanh();
+                let t = shri_core::math::tanh(b);
                 (kc - (self.s + c1 * t), [0.0, -c1 * (1.0 - t * t), -t, 1.0])
             }
             // (3.27): k_c + z(0)|_{e=a}
             ConstraintKind::ZBarrierLower => {
-                let t = a.tanh();
+                let t = shri_core::math::tanh(a);
                 (kc + (self.s + c1 * t), [c1 * (1.0 - t * t), 0.0, t, 1.0])
             }
             ConstraintKind::IntervalLower => (a + self.kb, [1.0, 0.0, 0.0, 0.0]),
@@ -95,8 +95,8 @@ impl JointProblem {
 
     /// `Z_i = max over [a, b] of |z_i(0)|` (Theorem 3.1).
     pub(super) fn z_max(&self, v: &[f64; 4]) -> f64 {
-        let za = self.s + v[C1] * v[A].tanh();
-        let zb = self.s + v[C1] * v[B].tanh();
+        let za = self.s + v[C1] * shri_core::math::tanh(v[A]);
+        let zb = self.s + v[C1] * shri_core::math::tanh(v[B]);
         za.abs().max(zb.abs())
     }
 

@@ -13,7 +13,7 @@ impl JointProblem {
     /// vertices hold the exact minimum of the (convex, piecewise-linear)
     /// phase-I violation over the box, returned when the LP is infeasible.
     fn best_gains(&self, a: f64, b: f64) -> GainChoice {
-        let (ta, tb) = (a.tanh(), b.tanh());
+        let (ta, tb) = (shri_core::math::tanh(a), shri_core::math::tanh(b));
         let room = self.kv - self.xd1_bar;
         let (lo1, hi1) = self.range(C1);
         let (lo2, hi2) = self.range(KC);

@@ -127,7 +127,7 @@ pub fn check_assumptions(
                         .sum::<f64>();
                 match torque_limits.get(j) {
                     Some(&l) if smooth_limits && l.is_finite() && l > 0.0 => {
-                        tau - l * (tau / l).tanh()
+                        tau - l * shri_core::math::tanh(tau / l)
                     }
                     Some(&l) => (tau - l).max(0.0),
                     None => 0.0,
