@@ -5,10 +5,10 @@
 //! evaluation (the RBF bases (1.2), the robust terms `tanh(e/η)` of (2.17)–
 //! (2.21), the saturation `T tanh(u/T)`), and an adaptive integrator
 //! evaluates it ~10⁵ times per simulated 10 s: the profile of §2.4.1 put a
-//! third of a run in libm (issue 17). These are branch-free where it counts,
-//! so that [`exp_in_place`] over a basis vector compiles to SIMD, and they do
-//! not use fused multiply–adds, so every build (native or portable, debug or
-//! release) gives the same bits.
+//! third of a run in libm (issue 17). [`exp`] is branch-free, so that a loop
+//! of it over a basis vector compiles to SIMD, and neither uses fused
+//! multiply–adds, so every build (native or portable, debug or release)
+//! gives the same bits.
 //!
 //! Accuracy (the unit tests measure it against the platform's libm over 10⁶
 //! seeded arguments per range): [`exp`] within 1 ulp, [`tanh`] within 2 ulp.
@@ -95,14 +95,6 @@ pub fn exp(x: f64) -> f64 {
     let n = ki >> 5;
     let n1 = n >> 1;
     m * pow2(n1) * pow2(n.wrapping_sub(n1))
-}
-
-/// `eˣ` of every entry, in place (vectorised).
-#[inline]
-pub fn exp_in_place(v: &mut [f64]) {
-    for x in v {
-        *x = exp(*x);
-    }
 }
 
 /// `tanh x`, within 2 ulp.
@@ -235,11 +227,6 @@ mod tests {
         // the scaling into the subnormals) stay within 1 ulp of libm's
         let (e, x) = worst(exp, f64::exp, -745.0, -708.0, 100_000);
         assert!(e <= 1.0, "exp({x:e}) is {e} ulp off in the subnormals");
-        let mut v = [-1.0, 0.0, 1.0, f64::NAN, -3.5];
-        exp_in_place(&mut v);
-        assert_eq!(v[0], exp(-1.0));
-        assert!(v[3].is_nan());
-        assert_eq!(v[4], exp(-3.5));
     }
 
     #[test]
