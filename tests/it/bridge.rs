@@ -287,6 +287,85 @@ fn controller_fault(sig: &str) {
     drop(ctl);
 }
 
+/// The controller process stalls (SIGSTOP) for 0.4 s, four times the
+/// plant's 100 ms deadline, and resumes: the plant faulted meanwhile, and
+/// the resumed controller learns it from the plant (status or the flag on
+/// its states) and exits non-zero naming the plant's fault, instead of
+/// commanding a robot that no longer obeys. Nothing here depends on
+/// start-up time: the stall follows the first command, and the fault is
+/// certain.
+#[test]
+fn controller_exits_naming_the_plant_fault() {
+    let _cpu = crate::common::alone();
+    let port = free_port();
+    let rig = format!("named{port}");
+    let mut rt = RT.to_vec();
+    rt[5] = "6";
+    let mut plant = plant_serve(port, &rig, &rt);
+    let mut ctl = control(port, &rig, &RT[..4]);
+    // stderr line by line, to stall the controller only once it commands
+    let stderr = ctl.0.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        use std::io::BufRead;
+        let mut all = String::new();
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            let _ = tx.send(line.clone());
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    let started = Instant::now();
+    loop {
+        let line = rx
+            .recv_timeout(Duration::from_secs(30).saturating_sub(started.elapsed()))
+            .expect("the controller's first command within 30 s");
+        if line.contains("first command") {
+            break;
+        }
+    }
+    // a few periods of running, then the stall
+    std::thread::sleep(Duration::from_millis(200));
+    ctl.signal("-STOP");
+    std::thread::sleep(Duration::from_millis(400));
+    ctl.signal("-CONT");
+    let (ok, _, _) = ctl.wait(Duration::from_secs(20));
+    let err = reader.join().unwrap();
+    eprintln!("controller after the stall: {}", err.trim());
+    assert!(!ok, "the controller must exit non-zero");
+    assert!(err.contains("plant faulted"), "{err}");
+    assert!(err.contains("watchdog deadline"), "{err}");
+    // the operator re-arms it, a new controller connects, the run completes
+    let mut arm = shri();
+    arm.args([
+        "plant",
+        "arm",
+        "--connect",
+        &format!("tcp/127.0.0.1:{port}"),
+        "--rig",
+        &rig,
+    ]);
+    let (ok, _, err) = spawn(&mut arm).wait(Duration::from_secs(30));
+    eprintln!("{}", err.trim());
+    assert!(ok && err.contains("re-armed"), "{err}");
+    let mut ctl = control(port, &rig, &RT[..4]);
+    let (ok, out, err) = plant.wait(Duration::from_secs(30));
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    eprintln!("after the re-arm: plant status {s}");
+    assert_eq!(s["faults"], 1, "{s}");
+    assert_eq!(s["rearms"], 1, "{s}");
+    assert_eq!(s["state"], "Finished", "{s}");
+    // the new controller's commands, numbered from 1 again, are taken
+    assert_eq!(s["rejected_out_of_order"], 0, "{s}");
+    let (ok, _, err) = ctl.wait(Duration::from_secs(10));
+    assert!(ok, "the second controller finishes with the plant: {err}");
+}
+
 #[test]
 fn frozen_controller_process_trips_the_plant_watchdog() {
     let _cpu = crate::common::alone();
@@ -322,16 +401,43 @@ fn killed_plant_stops_the_controller() {
 }
 
 /// A user who may connect but not command: 0 commands applied; the
-/// authorised user: applied.
+/// authorised user: applied. Passwords from the environment and from a
+/// private file, never on the command line; a dictionary or password file
+/// others can read is refused.
 #[test]
 fn only_the_allowed_user_commands_through_the_cli() {
+    use std::os::unix::fs::PermissionsExt;
     let _cpu = crate::common::alone();
     let dir = out_dir("acl");
     std::fs::create_dir_all(&dir).unwrap();
+    let private = |p: &std::path::Path, text: &str, mode: u32| {
+        std::fs::write(p, text).unwrap();
+        std::fs::set_permissions(p, std::fs::Permissions::from_mode(mode)).unwrap();
+    };
     let dict = dir.join("users.txt");
-    std::fs::write(&dict, "ctl:s3cret\nobserver:peek\n").unwrap();
+    private(&dict, "ctl:s3cret\nobserver:peek\n", 0o644);
     let dict_s = dict.to_string_lossy().to_string();
-    let run = |user: &str, pw: &str| {
+    // readable by others: refused, naming the file and the fix
+    let mut p = plant_serve(free_port(), "aclmode", &["--dictionary", &dict_s]);
+    let (ok, _, err) = p.wait(Duration::from_secs(20));
+    assert!(
+        !ok && err.contains("0644") && err.contains("chmod 600"),
+        "{err}"
+    );
+    std::fs::set_permissions(&dict, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let pw_file = dir.join("ctl.pw");
+    private(&pw_file, "s3cret\n", 0o640);
+    let pw_s = pw_file.to_string_lossy().to_string();
+    let mut c = control(
+        free_port(),
+        "aclmode",
+        &["--user", "ctl", "--password-file", &pw_s],
+    );
+    let (ok, _, err) = c.wait(Duration::from_secs(20));
+    assert!(!ok && err.contains("0640"), "{err}");
+    std::fs::set_permissions(&pw_file, std::fs::Permissions::from_mode(0o600)).unwrap();
+    // user, and the password from the environment or a file
+    let run = |user: &str, pw: Option<&str>| {
         let port = free_port();
         let rig = format!("acl{port}");
         // the plant's watchdog at RT's 100 ms (with RT[..6], the default
@@ -341,8 +447,22 @@ fn only_the_allowed_user_commands_through_the_cli() {
         extra.extend(["--dictionary", &dict_s, "--allow", "ctl"]);
         let mut plant = plant_serve(port, &rig, &extra);
         let mut c = RT[..4].to_vec();
-        c.extend(["--user", user, "--password", pw]);
-        let ctl = control(port, &rig, &c);
+        c.extend(["--user", user]);
+        let ctl = match pw {
+            Some(pw) => {
+                let mut cmd = shri();
+                cmd.arg("control")
+                    .arg(scenario("ct-pd-two-link"))
+                    .args(["--connect", &format!("tcp/127.0.0.1:{port}"), "--rig", &rig])
+                    .args(&c)
+                    .env("SHRI_PASSWORD", pw);
+                spawn(&mut cmd)
+            }
+            None => {
+                c.extend(["--password-file", &pw_s]);
+                control(port, &rig, &c)
+            }
+        };
         let (ok, out, err) = plant.wait(Duration::from_secs(20));
         assert!(ok, "{err}");
         drop(ctl);
@@ -350,20 +470,27 @@ fn only_the_allowed_user_commands_through_the_cli() {
         eprintln!("{user}: plant status {s}");
         s
     };
-    let obs = run("observer", "peek");
+    let obs = run("observer", Some("peek"));
     assert_eq!(obs["commands_received"], 0);
     assert_eq!(obs["commands_applied"], 0);
-    let ok = run("ctl", "s3cret");
-    // 3 s at 50 Hz: 150 periods. How many of them the controller catches
-    // depends on how fast its process starts and connects, not on access:
-    // what must hold is that what it sent was applied (bar the one state
-    // that was already stale when its first command arrived) and nothing
-    // was refused
+    let ok = run("ctl", None);
+    // 3 s at 50 Hz: 150 periods, of which the controller catches those
+    // after its process started and connected — counted from its first
+    // applied command, not from the plant's start: what must hold is that
+    // what it sent was applied (bar the one state that was already stale
+    // when its first command arrived) and nothing was refused
     let (received, applied) = (
         ok["commands_received"].as_f64().unwrap(),
         ok["commands_applied"].as_f64().unwrap(),
     );
-    assert!(received >= 50.0, "{ok}");
+    let first = ok["first_command_step"]
+        .as_f64()
+        .expect("a command applied");
+    let periods = ok["final_step"].as_f64().unwrap() - first;
+    assert!(periods >= 1.0, "{ok}");
+    // late periods (a command that arrived after the next tick) still count
+    // as applied; at most a few lost on a loaded machine
+    assert!(applied >= 0.9 * periods, "{ok}");
     assert!(applied >= received - 2.0, "{ok}");
     assert!(ok["rejected"].as_f64().unwrap() <= 2.0, "{ok}");
     assert_eq!(ok["faults"], 0);

@@ -266,7 +266,7 @@ pub fn round_trip(samples: usize, warmup: usize, n: usize) -> Result<RoundTrip, 
     )?;
     let command_bytes = match ctrl_probe.on_state(core.state_message()?, &mut |_| {})? {
         StateOutcome::Command { len, .. } => len,
-        StateOutcome::Rejected => 0,
+        StateOutcome::Rejected | StateOutcome::PlantFaulted { .. } => 0,
     };
     let ping_payload = vec![0xA5u8; state_bytes];
     let pong_payload = vec![0x5Au8; command_bytes];

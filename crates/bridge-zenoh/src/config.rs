@@ -365,6 +365,10 @@ impl SafeAction {
     }
 }
 
+/// The shortest default watchdog deadline in real time (s): see
+/// [`PlantConfig::deadline`].
+pub const DEFAULT_HOLD: f64 = 0.010;
+
 /// The plant node's loop.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -379,9 +383,15 @@ pub struct PlantConfig {
     #[serde(default)]
     pub duration: Option<f64>,
     /// The watchdog deadline (s): the longest wall time without a valid
-    /// command before the safe action. Default: two periods in real time;
-    /// one second in lockstep, whose simulated period has no wall-clock
-    /// meaning.
+    /// command before the safe action — the hold policy: a late command's
+    /// period keeps the last command for at most this long, then the safe
+    /// action latches. Default in real time: [`DEFAULT_HOLD`] (10 ms) or
+    /// two periods, whichever is longer — 10 periods at 1 kHz, where this
+    /// machine's raw zenoh round trip between two processes has a p99.9 of
+    /// 1.6–4.5 ms (issue 18), so a two-period deadline faults on the
+    /// transport's own tail; 40 ms at 50 Hz. One second in lockstep, whose
+    /// simulated period has no wall-clock meaning. A two-period deadline
+    /// stays available by setting it.
     #[serde(default)]
     pub deadline: Option<f64>,
     /// The safe action.
@@ -401,8 +411,9 @@ pub struct PlantConfig {
 }
 
 impl PlantConfig {
-    /// A configuration with the defaults: zero torque, two-period (real
-    /// time) or one-second (lockstep) deadline, no duration.
+    /// A configuration with the defaults: zero torque, a deadline of
+    /// max(10 ms, two periods) (real time) or one second (lockstep), no
+    /// duration.
     pub fn new(mode: LoopMode, period: f64, substeps: usize) -> Self {
         Self {
             mode,
@@ -421,7 +432,7 @@ impl PlantConfig {
     pub fn deadline(&self) -> Duration {
         let d = self.deadline.unwrap_or(match self.mode {
             LoopMode::Lockstep => 1.0,
-            LoopMode::RealTime => 2.0 * self.period,
+            LoopMode::RealTime => (2.0 * self.period).max(DEFAULT_HOLD),
         });
         Duration::from_secs_f64(d)
     }

@@ -14,6 +14,24 @@
 //! comes within its timeout (plant killed or frozen), or with
 //! [`Error::Control`] when the law refuses (after telling the plant with
 //! [`FLAG_REFUSE`]). A step allocates nothing.
+//!
+//! **A faulted plant** (its watchdog fired, the controller refused, the
+//! plant failed) is seen two ways: its status message (published at the
+//! fault, on every change and every [`STATUS_PERIOD`]), which carries the
+//! cause, and [`FLAG_FAULTED`] on every state it publishes while faulted,
+//! so a lost status message still shows within one period. The controller
+//! then stops commanding and **freezes** `ξ`: the update pending from the
+//! last healthy step is dropped and no state of a faulted plant is
+//! integrated — the plant is applying its safe action, not `u`, so the
+//! errors it measures are not the closed loop the adaptation laws assume,
+//! and integrating them would wind the weights up on a loop that does not
+//! exist. Freezing rather than resetting keeps what was learned for when
+//! the plant is re-armed. By default [`run_controller`] returns
+//! [`Error::PlantFaulted`] with the plant's cause;
+//! [`ControllerOptions::wait_rearm`] makes it wait for the re-arm instead
+//! and carry on from the frozen state.
+//!
+//! [`STATUS_PERIOD`]: crate::plant::STATUS_PERIOD
 
 use std::time::{Duration, Instant};
 
@@ -23,7 +41,10 @@ use zenoh::qos::{CongestionControl, Priority};
 
 use crate::config::Keys;
 use crate::error::{Error, zerr};
-use crate::msg::{self, FLAG_FINAL, FLAG_REFUSE, Header, Kind, MAX_MESSAGE, MsgError};
+use crate::msg::{
+    self, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, FaultInfo, Header, Kind, MAX_MESSAGE, MsgError,
+    NodeState,
+};
 
 /// One controller step as seen by a recorder.
 #[derive(Debug)]
@@ -59,6 +80,12 @@ pub struct ControllerCounters {
     pub out_of_order: u64,
     /// States skipped because a newer one was already queued.
     pub skipped: u64,
+    /// Faults of the plant seen (status or [`FLAG_FAULTED`]).
+    pub plant_faults: u64,
+    /// States of a faulted plant: not answered, not integrated.
+    pub faulted_states: u64,
+    /// Re-arms of the plant seen while waiting ([`ControllerOptions::wait_rearm`]).
+    pub plant_rearms: u64,
 }
 
 /// What [`ControllerCore::on_state`] produced.
@@ -75,6 +102,14 @@ pub enum StateOutcome {
     },
     /// The state was rejected (counted).
     Rejected,
+    /// The state came from a faulted plant ([`FLAG_FAULTED`]): no command,
+    /// `ξ` frozen (counted).
+    PlantFaulted {
+        /// Its step.
+        step: u64,
+        /// It was the run's last sample: the plant ended faulted.
+        last: bool,
+    },
 }
 
 /// The controller node without its transport.
@@ -186,6 +221,13 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         &self.buf[..len]
     }
 
+    /// Freezes the controller state after a plant fault: the update
+    /// pending from the last step is dropped, so nothing of the faulted
+    /// period is integrated.
+    pub fn freeze(&mut self) {
+        self.pending = None;
+    }
+
     /// Counts a state that was skipped for a newer one.
     pub fn count_skipped(&mut self) {
         self.counters.skipped += 1;
@@ -249,6 +291,12 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
             return Ok(StateOutcome::Rejected);
         }
         let last = h.flags & FLAG_FINAL != 0;
+        if h.flags & FLAG_FAULTED != 0 {
+            self.last_state_seq = Some(h.seq);
+            self.freeze();
+            self.counters.faulted_states += 1;
+            return Ok(StateOutcome::PlantFaulted { step: h.step, last });
+        }
         if self.last_step == Some(h.step) {
             // the plant published this step again (same sample): the same
             // command, answering the new seq
@@ -403,6 +451,12 @@ pub struct ControllerOptions {
     pub plant_timeout: Duration,
     /// Lockstep: take every state in order (never skip to the newest).
     pub lockstep: bool,
+    /// On a plant fault, wait (not commanding, `ξ` frozen) for the plant
+    /// to be re-armed and go on, instead of stopping with
+    /// [`Error::PlantFaulted`]. The plant timeout still applies: a
+    /// faulted plant publishes its status every
+    /// [`STATUS_PERIOD`](crate::plant::STATUS_PERIOD).
+    pub wait_rearm: bool,
 }
 
 impl Default for ControllerOptions {
@@ -411,6 +465,7 @@ impl Default for ControllerOptions {
             connect_timeout: Duration::from_secs(10),
             plant_timeout: Duration::from_secs(2),
             lockstep: true,
+            wait_rearm: false,
         }
     }
 }
@@ -437,6 +492,10 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         .declare_subscriber(keys.state())
         .wait()
         .map_err(zerr("declare state subscriber"))?;
+    let sub_status = session
+        .declare_subscriber(keys.status())
+        .wait()
+        .map_err(zerr("declare status subscriber"))?;
     let pub_cmd = session
         .declare_publisher(keys.command())
         .congestion_control(if opts.lockstep {
@@ -454,6 +513,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         .wait()
         .map_err(zerr("declare liveliness token"))?;
     wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
+    let mut watch = FaultWatch::default();
     let mut last_rx: Option<Instant> = None;
     let mut waiting_since = Instant::now();
     loop {
@@ -463,25 +523,34 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         {
             break;
         }
-        let sample = match sub_state.recv_timeout(Duration::from_millis(20)) {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                let since = last_rx.unwrap_or(waiting_since);
-                if since.elapsed() >= opts.plant_timeout {
-                    return Err(Error::PlantLost {
-                        last_step: core.last_step().map(|(k, _)| k),
-                        waited: opts.plant_timeout,
+        // the plant's status first: a fault stops the commands at once
+        while let Ok(Some(smp)) = sub_status.try_recv() {
+            last_rx = Some(Instant::now());
+            if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) {
+                watch.on_status(core, st.state, st.fault, opts)?;
+            }
+        }
+        let sample =
+            match sub_state.recv_timeout(Duration::from_millis(if watch.faulted { 5 } else { 20 }))
+            {
+                Ok(Some(s)) => s,
+                Ok(None) => {
+                    let since = last_rx.unwrap_or(waiting_since);
+                    if since.elapsed() >= opts.plant_timeout {
+                        return Err(Error::PlantLost {
+                            last_step: core.last_step().map(|(k, _)| k),
+                            waited: opts.plant_timeout,
+                        });
+                    }
+                    continue;
+                }
+                Err(e) => {
+                    return Err(Error::Zenoh {
+                        what: "receive state",
+                        reason: e.to_string(),
                     });
                 }
-                continue;
-            }
-            Err(e) => {
-                return Err(Error::Zenoh {
-                    what: "receive state",
-                    reason: e.to_string(),
-                });
-            }
-        };
+            };
         let mut sample = sample;
         if !opts.lockstep {
             // real time: act on the newest state only
@@ -493,6 +562,11 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         last_rx = Some(Instant::now());
         waiting_since = Instant::now();
         let bytes = sample.payload().to_bytes();
+        if watch.faulted && !watch.wait_rearm_pending(&bytes) {
+            // waiting for the re-arm: a state without the flag means the
+            // plant was re-armed (its status may still be on the way)
+            watch.rearmed(core);
+        }
         match core.on_state(&bytes, record) {
             Ok(StateOutcome::Command { len, last, .. }) => {
                 let seq = core.seq;
@@ -510,6 +584,30 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                     });
                 }
             }
+            Ok(StateOutcome::PlantFaulted { step, last }) => {
+                if last {
+                    // the run ended with the plant still faulted
+                    return Err(Error::PlantFaulted {
+                        step,
+                        fault: watch.last,
+                    });
+                }
+                if !watch.faulted {
+                    // the flag came before the status: give the status
+                    // (the cause) a moment to arrive
+                    let until = Instant::now() + Duration::from_millis(100);
+                    let mut fault = None;
+                    while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
+                        if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
+                            && st.state == NodeState::Faulted
+                        {
+                            fault = st.fault;
+                            break;
+                        }
+                    }
+                    watch.enter(core, step, fault, opts)?;
+                }
+            }
             Ok(StateOutcome::Rejected) => {}
             Err(e @ Error::Control { .. }) => {
                 let len = core.refusal();
@@ -524,6 +622,69 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         last_step: core.last_step(),
         finished: false,
     })
+}
+
+/// The controller's view of the plant's fault state.
+#[derive(Debug, Default)]
+struct FaultWatch {
+    /// The plant is faulted: no commands, `ξ` frozen.
+    faulted: bool,
+    /// The last fault reported (kept to tell a new fault from a repeat of
+    /// the periodic status).
+    last: Option<FaultInfo>,
+}
+
+impl FaultWatch {
+    /// A plant status: a new fault enters the faulted state; `Armed` or
+    /// `Running` while faulted is the re-arm.
+    fn on_status<C: Controller, R: ReferenceSource>(
+        &mut self,
+        core: &mut ControllerCore<C, R>,
+        state: NodeState,
+        fault: Option<FaultInfo>,
+        opts: ControllerOptions,
+    ) -> Result<(), Error> {
+        match state {
+            NodeState::Faulted if !self.faulted => {
+                let step = fault.map_or(0, |f| f.step);
+                self.enter(core, step, fault, opts)
+            }
+            NodeState::Armed | NodeState::Running if self.faulted => {
+                self.rearmed(core);
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn enter<C: Controller, R: ReferenceSource>(
+        &mut self,
+        core: &mut ControllerCore<C, R>,
+        step: u64,
+        fault: Option<FaultInfo>,
+        opts: ControllerOptions,
+    ) -> Result<(), Error> {
+        core.freeze();
+        core.counters.plant_faults += 1;
+        self.faulted = true;
+        self.last = fault.or(self.last);
+        if opts.wait_rearm {
+            Ok(())
+        } else {
+            Err(Error::PlantFaulted { step, fault })
+        }
+    }
+
+    fn rearmed<C: Controller, R: ReferenceSource>(&mut self, core: &mut ControllerCore<C, R>) {
+        self.faulted = false;
+        core.counters.plant_rearms += 1;
+    }
+
+    /// While faulted: whether `bytes` is a state still flagged faulted (or
+    /// not a state at all, which `on_state` rejects).
+    fn wait_rearm_pending(&self, bytes: &[u8]) -> bool {
+        peek_state(bytes).map_or(true, |h| h.flags & FLAG_FAULTED != 0)
+    }
 }
 
 /// Sends a re-arm request to the plant of `keys`.

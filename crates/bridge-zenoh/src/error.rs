@@ -43,11 +43,19 @@ pub enum Error {
         /// How long it waited.
         waited: Duration,
     },
-    /// The plant reported a fault and the controller stops.
-    #[error("plant faulted: {fault:?}")]
+    /// The plant reported a fault (status message or
+    /// [`FLAG_FAULTED`](crate::msg::FLAG_FAULTED) on a state) and the
+    /// controller stopped commanding.
+    #[error("plant faulted (seen at step {step}): {}", match fault {
+        Some(f) => f.to_string(),
+        None => "cause unknown (the plant's status message did not arrive)".to_string(),
+    })]
     PlantFaulted {
-        /// The plant's fault.
-        fault: FaultInfo,
+        /// The plant's period index at which the controller saw the fault
+        /// (the status message's, or the first flagged state's).
+        step: u64,
+        /// The plant's fault, from its status message.
+        fault: Option<FaultInfo>,
     },
     /// The controller's law refused at plant time `t`.
     #[error("controller refused at t = {t} s: {source}")]
@@ -78,7 +86,7 @@ pub enum Error {
         found: usize,
     },
     /// The plant faulted and was not re-armed within its timeout.
-    #[error("faulted and not re-armed: {fault:?}")]
+    #[error("faulted and not re-armed: {fault}")]
     NotRearmed {
         /// The fault.
         fault: FaultInfo,

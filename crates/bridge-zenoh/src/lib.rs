@@ -32,6 +32,7 @@ pub mod controller;
 mod error;
 pub mod msg;
 pub mod plant;
+pub mod secret;
 
 pub use config::{Credentials, Keys, LoopMode, PlantConfig, SafeAction, SessionConfig};
 pub use controller::{
@@ -40,8 +41,8 @@ pub use controller::{
 };
 pub use error::{Error, HardwareError};
 pub use plant::{
-    Backend, CommandOutcome, Hardware, PlantCore, PlantReport, Real, Rejection, Simulated,
-    StopFlag, open_session, run_plant,
+    Backend, CommandOutcome, Hardware, PlantCore, PlantReport, Real, Rejection, STATUS_PERIOD,
+    Simulated, StopFlag, open_session, run_plant,
 };
 
 /// The zenoh version of this crate's API (re-exported so that callers use the same one).

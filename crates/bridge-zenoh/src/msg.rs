@@ -54,6 +54,12 @@ pub const FLAG_FINAL: u8 = 1;
 /// Command flag: the controller refuses to command (its law returned an
 /// error); the plant applies its safe action at once.
 pub const FLAG_REFUSE: u8 = 2;
+/// State flag: the plant node is faulted — it applies its safe action and
+/// ignores commands until re-armed. Every state published while faulted
+/// carries it, so a controller learns of a fault from the next state
+/// (within one period) even if it missed the status message; the
+/// status message says why ([`FaultInfo`]).
+pub const FLAG_FAULTED: u8 = 4;
 
 /// The header every message starts with.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -72,7 +78,7 @@ pub struct Header {
     pub t: f64,
     /// The sender's wall clock at sending (ns since the UNIX epoch).
     pub stamp_ns: u64,
-    /// [`FLAG_FINAL`], [`FLAG_REFUSE`].
+    /// [`FLAG_FINAL`], [`FLAG_REFUSE`], [`FLAG_FAULTED`].
     pub flags: u8,
 }
 
@@ -448,6 +454,16 @@ pub enum FaultKind {
     Plant,
 }
 
+impl std::fmt::Display for FaultKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FaultKind::Deadline => "no valid command within the watchdog deadline",
+            FaultKind::ControllerRefused => "the controller refused to command",
+            FaultKind::Plant => "the plant (hardware or simulation) failed",
+        })
+    }
+}
+
 /// The latched fault.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FaultInfo {
@@ -460,6 +476,19 @@ pub struct FaultInfo {
     /// Wall time from the last valid command to the safe action being
     /// applied (ns): the watchdog's measured reaction.
     pub since_last_command_ns: u64,
+}
+
+impl std::fmt::Display for FaultInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} (detected at step {}, t = {} s, {:.3} ms after the last valid command)",
+            self.kind,
+            self.step,
+            self.t,
+            self.since_last_command_ns as f64 / 1e6
+        )
+    }
 }
 
 /// Counters of the plant node, published on status.
@@ -501,6 +530,10 @@ pub struct Counters {
     /// Lockstep: states published again because their command did not come
     /// within the retry interval (lost commands, or a late controller).
     pub retries: u64,
+    /// The period index at which the first command was applied (`None`:
+    /// none yet): what a run's counts are measured from, not the node's
+    /// start, which includes the controller's start-up.
+    pub first_command_step: Option<u64>,
 }
 
 impl Counters {

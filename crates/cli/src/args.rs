@@ -22,7 +22,7 @@ pub struct BridgeArgs {
     /// RK4 steps per period (default: the file's, else 4).
     #[arg(long)]
     pub substeps: Option<usize>,
-    /// Watchdog deadline (s); default two periods (real time), 1 s (lockstep).
+    /// Watchdog deadline (s), the longest hold of the last command; default max(10 ms, two periods) in real time, 1 s in lockstep.
     #[arg(long)]
     pub deadline: Option<f64>,
     /// Safe action: zero, damping:GAIN (on the joint velocities), brake:RAMP_S.
@@ -50,8 +50,48 @@ impl BridgeArgs {
             deadline: self.deadline,
             safe: SafeSpec::parse(&self.safe).map_err(|e| format!("--safe: {e}"))?,
             duration: self.duration,
+            wait_rearm: false,
         })
     }
+}
+
+/// The controller node's credentials: `--user` with its password from
+/// `--password-file`, else `SHRI_PASSWORD`, else `--password` (with a
+/// warning: the process list shows it to every local user).
+pub fn credentials(
+    user: Option<String>,
+    password_file: Option<std::path::PathBuf>,
+    password: Option<String>,
+) -> Result<Option<(String, String)>, String> {
+    use shri_bridge_zenoh::secret::{PASSWORD_ENV, read_password_file};
+    let Some(user) = user else {
+        if password_file.is_some() || password.is_some() {
+            return Err("--password-file and --password need --user".into());
+        }
+        return Ok(None);
+    };
+    if password_file.is_some() && password.is_some() {
+        return Err("--password-file and --password: give one".into());
+    }
+    let pw = if let Some(f) = password_file {
+        read_password_file(&f).map_err(|e| format!("--password-file: {e}"))?
+    } else if let Some(p) = password {
+        eprintln!(
+            "warning: --password is visible to every local user in the process list; \
+             use {PASSWORD_ENV} or --password-file"
+        );
+        p
+    } else {
+        match std::env::var(PASSWORD_ENV) {
+            Ok(p) if !p.is_empty() => p,
+            _ => {
+                return Err(format!(
+                    "--user {user}: no password (set {PASSWORD_ENV} or give --password-file)"
+                ));
+            }
+        }
+    };
+    Ok(Some((user, pw)))
 }
 
 /// The progress of `shri repro --all` as an indicatif bar (lines when

@@ -108,9 +108,19 @@ pub(crate) enum Command {
         /// User name for zenoh's user/password authentication.
         #[arg(long)]
         user: Option<String>,
-        /// Password (with --user).
+        /// A file holding the password (with --user; first line; mode 0600
+        /// or stricter). Or set SHRI_PASSWORD.
+        #[arg(long)]
+        password_file: Option<PathBuf>,
+        /// The password itself (with --user). Discouraged: every local user
+        /// can read it in the process list; use SHRI_PASSWORD or
+        /// --password-file.
         #[arg(long)]
         password: Option<String>,
+        /// On a plant fault, wait for the plant to be re-armed (no commands,
+        /// the controller's state frozen) instead of exiting with the fault.
+        #[arg(long)]
+        wait_rearm: bool,
         /// Write trace.csv and metrics.json here.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -148,6 +158,21 @@ pub(crate) enum PlantCommand {
         /// Users allowed to command (repeatable; needs --dictionary).
         #[arg(long)]
         allow: Vec<String>,
+        #[command(flatten)]
+        bridge: crate::args::BridgeArgs,
+    },
+    /// Re-arm a faulted plant node (an operator's decision after a fault):
+    /// it waits for a first command again. Uses --rig and --prefix.
+    Arm {
+        /// The plant's endpoint.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        connect: String,
+        /// User name for zenoh's user/password authentication.
+        #[arg(long)]
+        user: Option<String>,
+        /// A file holding the password (first line; mode 0600). Or set SHRI_PASSWORD.
+        #[arg(long)]
+        password_file: Option<PathBuf>,
         #[command(flatten)]
         bridge: crate::args::BridgeArgs,
     },

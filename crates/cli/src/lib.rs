@@ -10,7 +10,8 @@
 //! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
 //! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
 //! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ]
-//! shri control SCENARIO.toml [--connect EP] [--user U --password P] [--out DIR]
+//! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
+//! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
 //! shri bridge bench [--samples N] [--realtime-seconds S] [--json]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
@@ -156,21 +157,34 @@ fn run(cli: Cli) -> Result<(), String> {
             .map_err(c)?;
             println!("{status}");
         }
+        Command::Plant {
+            command:
+                PlantCommand::Arm {
+                    connect,
+                    user,
+                    password_file,
+                    bridge,
+                },
+        } => {
+            let credentials = args::credentials(user, password_file, None)?;
+            let line =
+                shri_cases::bridge::arm(&bridge.options()?, &connect, credentials).map_err(c)?;
+            eprintln!("{line}");
+        }
         Command::Control {
             scenario,
             connect,
             user,
+            password_file,
             password,
+            wait_rearm,
             out,
             drop_rate,
             bridge,
         } => {
-            let credentials = match (user, password) {
-                (Some(u), Some(p)) => Some((u, p)),
-                (None, None) => None,
-                _ => return Err("--user and --password go together".into()),
-            };
-            let opts = bridge.options()?;
+            let credentials = args::credentials(user, password_file, password)?;
+            let mut opts = bridge.options()?;
+            opts.wait_rearm = wait_rearm;
             let line = shri_cases::bridge::control(
                 &scenario,
                 &opts,

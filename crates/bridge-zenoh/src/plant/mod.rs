@@ -19,6 +19,10 @@
 //! plant: held from the detection time), the fault is published on status
 //! with the measured reaction time, and commands are ignored until an
 //! explicit re-arm; after it the node waits for a first command again.
+//! Every state published while faulted carries
+//! [`FLAG_FAULTED`](crate::msg::FLAG_FAULTED), and the status is published
+//! at every change and every [`STATUS_PERIOD`], so the controller sees the
+//! fault from either.
 //!
 //! [`PlantCore`]'s per-period work (decode, checks, hold, encode) allocates
 //! nothing; zenoh's `put` copies the encoded bytes into its own buffer.
@@ -29,4 +33,4 @@ mod run;
 
 pub use backend::{Backend, Hardware, Real, Simulated};
 pub use node::{CommandOutcome, PlantCore, Rejection};
-pub use run::{PlantReport, StopFlag, open_session, run_plant};
+pub use run::{PlantReport, STATUS_PERIOD, StopFlag, open_session, run_plant};

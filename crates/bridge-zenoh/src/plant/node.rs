@@ -8,8 +8,8 @@ use super::Backend;
 use crate::config::{LoopMode, PlantConfig};
 use crate::error::Error;
 use crate::msg::{
-    self, Counters, FLAG_FINAL, FLAG_REFUSE, FaultInfo, FaultKind, Header, Kind, MAX_MESSAGE,
-    MsgError, NodeState, Status,
+    self, Counters, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, FaultInfo, FaultKind, Header, Kind,
+    MAX_MESSAGE, MsgError, NodeState, Status,
 };
 
 /// What [`PlantCore::on_command`] did with a message.
@@ -197,7 +197,10 @@ impl<B: Backend> PlantCore<B> {
         self.backend
             .sample(self.t, &mut self.y, &mut self.telemetry)?;
         self.state_seq += 1;
-        let flags = if self.is_final() { FLAG_FINAL } else { 0 };
+        let mut flags = if self.is_final() { FLAG_FINAL } else { 0 };
+        if self.node == NodeState::Faulted {
+            flags |= FLAG_FAULTED;
+        }
         let h = Header::new(Kind::State, self.state_seq, self.step, 0, self.t, flags);
         let n = msg::encode_state(&h, &self.y, &self.telemetry, &mut self.buf[..])?;
         self.counters.states_published += 1;
@@ -283,6 +286,9 @@ impl<B: Backend> PlantCore<B> {
         self.last_valid = Some(now);
         self.node = NodeState::Running;
         self.counters.commands_applied += 1;
+        if self.counters.first_command_step.is_none() {
+            self.counters.first_command_step = Some(self.step);
+        }
         CommandOutcome::Applied
     }
 
@@ -325,6 +331,9 @@ impl<B: Backend> PlantCore<B> {
         }
         self.node = NodeState::Armed;
         self.last_valid = None;
+        // a new command stream: a restarted controller counts its seq from
+        // 1 again (the staleness check still refuses old commands)
+        self.last_cmd_seq = None;
         self.counters.rearms += 1;
         Ok(true)
     }

@@ -32,13 +32,20 @@ pub fn open_session(config: zenoh::Config) -> Result<zenoh::Session, Error> {
     open_for("open", config)
 }
 
+/// How often a plant node publishes its status besides every change
+/// (wall time, s): a controller that missed the change (or connected
+/// late) learns the node's state within this, and a faulted node waiting
+/// for its re-arm stays visibly alive.
+pub const STATUS_PERIOD: f64 = 0.1;
+
 /// A stop flag shared with the caller: set it to end a run at the next
 /// period.
 pub type StopFlag = std::sync::Arc<std::sync::atomic::AtomicBool>;
 
 /// Serves `core` over `session` until the run ends: lockstep or real time
 /// as configured. Publishes state every period, status at start, on every
-/// fault and re-arm, and at the end; declares the plant's liveliness token.
+/// fault and re-arm, every [`STATUS_PERIOD`] and at the end; declares the
+/// plant's liveliness token.
 ///
 /// # Errors
 /// zenoh failures, plant failures, and [`Error::NotRearmed`] when a fault
@@ -89,15 +96,21 @@ pub fn run_plant<B: Backend>(
         |p: &zenoh::pubsub::Publisher<'_>, bytes: &[u8]| p.put(bytes).wait().map_err(zerr("put"));
     publish(&pub_status, core.status_message()?)?;
 
+    let status_every = Duration::from_secs_f64(STATUS_PERIOD);
     // waits for a re-arm after a fault, counting commands meanwhile
     let wait_rearm = |core: &mut PlantCore<B>| -> Result<bool, Error> {
         let give_up = core
             .cfg
             .rearm_timeout
             .map(|s| Instant::now() + Duration::from_secs_f64(s));
+        let mut status_at = Instant::now() + status_every;
         loop {
             if stopped() {
                 return Ok(false);
+            }
+            if Instant::now() >= status_at {
+                publish(&pub_status, core.status_message()?)?;
+                status_at += status_every;
             }
             while let Ok(Some(s)) = sub_cmd.try_recv() {
                 core.on_command(&s.payload().to_bytes(), Instant::now());
@@ -186,6 +199,7 @@ pub fn run_plant<B: Backend>(
         core.select_input();
         publish(&pub_state, core.state_message()?)?;
         let mut k: u32 = 0;
+        let mut status_at = start + status_every;
         'rt: loop {
             let next = start + period * (k + 1);
             loop {
@@ -231,6 +245,13 @@ pub fn run_plant<B: Backend>(
             publish(&pub_state, core.state_message()?)?;
             if core.is_final() {
                 break;
+            }
+            let now = Instant::now();
+            if now >= status_at {
+                publish(&pub_status, core.status_message()?)?;
+                while status_at <= now {
+                    status_at += status_every;
+                }
             }
             if core.node == NodeState::Faulted
                 && core

@@ -64,16 +64,19 @@ fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
 }
 
 /// Runs a controller node in real time until `stop` or the plant's final
-/// sample, withholding the commands for which `withhold` says so.
+/// sample, withholding the commands for which `withhold` says so; on a
+/// plant fault it stops, or waits for the re-arm with `wait_rearm`.
 fn real_time<C: shri_core::Controller, R: shri_core::ReferenceSource>(
     session: &zenoh::Session,
     keys: &shri_bridge_zenoh::Keys,
     core: &mut ControllerCore<C, R>,
     stop: Arc<AtomicBool>,
+    wait_rearm: bool,
     withhold: &mut dyn FnMut(u64) -> bool,
 ) -> Result<shri_bridge_zenoh::ControllerReport, Error> {
     let opts = ControllerOptions {
         lockstep: false,
+        wait_rearm,
         ..ControllerOptions::default()
     };
     run_controller(session, keys, core, opts, Some(stop), &mut |_| {}, withhold)
@@ -81,8 +84,9 @@ fn real_time<C: shri_core::Controller, R: shri_core::ReferenceSource>(
 
 /// The controller freezes (stops sending) mid-run: the plant applies its
 /// safe action within the deadline (two periods) plus at most one period
-/// of detection delay, reports the fault,
-/// ignores nothing-but-valid commands until re-armed, then runs again.
+/// of detection delay, reports the fault; the controller (told to wait for
+/// the re-arm) sees it, stops commanding and freezes its state, and after
+/// the re-arm both run again.
 #[test]
 fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -103,9 +107,10 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
         let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
         let ctl = s.spawn(move || {
             let mut c = controller(period);
-            real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+            let r = real_time(sb, &keys_c, &mut c, stop_c, true, &mut |_| {
                 frozen_c.load(Ordering::Relaxed)
-            })
+            });
+            (r, *c.counters())
         });
         // the test's own view of the status key
         let (keys_w, frozen_w, faults_w) = (keys.clone(), frozen.clone(), faults_seen.clone());
@@ -132,10 +137,11 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
         });
         let r = run_plant(&sa, &keys, &mut core, None);
         stop.store(true, Ordering::Relaxed);
-        let _ = ctl.join().unwrap();
-        (r, watcher.join().unwrap())
+        let (c, counters) = ctl.join().unwrap();
+        (r, (watcher.join().unwrap(), c, counters))
     });
-    let _ = rearmed_at;
+    let (_, ctl_report, ctl) = rearmed_at;
+    eprintln!("frozen controller: controller {ctl_report:?}, counters {ctl:?}");
     let st = report.unwrap().status;
     let f = st.fault.expect("a fault was latched");
     let reaction = Duration::from_nanos(f.since_last_command_ns);
@@ -157,11 +163,99 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     );
     assert_eq!(st.counters.faults, 1);
     assert_eq!(st.counters.rearms, 1);
-    // commands sent during the 200 ms between unfreezing and re-arming were ignored
-    assert!(st.counters.ignored_while_faulted > 5, "{:?}", st.counters);
+    // the controller saw the fault and stopped commanding: in the 200 ms
+    // between unfreezing and re-arming it sent (almost) nothing, at most
+    // the command in flight when the flag reached it
+    assert!(st.counters.ignored_while_faulted <= 2, "{:?}", st.counters);
+    assert_eq!(ctl.plant_faults, 1, "{ctl:?}");
+    assert_eq!(ctl.plant_rearms, 1, "{ctl:?}");
+    assert!(ctl.faulted_states > 10, "{ctl:?}");
+    // and commanded again after the re-arm, to the end
+    assert!(ctl_report.is_ok(), "{ctl_report:?}");
+    assert_eq!(st.counters.first_command_step.map(|k| k < 70), Some(true));
     assert!(f.t >= 0.69, "the fault follows the freeze: {f:?}");
     assert_eq!(st.state, NodeState::Finished);
     assert_eq!(st.counters.rejected_corrupt + st.counters.rejected_size, 0);
+}
+
+/// The plant faults while the controller runs (its commands withheld from
+/// 0.4 s on): without `wait_rearm` the controller stops with
+/// `PlantFaulted`, naming the plant's cause and step, and its state is the
+/// one of the last healthy step — nothing of the faulted plant was
+/// integrated.
+#[test]
+fn controller_stops_and_names_the_plant_fault() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let period = 0.01;
+    let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
+    cfg.duration = Some(1.5);
+    let mut core = plant(cfg);
+    let (sa, sb, keys, _) = common::pair("named");
+    let frozen = Arc::new(AtomicBool::new(false));
+    let stop = Arc::new(AtomicBool::new(false));
+    let (p, (c, xi_end, xi_last_row, stopped_at), fault_seen_at) = std::thread::scope(|s| {
+        let (keys_c, frozen_c, sb) = (keys.clone(), frozen.clone(), &sb);
+        let ctl = s.spawn(move || {
+            let mut c = controller(period);
+            let mut last_xi = Vec::new();
+            let opts = ControllerOptions {
+                lockstep: false,
+                ..ControllerOptions::default()
+            };
+            let r = run_controller(
+                sb,
+                &keys_c,
+                &mut c,
+                opts,
+                None,
+                &mut |row| last_xi = row.xi.to_vec(),
+                &mut |_| frozen_c.load(Ordering::Relaxed),
+            );
+            (r, c.state().to_vec(), last_xi, Instant::now())
+        });
+        let (keys_w, frozen_w) = (keys.clone(), frozen.clone());
+        let watcher = s.spawn(move || {
+            let sub = sb.declare_subscriber(keys_w.status()).wait().unwrap();
+            std::thread::sleep(Duration::from_millis(400));
+            frozen_w.store(true, Ordering::Relaxed);
+            let t_freeze = Instant::now();
+            while t_freeze.elapsed() < Duration::from_secs(1) {
+                if let Ok(Some(smp)) = sub.recv_timeout(Duration::from_millis(50))
+                    && let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
+                    && st.state == NodeState::Faulted
+                {
+                    return Some(Instant::now());
+                }
+            }
+            None
+        });
+        let p = run_plant(&sa, &keys, &mut core, Some(stop.clone()));
+        (p, ctl.join().unwrap(), watcher.join().unwrap())
+    });
+    let st = p.unwrap().status;
+    let f = st.fault.expect("the plant faulted");
+    match c {
+        Err(Error::PlantFaulted { step, fault }) => {
+            let msg = Error::PlantFaulted { step, fault }.to_string();
+            let seen = fault_seen_at.expect("the fault on status");
+            eprintln!(
+                "controller stopped {:?} after a status subscriber saw the fault: {msg}",
+                stopped_at.saturating_duration_since(seen)
+            );
+            assert_eq!(fault, Some(f), "the plant's own fault");
+            // seen on status or on the flag of the next state
+            assert!(step == f.step || step == f.step + 1, "{step} {f:?}");
+            assert!(msg.contains("watchdog deadline"), "{msg}");
+            assert!(
+                stopped_at.saturating_duration_since(seen) < Duration::from_millis(500),
+                "the controller stopped long after the fault"
+            );
+        }
+        other => panic!("expected PlantFaulted, got {other:?}"),
+    }
+    // frozen at the last healthy step: the pending update was dropped
+    assert_eq!(xi_end, xi_last_row);
+    assert_eq!(st.counters.ignored_while_faulted, 0, "{:?}", st.counters);
 }
 
 /// The plant goes away: the controller stops within its timeout and says so.
@@ -238,7 +332,7 @@ fn random_command_drops_are_survived_and_counted() {
         let ctl = s.spawn(move || {
             let mut c = controller(period);
             let mut rng = shri_core::rng::SplitMix64::new(3);
-            real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+            real_time(sb, &keys_c, &mut c, stop_c, false, &mut |_| {
                 let d = rng.uniform() < 0.1;
                 if d {
                     dropped.fetch_add(1, Ordering::Relaxed);
@@ -385,7 +479,7 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
             let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
             let ctl = s.spawn(move || {
                 let mut c = controller_with_telemetry(period, 0);
-                real_time(sb, &keys_c, &mut c, stop_c, &mut |_| {
+                real_time(sb, &keys_c, &mut c, stop_c, false, &mut |_| {
                     frozen_c.load(Ordering::Relaxed)
                 })
             });

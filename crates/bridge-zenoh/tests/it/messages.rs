@@ -203,3 +203,39 @@ fn status_round_trips() {
     bad[3] ^= 0x10;
     assert!(msg::decode_status(&bad).is_err());
 }
+
+/// A fault shows on every state published while faulted (FLAG_FAULTED),
+/// the first applied command's step is recorded, and a re-arm starts a new
+/// command stream: a restarted controller's seq 1 is taken.
+#[test]
+fn faulted_states_are_flagged_and_a_rearm_takes_a_new_controller() {
+    let mut c = core(LoopMode::RealTime);
+    let flags = |c: &mut PlantCore<Simulated<UnitMasses>>| {
+        msg::peek_header(c.state_message().unwrap()).unwrap().flags
+    };
+    assert_eq!(flags(&mut c) & msg::FLAG_FAULTED, 0);
+    let now = Instant::now();
+    let cur = c.last_state_seq();
+    assert_eq!(
+        c.on_command(&command(40, cur, &[0.1; 3]), now),
+        CommandOutcome::Applied
+    );
+    assert_eq!(c.counters().first_command_step, Some(0));
+    c.trip(msg::FaultKind::Deadline, now);
+    for _ in 0..3 {
+        assert_ne!(flags(&mut c) & msg::FLAG_FAULTED, 0);
+    }
+    let (_, st) = msg::decode_status(c.status_message().unwrap()).unwrap();
+    assert_eq!(st.state, msg::NodeState::Faulted);
+    assert_eq!(st.fault.unwrap().kind, msg::FaultKind::Deadline);
+    let mut buf = [0u8; 64];
+    let n = msg::encode_arm(&Header::new(Kind::Arm, 1, 0, 0, 0.0, 0), &mut buf).unwrap();
+    assert!(c.on_arm(&buf[..n]).unwrap());
+    assert_eq!(flags(&mut c) & msg::FLAG_FAULTED, 0);
+    let cur = c.last_state_seq();
+    assert_eq!(
+        c.on_command(&command(1, cur, &[0.2; 3]), now),
+        CommandOutcome::Applied
+    );
+    assert_eq!(c.counters().rejected_out_of_order, 0);
+}

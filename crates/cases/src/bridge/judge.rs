@@ -40,6 +40,7 @@ pub(super) fn status_json(s: &shri_bridge_zenoh::msg::Status) -> serde_json::Val
         "late_over_one_period": c.late_over_one_period,
         "tick_overruns": c.tick_overruns,
         "retries": c.retries,
+        "first_command_step": c.first_command_step,
     })
 }
 

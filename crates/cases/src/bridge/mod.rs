@@ -45,12 +45,15 @@ pub struct BridgeOptions {
     pub rate: Option<f64>,
     /// RK4 steps per period (`None`: the file's, else 4).
     pub substeps: Option<usize>,
-    /// Watchdog deadline (s); `None`: two periods (real time), 1 s (lockstep).
+    /// Watchdog deadline (s); `None`: max(10 ms, two periods) (real time), 1 s (lockstep).
     pub deadline: Option<f64>,
     /// The plant's safe action.
     pub safe: SafeSpec,
     /// Run length (s) instead of the file's.
     pub duration: Option<f64>,
+    /// Controller node: on a plant fault, wait for the re-arm (not
+    /// commanding, state frozen) instead of stopping with the fault.
+    pub wait_rearm: bool,
 }
 
 impl Default for BridgeOptions {
@@ -64,6 +67,7 @@ impl Default for BridgeOptions {
             deadline: None,
             safe: SafeSpec::Zero,
             duration: None,
+            wait_rearm: false,
         }
     }
 }
@@ -246,6 +250,11 @@ pub fn serve(
     let case = Case::load(file)?;
     let keys = opts.keys()?;
     let (mut core, period, _) = plant_core(&case, opts)?;
+    if let Some(d) = &dictionary {
+        // it holds every user's password
+        shri_bridge_zenoh::secret::check_private(d)
+            .map_err(|e| CaseError(format!("--dictionary: {e}")))?;
+    }
     let mut s = SessionConfig::listen_on(listen);
     s.dictionary_file = dictionary;
     if !allow.is_empty() {
@@ -260,7 +269,9 @@ pub fn serve(
         opts.mode
     );
     let report = run_plant(&session, &keys, &mut core, None).map_err(bridge_err)?;
-    Ok(judge::status_json(&report.status))
+    let mut j = judge::status_json(&report.status);
+    j["final_step"] = report.step.into();
+    Ok(j)
 }
 
 /// What a controller run gives.
@@ -297,6 +308,7 @@ fn control_run(
             Duration::from_millis(500).max(Duration::from_secs_f64(20.0 * period))
         },
         connect_timeout: Duration::from_secs(10),
+        wait_rearm: opts.wait_rearm,
     };
     let mut row = vec![0.0; trace.n_columns()];
     let mut rng = shri_core::rng::SplitMix64::new(seed);
@@ -308,6 +320,13 @@ fn control_run(
         copts,
         None,
         &mut |r| {
+            if trace.n_rows() == 0 {
+                // an operator's (and a test's) mark: the loop is closed
+                eprintln!(
+                    "controller: first command at plant step {} (t = {} s)",
+                    r.step, r.t
+                );
+            }
             row[0] = r.t;
             for (slot, v) in row[1..]
                 .iter_mut()
@@ -382,6 +401,70 @@ pub fn control(
         "controller: {} steps, last {:?}, finished {}",
         r.counters.commands_sent, r.last_step, r.finished
     ))
+}
+
+/// `shri plant arm`: re-arms the faulted plant node of `opts`' rig at
+/// `connect` (an operator's decision after a fault: the plant then waits
+/// for a first command again); a line saying what the plant reported.
+///
+/// # Errors
+/// A session that cannot open, no plant on the rig, no status within 2 s.
+pub fn arm(
+    opts: &BridgeOptions,
+    connect: &str,
+    credentials: Option<(String, String)>,
+) -> Result<String, CaseError> {
+    use shri_bridge_zenoh::msg::{self, NodeState};
+    use shri_bridge_zenoh::zenoh::Wait;
+    let keys = opts.keys()?;
+    let mut s = SessionConfig::connect_to(connect);
+    s.credentials = credentials.map(|(user, password)| Credentials { user, password });
+    let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
+    let sub = session
+        .declare_subscriber(keys.status())
+        .wait()
+        .map_err(|e| CaseError(format!("zenoh: {e}")))?;
+    shri_bridge_zenoh::wait_for_token(&session, &keys.alive_plant(), Duration::from_secs(10))
+        .map_err(bridge_err)?;
+    let until = std::time::Instant::now() + Duration::from_secs(2);
+    let mut sent = false;
+    let mut last = None;
+    while let Ok(Some(smp)) = sub.recv_deadline(until) {
+        let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
+            continue;
+        };
+        match st.state {
+            NodeState::Faulted if !sent => {
+                shri_bridge_zenoh::send_arm(&session, &keys, msg::wall_ns()).map_err(bridge_err)?;
+                sent = true;
+            }
+            NodeState::Armed | NodeState::Running if sent => {
+                return Ok(format!(
+                    "plant {} re-armed (last fault: {})",
+                    keys.base(),
+                    st.fault.map_or("none".into(), |f| f.to_string())
+                ));
+            }
+            _ => {}
+        }
+        last = Some(st.state);
+        if !sent && last != Some(NodeState::Faulted) {
+            return Ok(format!(
+                "plant {} is {:?}: nothing to re-arm",
+                keys.base(),
+                st.state
+            ));
+        }
+    }
+    Err(CaseError(format!(
+        "plant {}: {} (last status {last:?})",
+        keys.base(),
+        if sent {
+            "re-arm sent, but no status said the plant took it within 2 s"
+        } else {
+            "no status within 2 s"
+        }
+    )))
 }
 
 /// `shri bridge demo`: the plant node and the controller node in one
