@@ -287,20 +287,22 @@ fn controller_fault(sig: &str) {
     drop(ctl);
 }
 
-/// The controller process stalls (SIGSTOP) for 0.4 s, four times the
-/// plant's 100 ms deadline, and resumes: the plant faulted meanwhile, and
+/// The controller process stalls (SIGSTOP) for 0.25 s, 2.5 times the
+/// plant's 100 ms deadline (and inside the controller's own 0.5 s plant
+/// timeout), and resumes: the plant faulted meanwhile, and
 /// the resumed controller learns it from the plant (status or the flag on
 /// its states) and exits non-zero naming the plant's fault, instead of
 /// commanding a robot that no longer obeys. Nothing here depends on
-/// start-up time: the stall follows the first command, and the fault is
-/// certain.
+/// start-up time: the stall follows the first command, the fault is
+/// certain, and the plant's 12 s leave the re-arm and a second controller's
+/// start-up seconds to spare.
 #[test]
 fn controller_exits_naming_the_plant_fault() {
     let _cpu = crate::common::alone();
     let port = free_port();
     let rig = format!("named{port}");
     let mut rt = RT.to_vec();
-    rt[5] = "6";
+    rt[5] = "12";
     let mut plant = plant_serve(port, &rig, &rt);
     let mut ctl = control(port, &rig, &RT[..4]);
     // stderr line by line, to stall the controller only once it commands
@@ -331,7 +333,7 @@ fn controller_exits_naming_the_plant_fault() {
     // a few periods of running, then the stall
     std::thread::sleep(Duration::from_millis(200));
     ctl.signal("-STOP");
-    std::thread::sleep(Duration::from_millis(400));
+    std::thread::sleep(Duration::from_millis(250));
     ctl.signal("-CONT");
     let (ok, _, _) = ctl.wait(Duration::from_secs(20));
     let err = reader.join().unwrap();
@@ -364,6 +366,7 @@ fn controller_exits_naming_the_plant_fault() {
     assert_eq!(s["rejected_out_of_order"], 0, "{s}");
     let (ok, _, err) = ctl.wait(Duration::from_secs(10));
     assert!(ok, "the second controller finishes with the plant: {err}");
+    assert!(err.contains("first command"), "it commanded: {err}");
 }
 
 #[test]
@@ -443,7 +446,9 @@ fn only_the_allowed_user_commands_through_the_cli() {
         // the plant's watchdog at RT's 100 ms (with RT[..6], the default
         // two periods, 40 ms: a loaded machine tripped it once in a
         // fresh-clone CI run, failing a test that is about access)
+        // 5 s, so that even a slow controller start leaves periods to count
         let mut extra = RT[..8].to_vec();
+        extra[5] = "5";
         extra.extend(["--dictionary", &dict_s, "--allow", "ctl"]);
         let mut plant = plant_serve(port, &rig, &extra);
         let mut c = RT[..4].to_vec();
@@ -474,7 +479,7 @@ fn only_the_allowed_user_commands_through_the_cli() {
     assert_eq!(obs["commands_received"], 0);
     assert_eq!(obs["commands_applied"], 0);
     let ok = run("ctl", None);
-    // 3 s at 50 Hz: 150 periods, of which the controller catches those
+    // 5 s at 50 Hz: 250 periods, of which the controller catches those
     // after its process started and connected — counted from its first
     // applied command, not from the plant's start: what must hold is that
     // what it sent was applied (bar the one state that was already stale

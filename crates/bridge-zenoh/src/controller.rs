@@ -17,9 +17,13 @@
 //!
 //! **A faulted plant** (its watchdog fired, the controller refused, the
 //! plant failed) is seen two ways: its status message (published at the
-//! fault, on every change and every [`STATUS_PERIOD`]), which carries the
-//! cause, and [`FLAG_FAULTED`] on every state it publishes while faulted,
-//! so a lost status message still shows within one period. The controller
+//! fault, the re-arm, the end and every [`STATUS_PERIOD`]), which carries
+//! the cause, and, in real time, [`FLAG_FAULTED`] on every state it
+//! publishes while faulted, so a late or lost status message still shows
+//! within one period. The two keys' messages are ordered by the plant's
+//! own counts (its fault and re-arm counters, and how many states it had
+//! published at each status), so a state published before a fault or a
+//! re-arm is never taken for what follows it. The controller
 //! then stops commanding and **freezes** `ξ`: the update pending from the
 //! last healthy step is dropped and no state of a faulted plant is
 //! integrated — the plant is applying its safe action, not `u`, so the
@@ -471,14 +475,16 @@ impl Default for ControllerOptions {
 }
 
 /// Runs `core` over `session` until the plant ends the run, the plant is
-/// lost, the law refuses, or `stop` is set. `record` sees every step.
+/// lost or faults (see the [module docs](self)), the law refuses, or
+/// `stop` is set. `record` sees every step.
 /// `drop_command` (tests, fault injection) is asked before each send
 /// whether to drop that command instead.
 ///
 /// # Errors
 /// [`Error::NotConnected`] when the plant's token does not appear (not
 /// connected, not authenticated), [`Error::PlantLost`], [`Error::Control`],
-/// zenoh failures.
+/// [`Error::PlantFaulted`] (the plant faulted; with `wait_rearm`, only when
+/// its run ended faulted), zenoh failures.
 pub fn run_controller<C: Controller, R: ReferenceSource>(
     session: &zenoh::Session,
     keys: &Keys,
@@ -527,30 +533,37 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         while let Ok(Some(smp)) = sub_status.try_recv() {
             last_rx = Some(Instant::now());
             if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) {
-                watch.on_status(core, st.state, st.fault, opts)?;
+                watch.on_status(core, &st, opts)?;
             }
         }
-        let sample =
-            match sub_state.recv_timeout(Duration::from_millis(if watch.faulted { 5 } else { 20 }))
-            {
-                Ok(Some(s)) => s,
-                Ok(None) => {
-                    let since = last_rx.unwrap_or(waiting_since);
-                    if since.elapsed() >= opts.plant_timeout {
+        let wait = Duration::from_millis(if watch.faulted { 5 } else { 20 });
+        let sample = match sub_state.recv_timeout(wait) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                let since = last_rx.unwrap_or(waiting_since);
+                if since.elapsed() < opts.plant_timeout {
+                    continue;
+                }
+                // once more before giving up: after a stall of this
+                // process the clock ran while zenoh still held the data
+                match sub_state.try_recv() {
+                    Ok(Some(s)) => s,
+                    _ if !sub_status.is_empty() => continue,
+                    _ => {
                         return Err(Error::PlantLost {
                             last_step: core.last_step().map(|(k, _)| k),
                             waited: opts.plant_timeout,
                         });
                     }
-                    continue;
                 }
-                Err(e) => {
-                    return Err(Error::Zenoh {
-                        what: "receive state",
-                        reason: e.to_string(),
-                    });
-                }
-            };
+            }
+            Err(e) => {
+                return Err(Error::Zenoh {
+                    what: "receive state",
+                    reason: e.to_string(),
+                });
+            }
+        };
         let mut sample = sample;
         if !opts.lockstep {
             // real time: act on the newest state only
@@ -562,10 +575,23 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         last_rx = Some(Instant::now());
         waiting_since = Instant::now();
         let bytes = sample.payload().to_bytes();
-        if watch.faulted && !watch.wait_rearm_pending(&bytes) {
-            // waiting for the re-arm: a state without the flag means the
-            // plant was re-armed (its status may still be on the way)
-            watch.rearmed(core);
+        if let Ok(h) = peek_state(&bytes) {
+            let flagged = h.flags & FLAG_FAULTED != 0;
+            if watch.faulted && !flagged {
+                if h.seq <= watch.fault_seq {
+                    // published before the fault, delivered after its
+                    // status: neither the re-arm nor to be answered
+                    core.count_skipped();
+                    continue;
+                }
+                // a state published after the fault without the flag: the
+                // plant was re-armed (its status may still be on the way)
+                watch.rearmed(core, h.seq);
+            } else if !watch.faulted && flagged && h.seq <= watch.rearm_seq {
+                // published before the re-arm the controller already saw
+                core.count_skipped();
+                continue;
+            }
         }
         match core.on_state(&bytes, record) {
             Ok(StateOutcome::Command { len, last, .. }) => {
@@ -585,13 +611,6 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                 }
             }
             Ok(StateOutcome::PlantFaulted { step, last }) => {
-                if last {
-                    // the run ended with the plant still faulted
-                    return Err(Error::PlantFaulted {
-                        step,
-                        fault: watch.last,
-                    });
-                }
                 if !watch.faulted {
                     // the flag came before the status: give the status
                     // (the cause) a moment to arrive
@@ -599,13 +618,24 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                     let mut fault = None;
                     while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
                         if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
-                            && st.state == NodeState::Faulted
+                            && st.counters.faults > watch.faults_seen
+                            && let Some(f) = st.fault
                         {
-                            fault = st.fault;
+                            watch.faults_seen = st.counters.faults;
+                            watch.rearms_seen = st.counters.rearms;
+                            fault = Some(f);
                             break;
                         }
                     }
-                    watch.enter(core, step, fault, opts)?;
+                    let seq = core.last_state_seq.unwrap_or(0);
+                    watch.enter(core, step, fault, seq.saturating_sub(1), opts)?;
+                }
+                if last {
+                    // the run ended with the plant still faulted
+                    return Err(Error::PlantFaulted {
+                        step,
+                        fault: watch.last,
+                    });
                 }
             }
             Ok(StateOutcome::Rejected) => {}
@@ -624,37 +654,61 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
     })
 }
 
-/// The controller's view of the plant's fault state.
+/// The controller's view of the plant's fault state. Messages of the two
+/// keys arrive in no guaranteed order, so they are ordered by the plant's
+/// own counts: its fault and re-arm counters, and the number of states it
+/// had published when it sent a status (= the `seq` of its last state).
 #[derive(Debug, Default)]
 struct FaultWatch {
     /// The plant is faulted: no commands, `ξ` frozen.
     faulted: bool,
-    /// The last fault reported (kept to tell a new fault from a repeat of
-    /// the periodic status).
+    /// The current (or last) fault's cause, from the plant's status.
     last: Option<FaultInfo>,
+    /// The plant's fault count already handled.
+    faults_seen: u64,
+    /// The plant's re-arm count already handled.
+    rearms_seen: u64,
+    /// States up to this `seq` were published before the fault.
+    fault_seq: u64,
+    /// States up to this `seq` were published before the last re-arm.
+    rearm_seq: u64,
 }
 
 impl FaultWatch {
-    /// A plant status: a new fault enters the faulted state; `Armed` or
-    /// `Running` while faulted is the re-arm.
+    /// A plant status: a fault the plant counted after the last one handled
+    /// enters the faulted state; a re-arm it counted after that ends it; a
+    /// run that ended faulted stops the controller.
     fn on_status<C: Controller, R: ReferenceSource>(
         &mut self,
         core: &mut ControllerCore<C, R>,
-        state: NodeState,
-        fault: Option<FaultInfo>,
+        st: &msg::Status,
         opts: ControllerOptions,
     ) -> Result<(), Error> {
-        match state {
-            NodeState::Faulted if !self.faulted => {
-                let step = fault.map_or(0, |f| f.step);
-                self.enter(core, step, fault, opts)
-            }
-            NodeState::Armed | NodeState::Running if self.faulted => {
-                self.rearmed(core);
-                Ok(())
-            }
-            _ => Ok(()),
+        let c = &st.counters;
+        if !self.faulted && st.state == NodeState::Faulted && c.faults > self.faults_seen {
+            self.faults_seen = c.faults;
+            self.rearms_seen = c.rearms;
+            let step = st.fault.map_or(0, |f| f.step);
+            return self.enter(core, step, st.fault, c.states_published, opts);
         }
+        if self.faulted && st.state == NodeState::Faulted {
+            // the fault already entered (e.g. from a flagged state first)
+            self.faults_seen = self.faults_seen.max(c.faults);
+            if self.last.is_none() {
+                self.last = st.fault;
+            }
+        }
+        if self.faulted && c.rearms > self.rearms_seen && st.state != NodeState::Faulted {
+            self.rearms_seen = c.rearms;
+            self.rearmed(core, c.states_published);
+        }
+        if self.faulted && st.state == NodeState::Finished {
+            return Err(Error::PlantFaulted {
+                step: st.fault.map_or(0, |f| f.step),
+                fault: st.fault.or(self.last),
+            });
+        }
+        Ok(())
     }
 
     fn enter<C: Controller, R: ReferenceSource>(
@@ -662,12 +716,14 @@ impl FaultWatch {
         core: &mut ControllerCore<C, R>,
         step: u64,
         fault: Option<FaultInfo>,
+        fault_seq: u64,
         opts: ControllerOptions,
     ) -> Result<(), Error> {
         core.freeze();
         core.counters.plant_faults += 1;
         self.faulted = true;
-        self.last = fault.or(self.last);
+        self.last = fault;
+        self.fault_seq = self.fault_seq.max(fault_seq);
         if opts.wait_rearm {
             Ok(())
         } else {
@@ -675,15 +731,14 @@ impl FaultWatch {
         }
     }
 
-    fn rearmed<C: Controller, R: ReferenceSource>(&mut self, core: &mut ControllerCore<C, R>) {
+    fn rearmed<C: Controller, R: ReferenceSource>(
+        &mut self,
+        core: &mut ControllerCore<C, R>,
+        rearm_seq: u64,
+    ) {
         self.faulted = false;
+        self.rearm_seq = self.rearm_seq.max(rearm_seq);
         core.counters.plant_rearms += 1;
-    }
-
-    /// While faulted: whether `bytes` is a state still flagged faulted (or
-    /// not a state at all, which `on_state` rejects).
-    fn wait_rearm_pending(&self, bytes: &[u8]) -> bool {
-        peek_state(bytes).map_or(true, |h| h.flags & FLAG_FAULTED != 0)
     }
 }
 

@@ -56,9 +56,10 @@ pub const FLAG_FINAL: u8 = 1;
 pub const FLAG_REFUSE: u8 = 2;
 /// State flag: the plant node is faulted — it applies its safe action and
 /// ignores commands until re-armed. Every state published while faulted
-/// carries it, so a controller learns of a fault from the next state
-/// (within one period) even if it missed the status message; the
-/// status message says why ([`FaultInfo`]).
+/// carries it, so in real time a controller learns of a fault from the
+/// next state (within one period) even if the status message is late or
+/// lost (a lockstep plant publishes no states while faulted: there the
+/// status tells); the status message says why ([`FaultInfo`]).
 pub const FLAG_FAULTED: u8 = 4;
 
 /// The header every message starts with.

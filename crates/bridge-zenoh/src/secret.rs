@@ -50,8 +50,8 @@ pub fn check_private(path: &Path) -> Result<(), Error> {
             return Err(err(
                 path,
                 format!(
-                    "mode {mode:04o} lets other users read it; make it private \
-                     (chmod 600 {})",
+                    "mode {mode:04o} lets other users read or write it; make it \
+                     private (chmod 600 {})",
                     path.display()
                 ),
             ));

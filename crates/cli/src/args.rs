@@ -56,8 +56,8 @@ impl BridgeArgs {
 }
 
 /// The controller node's credentials: `--user` with its password from
-/// `--password-file`, else `SHRI_PASSWORD`, else `--password` (with a
-/// warning: the process list shows it to every local user).
+/// `--password-file`, else `--password` (with a warning: the process list
+/// shows it to every local user), else `SHRI_PASSWORD`.
 pub fn credentials(
     user: Option<String>,
     password_file: Option<std::path::PathBuf>,

@@ -32,10 +32,11 @@ pub fn open_session(config: zenoh::Config) -> Result<zenoh::Session, Error> {
     open_for("open", config)
 }
 
-/// How often a plant node publishes its status besides every change
-/// (wall time, s): a controller that missed the change (or connected
-/// late) learns the node's state within this, and a faulted node waiting
-/// for its re-arm stays visibly alive.
+/// How often a plant node publishes its status besides at its start,
+/// every fault, every re-arm and its end (wall time, s; in real time, and
+/// in lockstep while waiting for a re-arm): a controller that missed a
+/// change (or connected late) learns the node's state within this, and a
+/// faulted node waiting for its re-arm stays visibly alive.
 pub const STATUS_PERIOD: f64 = 0.1;
 
 /// A stop flag shared with the caller: set it to end a run at the next
@@ -44,8 +45,9 @@ pub type StopFlag = std::sync::Arc<std::sync::atomic::AtomicBool>;
 
 /// Serves `core` over `session` until the run ends: lockstep or real time
 /// as configured. Publishes state every period, status at start, on every
-/// fault and re-arm, every [`STATUS_PERIOD`] and at the end; declares the
-/// plant's liveliness token.
+/// fault and re-arm, every [`STATUS_PERIOD`] (real time; lockstep while
+/// waiting for a re-arm) and at the end; declares the plant's liveliness
+/// token.
 ///
 /// # Errors
 /// zenoh failures, plant failures, and [`Error::NotRearmed`] when a fault
@@ -121,6 +123,9 @@ pub fn run_plant<B: Backend>(
                 return Ok(true);
             }
             if give_up.is_some_and(|g| Instant::now() >= g) {
+                // the end, with its fault, for whoever waits on the status
+                core.finish();
+                publish(&pub_status, core.status_message()?)?;
                 return Err(Error::NotRearmed {
                     fault: core.fault.unwrap_or(FaultInfo {
                         kind: FaultKind::Deadline,
