@@ -502,9 +502,11 @@ fn only_the_allowed_user_commands_through_the_cli() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// `shri bridge bench --json` (few samples: the shape and consistency of
-/// the report, not the speed, which the full bench measures): both round
-/// trips with their order statistics, the sizes, the real-time run.
+/// `shri bridge bench --json --cross-process` (few samples: the shape and
+/// consistency of the report, not the speed, which the full bench
+/// measures): both round trips between two processes with their order
+/// statistics, the same in one process (labelled), the sizes, the
+/// real-time run.
 #[test]
 fn bridge_bench_reports_both_round_trips_and_the_real_time_run() {
     let _cpu = crate::common::alone();
@@ -517,11 +519,20 @@ fn bridge_bench_reports_both_round_trips_and_the_real_time_run() {
         "500",
         "--realtime-seconds",
         "0.5",
+        "--cross-process",
     ]);
     let mut g = spawn(&mut c);
     let (ok, out, err) = g.wait(Duration::from_secs(120));
     assert!(ok, "{err}");
     let j: serde_json::Value = serde_json::from_str(&out).expect("one JSON object on stdout");
+    assert_eq!(j["cross_process"], true);
+    assert_eq!(j["paced_hz"], 1000.0);
+    for rt in [&j["round_trip"], &j["in_process"]["round_trip"]] {
+        for kind in ["bridge", "raw"] {
+            assert_eq!(rt[kind]["samples"], 500, "{kind}");
+        }
+        assert_eq!(rt["rejected"], 0);
+    }
     let rt = &j["round_trip"];
     for kind in ["bridge", "raw"] {
         let s = &rt[kind];

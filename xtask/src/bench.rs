@@ -229,6 +229,9 @@ pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
         "0",
         "--samples",
         samples,
+        "--cross-process",
+        "--rate",
+        "1000",
     ])
     .current_dir(&ws.root);
     eprintln!("$ {}", render(&cmd));
@@ -243,15 +246,23 @@ pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
     }
     let doc: serde_json::Value =
         serde_json::from_slice(&out.stdout).map_err(|e| format!("shri bridge bench: {e}"))?;
-    for (side, name) in [
-        ("bridge", "bridge round trip"),
-        ("raw", "raw zenoh ping-pong"),
+    // two processes paced at 1 kHz (the path users run), and in one
+    // process back to back
+    for (path, label) in [
+        ("/round_trip", "two processes, 1 kHz"),
+        ("/in_process/round_trip", "one process"),
     ] {
-        for stat in ["median", "p99"] {
-            let us = doc["round_trip"][side][format!("{stat}_us")]
-                .as_f64()
-                .ok_or_else(|| format!("shri bridge bench: no round_trip.{side}.{stat}_us"))?;
-            medians.push((format!("zenoh/{name} ({stat})"), us * 1e3));
+        for (side, name) in [
+            ("bridge", "bridge round trip"),
+            ("raw", "raw zenoh ping-pong"),
+        ] {
+            for stat in ["median", "p99"] {
+                let us = doc
+                    .pointer(&format!("{path}/{side}/{stat}_us"))
+                    .and_then(serde_json::Value::as_f64)
+                    .ok_or_else(|| format!("shri bridge bench: no {path}/{side}/{stat}_us"))?;
+                medians.push((format!("zenoh/{name}, {label} ({stat})"), us * 1e3));
+            }
         }
     }
     std::fs::create_dir_all(&o.out).map_err(|e| format!("{}: {e}", o.out.display()))?;
@@ -259,7 +270,8 @@ pub(crate) fn bench(ws: &Workspace, args: &[String]) -> Result<()> {
         "# shri benchmarks\n\nMachine: {machine}. `cargo xtask bench{}`: {n_criterion} criterion benches \
          ({}; seeded inputs; the median of criterion's samples), and the zenoh bridge's state→command \
          round trip over loopback TCP beside a raw zenoh ping-pong of the same payload (`shri bridge \
-         bench`, {samples} samples; median and p99).\n\n",
+         bench --cross-process`, {samples} samples: between two processes paced at 1 kHz, and in \
+         one process back to back; median and p99).\n\n",
         if o.quick { " --quick" } else { "" },
         if o.quick {
             "--warm-up-time 0.5 --measurement-time 1"

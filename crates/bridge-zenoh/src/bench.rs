@@ -4,7 +4,10 @@
 //!   encodes and puts a state, the controller node decodes it, runs its
 //!   law, encodes and puts the command, the plant decodes and validates it)
 //!   beside a raw zenoh ping-pong of the same payload sizes, interleaved in
-//!   blocks in the same run, on the same two sessions;
+//!   blocks in the same run, on the same two sessions; its two halves,
+//!   [`measure`] and [`echo_side`], also run in two processes (`shri bridge
+//!   bench --cross-process`, the path users run), optionally paced at a
+//!   loop rate;
 //! * [`real_time`]: a real-time run at a given rate, counting late periods.
 //!
 //! Also the small systems they run: [`UnitMasses`] (a plant) and
@@ -219,192 +222,294 @@ fn fast_publisher<'a>(
         .map_err(zerr("declare publisher"))
 }
 
-/// `samples` bridge round trips and `samples` raw ping-pongs of the same
-/// sizes, interleaved in blocks of 1000 after `warmup` of each, over a
-/// loopback TCP pair of peer sessions; `n` channels (a state carries `2n`
-/// outputs and `2n` telemetry, a command `n`).
-///
-/// # Errors
-/// zenoh failures, or a peer that stops answering for 5 s.
-pub fn round_trip(samples: usize, warmup: usize, n: usize) -> Result<RoundTrip, Error> {
-    let (sa, sb, keys) = pair("rt")?;
-    let load_before = load_average();
-    let stop = Arc::new(AtomicBool::new(false));
-    let (raw_ping, raw_pong) = (
-        format!("{}/raw/ping", keys.base()),
-        format!("{}/raw/pong", keys.base()),
-    );
+/// The sizes of the bench's messages with `n` channels: a state (`2n`
+/// outputs, `2n` telemetry) and the command answering it (`n`).
+fn message_sizes(n: usize) -> Result<(usize, usize), Error> {
+    let mut core = PlantCore::new(
+        Simulated::new(UnitMasses { n, stiffness: 1.0 }, vec![0.1; 2 * n], 1)?,
+        PlantConfig::new(LoopMode::Lockstep, 1e-3, 1),
+    )?;
+    let state = core.state_message()?.to_vec();
+    let mut probe = bench_controller(n, 0.0)?;
+    let command = match probe.on_state(&state, &mut |_| {})? {
+        StateOutcome::Command { len, .. } => len,
+        StateOutcome::Rejected | StateOutcome::PlantFaulted { .. } => 0,
+    };
+    Ok((state.len(), command))
+}
 
-    // side A: the plant core
-    let plant = UnitMasses { n, stiffness: 1.0 };
-    let mut cfg = PlantConfig::new(LoopMode::Lockstep, 1e-3, 1);
-    cfg.deadline = Some(5.0);
-    let mut core = PlantCore::new(Simulated::new(plant, vec![0.1; 2 * n], 1)?, cfg)?;
-    let pub_state = fast_publisher(&sa, keys.state())?;
-    let sub_cmd = sa
-        .declare_subscriber(keys.command())
-        .wait()
-        .map_err(zerr("declare subscriber"))?;
-    let pub_ping = fast_publisher(&sa, raw_ping.clone())?;
-    let sub_pong = sa
-        .declare_subscriber(raw_pong.clone())
-        .wait()
-        .map_err(zerr("declare subscriber"))?;
-    let state_bytes = core.state_message()?.len();
-    let mut ctrl_probe = ControllerCore::new(
+fn bench_controller(n: usize, ki: f64) -> Result<ControllerCore<PidController, Sines>, Error> {
+    ControllerCore::new(
         PidController {
             n,
             kp: 1.0,
             kd: 1.0,
-            ki: 0.0,
+            ki,
         },
         Sines { n },
         vec![0.0; n],
         1e-3,
         2 * n,
         2 * n,
-    )?;
-    let command_bytes = match ctrl_probe.on_state(core.state_message()?, &mut |_| {})? {
-        StateOutcome::Command { len, .. } => len,
-        StateOutcome::Rejected | StateOutcome::PlantFaulted { .. } => 0,
-    };
-    let ping_payload = vec![0xA5u8; state_bytes];
-    let pong_payload = vec![0x5Au8; command_bytes];
+    )
+}
 
-    std::thread::scope(|scope| -> Result<RoundTrip, Error> {
-        // side B: the controller core and the raw echo, each on its thread
-        let ctrl_keys = keys.clone();
-        let stop_c = stop.clone();
-        let sb_ref = &sb;
-        let ctrl = scope.spawn(move || -> Result<(), Error> {
-            let sub = sb_ref
-                .declare_subscriber(ctrl_keys.state())
-                .wait()
-                .map_err(zerr("declare subscriber"))?;
-            let pubc = fast_publisher(sb_ref, ctrl_keys.command())?;
-            let mut core = ControllerCore::new(
-                PidController {
-                    n,
-                    kp: 1.0,
-                    kd: 1.0,
-                    ki: 0.5,
-                },
-                Sines { n },
-                vec![0.0; n],
-                1e-3,
-                2 * n,
-                2 * n,
-            )?;
-            while !stop_c.load(Ordering::Relaxed) {
-                if let Ok(Some(s)) = sub.recv_timeout(Duration::from_millis(50))
+fn raw_keys(keys: &Keys) -> (String, String) {
+    (
+        format!("{}/raw/ping", keys.base()),
+        format!("{}/raw/pong", keys.base()),
+    )
+}
+
+/// The answering side of [`round_trip`]: a controller core answering each
+/// state with its command, and a raw echo answering each ping with a pong
+/// of the command's size, each on its own thread, until `stop`; then
+/// declares the controller's liveliness token, so that the measuring side
+/// (in this process or another: `shri bridge bench --cross-process`) knows
+/// both are subscribed.
+///
+/// # Errors
+/// zenoh failures.
+pub fn echo_side(
+    session: &zenoh::Session,
+    keys: &Keys,
+    n: usize,
+    stop: &AtomicBool,
+) -> Result<(), Error> {
+    let (_, command_bytes) = message_sizes(n)?;
+    let pong_payload = vec![0x5Au8; command_bytes];
+    let (ping_k, pong_k) = raw_keys(keys);
+    let sub_state = session
+        .declare_subscriber(keys.state())
+        .wait()
+        .map_err(zerr("declare subscriber"))?;
+    let pub_cmd = fast_publisher(session, keys.command())?;
+    let sub_ping = session
+        .declare_subscriber(ping_k)
+        .wait()
+        .map_err(zerr("declare subscriber"))?;
+    let pub_pong = fast_publisher(session, pong_k)?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_controller())
+        .wait()
+        .map_err(zerr("declare liveliness token"))?;
+    std::thread::scope(|scope| -> Result<(), Error> {
+        let ctrl = scope.spawn(|| -> Result<(), Error> {
+            let mut core = bench_controller(n, 0.5)?;
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(Some(s)) = sub_state.recv_timeout(Duration::from_millis(50))
                     && let Ok(StateOutcome::Command { len, .. }) =
                         core.on_state(&s.payload().to_bytes(), &mut |_| {})
                 {
-                    pubc.put(core.command_bytes(len))
+                    pub_cmd
+                        .put(core.command_bytes(len))
                         .wait()
                         .map_err(zerr("put"))?;
                 }
             }
             Ok(())
         });
-        let stop_e = stop.clone();
-        let (ping_k, pong_k) = (raw_ping.clone(), raw_pong.clone());
-        let echo = scope.spawn(move || -> Result<(), Error> {
-            let sub = sb_ref
-                .declare_subscriber(ping_k)
-                .wait()
-                .map_err(zerr("declare subscriber"))?;
-            let pubp = fast_publisher(sb_ref, pong_k)?;
-            while !stop_e.load(Ordering::Relaxed) {
-                if let Ok(Some(s)) = sub.recv_timeout(Duration::from_millis(50)) {
+        let echo = scope.spawn(|| -> Result<(), Error> {
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(Some(s)) = sub_ping.recv_timeout(Duration::from_millis(50)) {
                     let _in = s.payload().to_bytes();
-                    pubp.put(&pong_payload[..]).wait().map_err(zerr("put"))?;
+                    pub_pong
+                        .put(&pong_payload[..])
+                        .wait()
+                        .map_err(zerr("put"))?;
                 }
             }
             Ok(())
         });
-        // wait until both echoes answer
-        std::thread::sleep(Duration::from_millis(300));
-        let mut bridge_ns = Vec::with_capacity(samples);
-        let mut raw_ns = Vec::with_capacity(samples);
-        let timeout = Duration::from_secs(5);
-        let lost = |what: &str| Error::Zenoh {
-            what: "round trip",
-            reason: format!("no {what} within 5 s"),
-        };
-        let result = (|| -> Result<(), Error> {
-            let block = 1000usize;
-            let total = samples + warmup;
-            let (mut done_b, mut done_r) = (0usize, 0usize);
-            while done_b < total || done_r < total {
-                for _ in 0..block.min(total - done_r) {
-                    let t0 = Instant::now();
-                    pub_ping
-                        .put(&ping_payload[..])
-                        .wait()
-                        .map_err(zerr("put"))?;
-                    let s = sub_pong
-                        .recv_timeout(timeout)
-                        .map_err(zerr("recv"))?
-                        .ok_or_else(|| lost("pong"))?;
-                    let _b = s.payload().to_bytes();
-                    let dt = t0.elapsed().as_nanos() as u64;
-                    if done_r >= warmup {
-                        raw_ns.push(dt);
-                    }
-                    done_r += 1;
-                }
-                for _ in 0..block.min(total - done_b) {
-                    let t0 = Instant::now();
-                    let bytes = core.state_message()?;
-                    pub_state.put(bytes).wait().map_err(zerr("put"))?;
-                    loop {
-                        let s = sub_cmd
-                            .recv_timeout(timeout)
-                            .map_err(zerr("recv"))?
-                            .ok_or_else(|| lost("command"))?;
-                        if core.on_command(&s.payload().to_bytes(), Instant::now())
-                            == CommandOutcome::Applied
-                        {
-                            break;
-                        }
-                    }
-                    let dt = t0.elapsed().as_nanos() as u64;
-                    core.advance_period()?;
-                    if done_b >= warmup {
-                        bridge_ns.push(dt);
-                    }
-                    done_b += 1;
+        for h in [ctrl, echo] {
+            h.join().map_err(|_| Error::Zenoh {
+                what: "round trip",
+                reason: "an echo thread panicked".into(),
+            })??;
+        }
+        Ok(())
+    })
+}
+
+/// Sleeps until `at`: coarse sleep to 200 µs before it, then a spin (the
+/// scheduler's wake-up latency is in the coarse part, not in the deadline).
+pub fn sleep_until(at: Instant) {
+    const SPIN: Duration = Duration::from_micros(200);
+    loop {
+        let now = Instant::now();
+        if now >= at {
+            return;
+        }
+        let left = at - now;
+        if left > SPIN {
+            std::thread::sleep(left - SPIN);
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// The measuring side of [`round_trip`] on `session`, against an
+/// [`echo_side`] reachable through it (same process or another): `samples`
+/// bridge round trips and `samples` raw ping-pongs of the same sizes,
+/// interleaved in blocks of 1000 after `warmup` of each; `pace`: one round
+/// trip per period, started at absolute deadlines (as a loop at that rate
+/// would), instead of back to back.
+///
+/// # Errors
+/// zenoh failures, no echo within 10 s, or one that stops answering for 5 s.
+pub fn measure(
+    session: &zenoh::Session,
+    keys: &Keys,
+    samples: usize,
+    warmup: usize,
+    n: usize,
+    pace: Option<Duration>,
+) -> Result<RoundTrip, Error> {
+    let load_before = load_average();
+    let (raw_ping, raw_pong) = raw_keys(keys);
+    let plant = UnitMasses { n, stiffness: 1.0 };
+    let mut cfg = PlantConfig::new(LoopMode::Lockstep, 1e-3, 1);
+    cfg.deadline = Some(5.0);
+    let mut core = PlantCore::new(Simulated::new(plant, vec![0.1; 2 * n], 1)?, cfg)?;
+    let pub_state = fast_publisher(session, keys.state())?;
+    let sub_cmd = session
+        .declare_subscriber(keys.command())
+        .wait()
+        .map_err(zerr("declare subscriber"))?;
+    let pub_ping = fast_publisher(session, raw_ping)?;
+    let sub_pong = session
+        .declare_subscriber(raw_pong)
+        .wait()
+        .map_err(zerr("declare subscriber"))?;
+    let (state_bytes, command_bytes) = message_sizes(n)?;
+    let ping_payload = vec![0xA5u8; state_bytes];
+    crate::controller::wait_for_token(session, &keys.alive_controller(), Duration::from_secs(10))?;
+    // the echo's token is up; ping until a pong proves the path both ways
+    let handshake = Instant::now();
+    loop {
+        pub_ping
+            .put(&ping_payload[..])
+            .wait()
+            .map_err(zerr("put"))?;
+        if let Ok(Some(_)) = sub_pong.recv_timeout(Duration::from_millis(20)) {
+            break;
+        }
+        if handshake.elapsed() > Duration::from_secs(10) {
+            return Err(Error::Zenoh {
+                what: "round trip",
+                reason: "no pong within 10 s".into(),
+            });
+        }
+    }
+    while let Ok(Some(_)) = sub_pong.try_recv() {}
+    let mut bridge_ns = Vec::with_capacity(samples);
+    let mut raw_ns = Vec::with_capacity(samples);
+    let timeout = Duration::from_secs(5);
+    let lost = |what: &str| Error::Zenoh {
+        what: "round trip",
+        reason: format!("no {what} within 5 s"),
+    };
+    let mut next = Instant::now();
+    let mut pace_wait = || {
+        if let Some(p) = pace {
+            next += p;
+            let now = Instant::now();
+            if now > next + p {
+                // more than a period behind: start again from now
+                next = now;
+            }
+            sleep_until(next);
+        }
+    };
+    let block = 1000usize;
+    let total = samples + warmup;
+    let (mut done_b, mut done_r) = (0usize, 0usize);
+    while done_b < total || done_r < total {
+        for _ in 0..block.min(total - done_r) {
+            pace_wait();
+            let t0 = Instant::now();
+            pub_ping
+                .put(&ping_payload[..])
+                .wait()
+                .map_err(zerr("put"))?;
+            let s = sub_pong
+                .recv_timeout(timeout)
+                .map_err(zerr("recv"))?
+                .ok_or_else(|| lost("pong"))?;
+            let _b = s.payload().to_bytes();
+            let dt = t0.elapsed().as_nanos() as u64;
+            if done_r >= warmup {
+                raw_ns.push(dt);
+            }
+            done_r += 1;
+        }
+        for _ in 0..block.min(total - done_b) {
+            pace_wait();
+            let t0 = Instant::now();
+            let bytes = core.state_message()?;
+            pub_state.put(bytes).wait().map_err(zerr("put"))?;
+            loop {
+                let s = sub_cmd
+                    .recv_timeout(timeout)
+                    .map_err(zerr("recv"))?
+                    .ok_or_else(|| lost("command"))?;
+                if core.on_command(&s.payload().to_bytes(), Instant::now())
+                    == CommandOutcome::Applied
+                {
+                    break;
                 }
             }
-            Ok(())
-        })();
+            let dt = t0.elapsed().as_nanos() as u64;
+            core.advance_period()?;
+            if done_b >= warmup {
+                bridge_ns.push(dt);
+            }
+            done_b += 1;
+        }
+    }
+    let bridge = LatencyStats::of(&mut bridge_ns);
+    let raw = LatencyStats::of(&mut raw_ns);
+    Ok(RoundTrip {
+        state_bytes,
+        command_bytes,
+        bridge,
+        raw,
+        median_ratio: bridge.median_us / raw.median_us,
+        rejected: core.counters().rejected(),
+        load_before,
+        load_after: load_average(),
+    })
+}
+
+/// `samples` bridge round trips and `samples` raw ping-pongs of the same
+/// sizes, interleaved in blocks of 1000 after `warmup` of each, over a
+/// loopback TCP pair of peer sessions **in this process** ([`measure`]
+/// against [`echo_side`] on its own threads); `n` channels (a state carries
+/// `2n` outputs and `2n` telemetry, a command `n`).
+///
+/// # Errors
+/// zenoh failures, or a peer that stops answering for 5 s.
+pub fn round_trip(samples: usize, warmup: usize, n: usize) -> Result<RoundTrip, Error> {
+    let (sa, sb, keys) = pair("rt")?;
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let echo = scope.spawn(|| echo_side(&sb, &keys, n, &stop));
+        let r = measure(&sa, &keys, samples, warmup, n, None);
         stop.store(true, Ordering::Relaxed);
-        let (c, e) = (ctrl.join(), echo.join());
-        result?;
-        for r in [c, e] {
-            match r {
-                Ok(r) => r?,
-                Err(_) => {
-                    return Err(Error::Zenoh {
-                        what: "round trip",
-                        reason: "a peer thread panicked".into(),
-                    });
-                }
+        let e = echo.join();
+        let r = r?;
+        match e {
+            Ok(e) => e?,
+            Err(_) => {
+                return Err(Error::Zenoh {
+                    what: "round trip",
+                    reason: "the echo panicked".into(),
+                });
             }
         }
-        let bridge = LatencyStats::of(&mut bridge_ns);
-        let raw = LatencyStats::of(&mut raw_ns);
-        Ok(RoundTrip {
-            state_bytes,
-            command_bytes,
-            bridge,
-            raw,
-            median_ratio: bridge.median_us / raw.median_us,
-            rejected: core.counters().rejected(),
-            load_before,
-            load_after: load_average(),
-        })
+        Ok(r)
     })
 }
 

@@ -127,6 +127,8 @@ pub struct ControllerCore<C: Controller, R: ReferenceSource> {
     y: Vec<f64>,
     telemetry: Vec<f64>,
     u: Vec<f64>,
+    /// What a refusal carries instead of `u`: zeros.
+    u_refuse: Vec<f64>,
     r: Reference,
     seq: u64,
     last_state_seq: Option<u64>,
@@ -189,6 +191,7 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
             y: vec![0.0; n_outputs],
             telemetry: vec![0.0; n_telemetry],
             u: vec![0.0; nu],
+            u_refuse: vec![0.0; nu],
             r: Reference::new(nr),
             controller,
             reference,
@@ -317,7 +320,12 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
             self.counters.out_of_order += 1;
             return Ok(StateOutcome::Rejected);
         }
-        self.settle(h.step)?;
+        if let Err(e) = self.settle(h.step) {
+            // the controller state went non-finite: refuse (not a silent
+            // stop, and not an empty message the plant would count as corrupt)
+            self.encode(h.seq, h.step, h.t, FLAG_REFUSE)?;
+            return Err(e);
+        }
         if msg::decode_state(bytes, &mut self.y, &mut self.telemetry).is_err() {
             self.counters.rejected += 1;
             return Ok(StateOutcome::Rejected);
@@ -383,10 +391,19 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         self.refusal_len
     }
 
+    /// Encodes a command; a refusal ([`FLAG_REFUSE`]) carries zeros: its
+    /// values mean nothing, and a non-finite one (a law that failed midway)
+    /// would make the plant reject the message as non-finite before it
+    /// read the flag.
     fn encode(&mut self, answers: u64, step: u64, t: f64, flags: u8) -> Result<usize, Error> {
         self.seq += 1;
         let h = Header::new(Kind::Command, self.seq, step, answers, t, flags);
-        let n = msg::encode_command(&h, &self.u, &mut self.buf[..])?;
+        let u = if flags & FLAG_REFUSE != 0 {
+            &self.u_refuse
+        } else {
+            &self.u
+        };
+        let n = msg::encode_command(&h, u, &mut self.buf[..])?;
         self.counters.commands_sent += 1;
         if flags & FLAG_REFUSE != 0 {
             self.refusal_len = n;

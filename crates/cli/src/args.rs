@@ -144,18 +144,27 @@ impl shri_cases::repro::Progress for Bar {
     }
 }
 
-/// `shri bridge bench`: the state→command round trip beside raw zenoh
-/// ping-pong, and a real-time run.
+/// `shri bridge bench`: the in-process round trip (always), the
+/// cross-process one when asked, and the real-time run.
 pub fn bench(
     samples: usize,
     realtime_seconds: f64,
     rate: f64,
     channels: usize,
     json: bool,
+    cross_process: bool,
 ) -> Result<(), String> {
     let e = |e: shri_bridge_zenoh::Error| e.to_string();
-    let rt =
-        shri_bridge_zenoh::bench::round_trip(samples, samples / 20 + 100, channels).map_err(e)?;
+    let warmup = samples / 20 + 100;
+    let rt = shri_bridge_zenoh::bench::round_trip(samples, warmup, channels).map_err(e)?;
+    let cross = if cross_process {
+        if !(rate.is_finite() && rate > 0.0) {
+            return Err(format!("--rate {rate} must be positive"));
+        }
+        Some(cross_round_trip(samples, warmup, channels, rate)?)
+    } else {
+        None
+    };
     let live = if realtime_seconds > 0.0 {
         Some(
             shri_bridge_zenoh::bench::real_time(rate, realtime_seconds, channels)
@@ -166,12 +175,26 @@ pub fn bench(
         None
     };
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    let doc = serde_json::json!({
-        "round_trip": rt,
-        "real_time": live,
-        "cores": cores,
-        "note": "loopback TCP, two zenoh peer sessions in one process; latency in µs",
-    });
+    let in_process_note =
+        "loopback TCP, two zenoh peer sessions in one process, back to back; latency in µs";
+    let doc = match &cross {
+        Some(x) => serde_json::json!({
+            "round_trip": x,
+            "cross_process": true,
+            "paced_hz": rate,
+            "in_process": { "round_trip": rt, "note": in_process_note },
+            "real_time": live,
+            "cores": cores,
+            "note": "round_trip: loopback TCP between two processes (this one, the plant side, and a child `shri bridge echo`, the controller side), one round trip per period at paced_hz; real_time: in one process; latency in µs",
+        }),
+        None => serde_json::json!({
+            "round_trip": rt,
+            "cross_process": false,
+            "real_time": live,
+            "cores": cores,
+            "note": in_process_note,
+        }),
+    };
     if json {
         println!(
             "{}",
@@ -179,22 +202,28 @@ pub fn bench(
         );
         return Ok(());
     }
-    println!(
-        "state {} B / command {} B, {} samples each (load {:?} → {:?})",
-        rt.state_bytes, rt.command_bytes, rt.bridge.samples, rt.load_before, rt.load_after
-    );
-    println!("|          | median | p99 | p99.9 | max | mean |");
-    println!("|---|---|---|---|---|---|");
-    for (name, s) in [("bridge", rt.bridge), ("raw zenoh", rt.raw)] {
+    let table = |label: &str, r: &shri_bridge_zenoh::bench::RoundTrip| {
         println!(
-            "| {name} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
-            s.median_us, s.p99_us, s.p999_us, s.max_us, s.mean_us
+            "{label}: state {} B / command {} B, {} samples each (load {:?} → {:?})",
+            r.state_bytes, r.command_bytes, r.bridge.samples, r.load_before, r.load_after
         );
+        println!("|          | median | p99 | p99.9 | max | mean |");
+        println!("|---|---|---|---|---|---|");
+        for (name, s) in [("bridge", r.bridge), ("raw zenoh", r.raw)] {
+            println!(
+                "| {name} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+                s.median_us, s.p99_us, s.p999_us, s.max_us, s.mean_us
+            );
+        }
+        println!("median ratio bridge/raw {:.3}", r.median_ratio);
+    };
+    table("in one process, back to back", &rt);
+    if let Some(x) = &cross {
+        table(&format!("two processes, paced at {rate} Hz"), x);
     }
-    println!("median ratio bridge/raw {:.3}", rt.median_ratio);
     if let Some(l) = live {
         println!(
-            "real time {} Hz for {} s: {} periods, {} late, {} late by more than one period ({:.4} %), {} tick overruns",
+            "real time {} Hz for {} s (one process): {} periods, {} late, {} late by more than one period ({:.4} %), {} tick overruns",
             l.rate_hz,
             l.duration_s,
             l.periods,
@@ -205,4 +234,78 @@ pub fn bench(
         );
     }
     Ok(())
+}
+
+/// The round trip between this process (the plant side,
+/// [`measure`](shri_bridge_zenoh::bench::measure)) and a child `shri bridge
+/// echo` (the controller side), paced at `rate`.
+fn cross_round_trip(
+    samples: usize,
+    warmup: usize,
+    channels: usize,
+    rate: f64,
+) -> Result<shri_bridge_zenoh::bench::RoundTrip, String> {
+    use shri_bridge_zenoh::{Keys, SessionConfig, open_session};
+    let port = shri_bridge_zenoh::free_local_port().map_err(|e| e.to_string())?;
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let rig = format!("xbench{port}");
+    let keys = Keys::new("shri", &rig).map_err(|e| e.to_string())?;
+    let zc = SessionConfig::listen_on(ep.clone())
+        .to_zenoh(&keys)
+        .map_err(|e| e.to_string())?;
+    let session = open_session(zc).map_err(|e| e.to_string())?;
+    let exe = std::env::current_exe().map_err(|e| format!("this program's path: {e}"))?;
+    let mut child = std::process::Command::new(exe)
+        .args(["bridge", "echo", "--connect", &ep, "--rig", &rig])
+        .args(["--channels", &channels.to_string()])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .map_err(|e| format!("starting the echo process: {e}"))?;
+    let r = shri_bridge_zenoh::bench::measure(
+        &session,
+        &keys,
+        samples,
+        warmup,
+        channels,
+        Some(std::time::Duration::from_secs_f64(1.0 / rate)),
+    );
+    // closing its stdin ends the echo
+    drop(child.stdin.take());
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    loop {
+        match child.try_wait() {
+            Ok(Some(_)) => break,
+            Ok(None) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                break;
+            }
+        }
+    }
+    r.map_err(|e| e.to_string())
+}
+
+/// `shri bridge echo`: the controller side of the cross-process bench,
+/// until stdin closes.
+pub fn echo(connect: &str, rig: &str, channels: usize) -> Result<(), String> {
+    use shri_bridge_zenoh::{Keys, SessionConfig, open_session};
+    let keys = Keys::new("shri", rig).map_err(|e| e.to_string())?;
+    let zc = SessionConfig::connect_to(connect)
+        .to_zenoh(&keys)
+        .map_err(|e| e.to_string())?;
+    let session = open_session(zc).map_err(|e| e.to_string())?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s2 = stop.clone();
+    std::thread::spawn(move || {
+        use std::io::Read;
+        let mut sink = [0u8; 64];
+        let mut stdin = std::io::stdin();
+        while matches!(stdin.read(&mut sink), Ok(n) if n > 0) {}
+        s2.store(true, std::sync::atomic::Ordering::Relaxed);
+    });
+    shri_bridge_zenoh::bench::echo_side(&session, &keys, channels, &stop).map_err(|e| e.to_string())
 }

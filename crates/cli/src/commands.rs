@@ -212,6 +212,25 @@ pub(crate) enum BridgeCommand {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+        /// Also measure the round trip between two processes (this one and
+        /// a child `shri bridge echo`), both kinds paced at --rate: the path
+        /// users run. The in-process numbers are kept, labelled as such.
+        #[arg(long)]
+        cross_process: bool,
+    },
+    /// The answering side of `bridge bench --cross-process` (run by it):
+    /// the controller core and the raw echo, until stdin closes.
+    #[command(hide = true)]
+    Echo {
+        /// The measuring side's endpoint.
+        #[arg(long)]
+        connect: String,
+        /// Rig name.
+        #[arg(long)]
+        rig: String,
+        /// Channels.
+        #[arg(long, default_value_t = 3)]
+        channels: usize,
     },
 }
 

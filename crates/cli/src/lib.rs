@@ -13,7 +13,7 @@
 //! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
 //! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
-//! shri bridge bench [--samples N] [--realtime-seconds S] [--json]
+//! shri bridge bench [--samples N] [--realtime-seconds S] [--rate HZ] [--cross-process] [--json]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] [--json]
 //! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
@@ -210,7 +210,20 @@ fn run(cli: Cli) -> Result<(), String> {
                 rate,
                 channels,
                 json,
-            } => args::bench(samples, realtime_seconds, rate, channels, json)?,
+                cross_process,
+            } => args::bench(
+                samples,
+                realtime_seconds,
+                rate,
+                channels,
+                json,
+                cross_process,
+            )?,
+            BridgeCommand::Echo {
+                connect,
+                rig,
+                channels,
+            } => args::echo(&connect, &rig, channels)?,
         },
         Command::Dynamics { command } => {
             use shri_cases::dynamics::{check, eval, timing};
@@ -268,7 +281,8 @@ mod tests {
             if sub.get_subcommands().next().is_none() {
                 known.push(name.to_string());
             } else {
-                for s in sub.get_subcommands() {
+                // hidden ones are internal (bridge echo: bench's child)
+                for s in sub.get_subcommands().filter(|s| !s.is_hide_set()) {
                     known.push(format!("{name} {}", s.get_name()));
                 }
             }

@@ -239,3 +239,76 @@ fn faulted_states_are_flagged_and_a_rearm_takes_a_new_controller() {
     );
     assert_eq!(c.counters().rejected_out_of_order, 0);
 }
+
+/// A controller whose state goes non-finite (`nan_state`) or whose law
+/// returns a non-finite command: its refusal is a valid command message
+/// with the refuse flag, which the plant takes as a refusal — not an empty
+/// message counted as corrupt (issue 18's `rejected_corrupt: 1` on
+/// loopback), not a non-finite one rejected before the flag is read.
+#[test]
+fn a_failing_controller_refuses_with_a_valid_message() {
+    use shri_core::{ControlError, Controller, Reference};
+    struct Failing {
+        nan_state: bool,
+    }
+    impl Controller for Failing {
+        fn n_states(&self) -> usize {
+            1
+        }
+        fn n_outputs(&self) -> usize {
+            3
+        }
+        fn output(
+            &mut self,
+            _t: f64,
+            xi: &[f64],
+            _y: &[f64],
+            _r: &Reference,
+            u: &mut [f64],
+        ) -> Result<(), ControlError> {
+            u.fill(if self.nan_state { xi[0] } else { f64::NAN });
+            Ok(())
+        }
+        fn derivative(&mut self, _: f64, _: &[f64], _: &[f64], _: &Reference, dxi: &mut [f64]) {
+            dxi[0] = if self.nan_state { f64::NAN } else { 0.0 };
+        }
+    }
+    for nan_state in [true, false] {
+        let mut plant = core(LoopMode::RealTime);
+        let mut ctl = shri_bridge_zenoh::ControllerCore::new(
+            Failing { nan_state },
+            shri_bridge_zenoh::bench::Sines { n: 3 },
+            vec![0.0],
+            1e-3,
+            6,
+            6,
+        )
+        .unwrap();
+        let now = Instant::now();
+        let mut outcome = None;
+        for _ in 0..2 {
+            let state = plant.state_message().unwrap().to_vec();
+            match ctl.on_state(&state, &mut |_| {}) {
+                Ok(shri_bridge_zenoh::StateOutcome::Command { len, .. }) => {
+                    let bytes = ctl.command_bytes(len).to_vec();
+                    assert_eq!(plant.on_command(&bytes, now), CommandOutcome::Applied);
+                    plant.advance_period().unwrap();
+                }
+                Ok(other) => panic!("{other:?}"),
+                Err(e) => {
+                    let bytes = ctl.command_bytes(ctl.refusal()).to_vec();
+                    outcome = Some((e.to_string(), plant.on_command(&bytes, now)));
+                    break;
+                }
+            }
+        }
+        let (err, o) = outcome.expect("the controller refused");
+        assert!(
+            err.contains("not finite") || err.contains("non-finite"),
+            "{err}"
+        );
+        assert_eq!(o, CommandOutcome::Refused, "nan_state {nan_state}: {err}");
+        let k = plant.counters();
+        assert_eq!((k.rejected(), k.refusals, k.faults), (0, 1, 1), "{k:?}");
+    }
+}
