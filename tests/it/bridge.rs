@@ -341,6 +341,11 @@ fn controller_exits_naming_the_plant_fault() {
     assert!(!ok, "the controller must exit non-zero");
     assert!(err.contains("plant faulted"), "{err}");
     assert!(err.contains("watchdog deadline"), "{err}");
+    // and its log says what it did about it
+    assert!(
+        err.contains("commands stopped, controller state frozen"),
+        "{err}"
+    );
     // the operator re-arms it, a new controller connects, the run completes
     let mut arm = shri();
     arm.args([

@@ -536,6 +536,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         .wait()
         .map_err(zerr("declare liveliness token"))?;
     wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
+    tracing::info!(key = keys.base(), "controller connected to the plant");
     let mut watch = FaultWatch::default();
     let mut last_rx: Option<Instant> = None;
     let mut waiting_since = Instant::now();
@@ -561,12 +562,20 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                 if since.elapsed() < opts.plant_timeout {
                     continue;
                 }
+                let lost = |core: &ControllerCore<C, R>| {
+                    tracing::error!(
+                        last_step = ?core.last_step().map(|(k, _)| k),
+                        waited_ms = opts.plant_timeout.as_secs_f64() * 1e3,
+                        "plant lost: no state within the timeout"
+                    );
+                };
                 // once more before giving up: after a stall of this
                 // process the clock ran while zenoh still held the data
                 match sub_state.try_recv() {
                     Ok(Some(s)) => s,
                     _ if !sub_status.is_empty() => continue,
                     _ => {
+                        lost(core);
                         return Err(Error::PlantLost {
                             last_step: core.last_step().map(|(k, _)| k),
                             waited: opts.plant_timeout,
@@ -619,7 +628,22 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                         .wait()
                         .map_err(zerr("put command"))?;
                 }
+                if core.counters.commands_sent == 1
+                    && let Some((k, t)) = core.last_step()
+                {
+                    tracing::info!(step = k, t, "controller: first command at plant step {k}");
+                }
                 if last {
+                    let c = &core.counters;
+                    tracing::info!(
+                        states = c.states_received,
+                        commands = c.commands_sent,
+                        skipped = c.skipped,
+                        rejected = c.rejected,
+                        plant_faults = c.plant_faults,
+                        plant_rearms = c.plant_rearms,
+                        "controller run finished with the plant's last sample"
+                    );
                     return Ok(ControllerReport {
                         counters: core.counters,
                         last_step: core.last_step(),
@@ -659,6 +683,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
             Err(e @ Error::Control { .. }) => {
                 let len = core.refusal();
                 let _ = pub_cmd.put(core.command_bytes(len)).wait();
+                tracing::error!("controller refused, the plant told: {e}");
                 return Err(e);
             }
             Err(e) => return Err(e),
@@ -740,6 +765,17 @@ impl FaultWatch {
         core.counters.plant_faults += 1;
         self.faulted = true;
         self.last = fault;
+        match &fault {
+            Some(f) => tracing::warn!(
+                step,
+                cause = %f,
+                "plant faulted: commands stopped, controller state frozen"
+            ),
+            None => tracing::warn!(
+                step,
+                "plant faulted (cause not received): commands stopped, controller state frozen"
+            ),
+        }
         self.fault_seq = self.fault_seq.max(fault_seq);
         if opts.wait_rearm {
             Ok(())
@@ -756,6 +792,10 @@ impl FaultWatch {
         self.faulted = false;
         self.rearm_seq = self.rearm_seq.max(rearm_seq);
         core.counters.plant_rearms += 1;
+        tracing::info!(
+            rearms = core.counters.plant_rearms,
+            "plant re-armed: commanding again from the frozen state"
+        );
     }
 }
 

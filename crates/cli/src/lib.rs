@@ -36,8 +36,32 @@ use clap::Parser;
 use commands::{BridgeCommand, Cli, Command, DynamicsCommand, PlantCommand, RiccatiCommand};
 use shri_cases::CaseError;
 
+/// The log filter when `SHRI_LOG` is not set: the bridge nodes' events
+/// (connect, first command, faults, re-arms, the final counters) and
+/// everyone's warnings.
+/// (zenoh's note at every peer session that gossip is off, as configured,
+/// is left out).
+pub const DEFAULT_LOG: &str = "warn,zenoh::net::routing::hat=error,shri_bridge_zenoh=info";
+
+/// Structured logs on stderr (stdout carries the commands' results),
+/// filtered by `SHRI_LOG` (`tracing` filter syntax, e.g.
+/// `SHRI_LOG=debug` or `SHRI_LOG=shri_bridge_zenoh=warn`), else
+/// [`DEFAULT_LOG`].
+fn init_logs() {
+    use tracing_subscriber::EnvFilter;
+    let filter =
+        EnvFilter::try_from_env("SHRI_LOG").unwrap_or_else(|_| EnvFilter::new(DEFAULT_LOG));
+    use std::io::IsTerminal;
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .try_init();
+}
+
 /// Runs the command line with the process's arguments.
 pub fn main() -> ExitCode {
+    init_logs();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

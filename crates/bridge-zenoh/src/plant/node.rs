@@ -288,6 +288,7 @@ impl<B: Backend> PlantCore<B> {
         self.counters.commands_applied += 1;
         if self.counters.first_command_step.is_none() {
             self.counters.first_command_step = Some(self.step);
+            tracing::info!(step = self.step, "plant running: first command applied");
         }
         CommandOutcome::Applied
     }
@@ -320,6 +321,14 @@ impl<B: Backend> PlantCore<B> {
             since_last_command_ns: since,
         });
         self.counters.faults += 1;
+        tracing::warn!(
+            kind = ?kind,
+            step = self.step,
+            t = self.t,
+            since_last_command_ms = since as f64 / 1e6,
+            faults = self.counters.faults,
+            "plant faulted: {kind}; safe action applied, commands ignored until re-armed"
+        );
     }
 
     /// Accepts a re-arm request: from a fault back to waiting for a first
@@ -335,6 +344,11 @@ impl<B: Backend> PlantCore<B> {
         // 1 again (the staleness check still refuses old commands)
         self.last_cmd_seq = None;
         self.counters.rearms += 1;
+        tracing::info!(
+            step = self.step,
+            rearms = self.counters.rearms,
+            "plant re-armed: waiting for a first command"
+        );
         Ok(true)
     }
 

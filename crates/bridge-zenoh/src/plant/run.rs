@@ -97,6 +97,13 @@ pub fn run_plant<B: Backend>(
     let publish =
         |p: &zenoh::pubsub::Publisher<'_>, bytes: &[u8]| p.put(bytes).wait().map_err(zerr("put"));
     publish(&pub_status, core.status_message()?)?;
+    tracing::info!(
+        key = keys.base(),
+        mode = ?core.cfg.mode,
+        period_s = core.cfg.period,
+        deadline_ms = core.deadline().as_secs_f64() * 1e3,
+        "plant node serving"
+    );
 
     let status_every = Duration::from_secs_f64(STATUS_PERIOD);
     // waits for a re-arm after a fault, counting commands meanwhile
@@ -280,6 +287,18 @@ pub fn run_plant<B: Backend>(
     }
     core.finish();
     publish(&pub_status, core.status_message()?)?;
+    let c = &core.counters;
+    tracing::info!(
+        step = core.step,
+        commands_applied = c.commands_applied,
+        rejected = c.rejected(),
+        faults = c.faults,
+        rearms = c.rearms,
+        late_periods = c.late_periods,
+        late_over_one_period = c.late_over_one_period,
+        tick_overruns = c.tick_overruns,
+        "plant run finished"
+    );
     Ok(PlantReport {
         status: core.status(),
         step: core.step,

@@ -320,13 +320,6 @@ fn control_run(
         copts,
         None,
         &mut |r| {
-            if trace.n_rows() == 0 {
-                // an operator's (and a test's) mark: the loop is closed
-                eprintln!(
-                    "controller: first command at plant step {} (t = {} s)",
-                    r.step, r.t
-                );
-            }
             row[0] = r.t;
             for (slot, v) in row[1..]
                 .iter_mut()
