@@ -30,6 +30,7 @@ pub mod bench;
 pub mod config;
 pub mod controller;
 mod error;
+mod fault_watch;
 pub mod msg;
 pub mod plant;
 pub mod secret;
