@@ -32,6 +32,12 @@
 //!                      panda, g1_29dof → DIR/PINOCCHIO-<L>.md|json (default
 //!                      out/bench, label native); a skip line without the binary.
 //!                      `bench` runs it too.
+//! cargo xtask soak [--minutes 10] [--rate 1000] [--out DIR]
+//!                      opt-in: the bridge across two processes for M minutes
+//!                      each idle, beside a CPU hog (re-armed after each
+//!                      fault), and with the controller killed half-way and
+//!                      replaced → DIR/SOAK.md, soak.json, the logs (default
+//!                      out/soak)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -40,6 +46,7 @@ use std::process::{Command, ExitCode};
 mod bench;
 mod ci;
 mod pinocchio;
+mod soak;
 #[cfg(test)]
 mod tidy;
 mod workspace;
@@ -206,8 +213,9 @@ fn main() -> ExitCode {
         "sweep" => sweep(&ws, &rest),
         "conformance" => conformance(&ws, rest.first().cloned()),
         "pinocchio" => pinocchio::compare(&ws, &rest).map(|_| ()),
+        "soak" => soak::soak(&ws, &rest),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio>"
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ]>"
                 .into(),
         ),
     });

@@ -1,0 +1,348 @@
+//! `cargo xtask soak [--minutes M] [--rate HZ] [--out DIR]`: the bridge
+//! across two processes for a long time at a real rig's rate (opt-in, not
+//! in CI's default run). Three runs of `M` minutes each (default 10) at
+//! `HZ` (default 1000), plant `shri plant serve` and controller `shri
+//! control` on loopback with the default watchdog policy:
+//!
+//! 1. **idle**: nothing else running;
+//! 2. **CPU hog**: two busy-looping processes beside the nodes (as many as
+//!    this machine has cores, at most 4), started after the first command
+//!    and killed at the end; the controller waits for re-arms
+//!    (`--wait-rearm`) and an operator loop re-arms the plant
+//!    (`shri plant arm`) whenever it faulted, so that every fault is
+//!    counted, reported by both ends, and the run still completes;
+//! 3. **controller killed**: the controller is killed (SIGKILL) half-way;
+//!    the plant applies its safe action (measured on its own clock),
+//!    is re-armed, a new controller connects and the run completes.
+//!
+//! For each: the plant's final counters (faults, late periods, corrupt
+//! frames…), and for the faults the delay between the plant's log line
+//! and the controller's (the other side's detection, from the two logs'
+//! timestamps). Writes `DIR/SOAK.md` and `DIR/soak.json` (default
+//! `out/soak`).
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::workspace::Workspace;
+use crate::{Result, shri_release};
+
+/// A child process killed when dropped.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Waits for `p` to exit within `limit`.
+fn wait(p: &mut Proc, limit: Duration) -> Result<std::process::ExitStatus> {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = p.0.try_wait().map_err(|e| e.to_string())? {
+            return Ok(s);
+        }
+        if t0.elapsed() > limit {
+            return Err(format!("a process still runs after {limit:?}"));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn free_port() -> Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map_err(|e| e.to_string())?
+        .port())
+}
+
+/// The seconds of the day of a log line's RFC 3339 timestamp
+/// (`2026-12-24T16:06:55.082124Z  WARN …`).
+fn log_time(line: &str) -> Option<f64> {
+    let t = line.split_whitespace().next()?.split('T').nth(1)?;
+    let t = t.trim_end_matches('Z');
+    let mut it = t.split(':');
+    let (h, m, s) = (it.next()?, it.next()?, it.next()?);
+    Some(h.parse::<f64>().ok()? * 3600.0 + m.parse::<f64>().ok()? * 60.0 + s.parse::<f64>().ok()?)
+}
+
+struct Rig {
+    shri: PathBuf,
+    scenario: PathBuf,
+    rate: f64,
+    port: u16,
+    rig: String,
+    logs: PathBuf,
+}
+
+impl Rig {
+    fn node(&self, args: &[&str], log: &str) -> Result<Proc> {
+        let err = std::fs::File::create(self.logs.join(log)).map_err(|e| e.to_string())?;
+        let out = std::fs::File::create(self.logs.join(format!("{log}.out")))
+            .map_err(|e| e.to_string())?;
+        Command::new(&self.shri)
+            .args(args)
+            .stdout(out)
+            .stderr(err)
+            .env(
+                "SHRI_LOG",
+                "warn,zenoh::net::routing::hat=error,shri_bridge_zenoh=info",
+            )
+            .spawn()
+            .map(Proc)
+            .map_err(|e| format!("{}: {e}", self.shri.display()))
+    }
+
+    fn ep(&self) -> String {
+        format!("tcp/127.0.0.1:{}", self.port)
+    }
+
+    fn plant(&self, seconds: f64, log: &str) -> Result<Proc> {
+        let (rate, dur, ep) = (self.rate.to_string(), seconds.to_string(), self.ep());
+        let sc = self.scenario.to_string_lossy().to_string();
+        self.node(
+            &[
+                "plant",
+                "serve",
+                &sc,
+                "--mode",
+                "real-time",
+                "--rate",
+                &rate,
+                "--duration",
+                &dur,
+                "--listen",
+                &ep,
+                "--rig",
+                &self.rig,
+            ],
+            log,
+        )
+    }
+
+    fn control(&self, wait_rearm: bool, log: &str) -> Result<Proc> {
+        let (rate, ep) = (self.rate.to_string(), self.ep());
+        let sc = self.scenario.to_string_lossy().to_string();
+        let mut a = vec![
+            "control",
+            &sc,
+            "--mode",
+            "real-time",
+            "--rate",
+            &rate,
+            "--connect",
+            &ep,
+            "--rig",
+            &self.rig,
+        ];
+        if wait_rearm {
+            a.push("--wait-rearm");
+        }
+        self.node(&a, log)
+    }
+
+    fn arm(&self) -> Result<String> {
+        let out = Command::new(&self.shri)
+            .args(["plant", "arm", "--connect", &self.ep(), "--rig", &self.rig])
+            .output()
+            .map_err(|e| e.to_string())?;
+        Ok(String::from_utf8_lossy(&out.stderr).into_owned())
+    }
+
+    fn log(&self, name: &str) -> String {
+        std::fs::read_to_string(self.logs.join(name)).unwrap_or_default()
+    }
+
+    /// Waits until the controller's log says it commanded.
+    fn wait_first_command(&self, log: &str, limit: Duration) -> Result<()> {
+        let t0 = Instant::now();
+        while !self.log(log).contains("first command") {
+            if t0.elapsed() > limit {
+                return Err(format!("no first command in {log} after {limit:?}"));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Ok(())
+    }
+
+    /// The plant's final status (its stdout).
+    fn status(&self, log: &str) -> Result<serde_json::Value> {
+        let text = self.log(&format!("{log}.out"));
+        serde_json::from_str(text.trim()).map_err(|e| format!("{log}: status: {e}: {text}"))
+    }
+}
+
+/// The times (s of the day) of the lines of `log` containing `needle`.
+fn times(log: &str, needle: &str) -> Vec<f64> {
+    BufReader::new(log.as_bytes())
+        .lines()
+        .map_while(std::io::Result::ok)
+        .filter(|l| l.contains(needle))
+        .filter_map(|l| log_time(&l))
+        .collect()
+}
+
+/// `cargo xtask soak`.
+pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
+    let mut minutes = 10.0f64;
+    let mut rate = 1000.0f64;
+    let mut out = ws.root.join("out/soak");
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut val = |what: &str| it.next().cloned().ok_or(format!("{what} needs a value"));
+        match a.as_str() {
+            "--minutes" => {
+                minutes = val("--minutes")?
+                    .parse()
+                    .map_err(|e| format!("--minutes: {e}"))?
+            }
+            "--rate" => rate = val("--rate")?.parse().map_err(|e| format!("--rate: {e}"))?,
+            "--out" => out = PathBuf::from(val("--out")?),
+            other => return Err(format!("soak: unknown argument {other}")),
+        }
+    }
+    if !(minutes > 0.0 && rate > 0.0) {
+        return Err("soak: --minutes and --rate must be positive".into());
+    }
+    let shri = shri_release(ws)?;
+    std::fs::create_dir_all(&out).map_err(|e| e.to_string())?;
+    let seconds = minutes * 60.0;
+    let rig = |name: &str| -> Result<Rig> {
+        let port = free_port()?;
+        Ok(Rig {
+            shri: shri.clone(),
+            scenario: ws.root.join("scenarios/ch6.toml"),
+            rate,
+            port,
+            rig: format!("soak{name}{port}"),
+            logs: out.clone(),
+        })
+    };
+    let mut rows = Vec::new();
+    let mut json = serde_json::Map::new();
+    for phase in ["idle", "cpu-hog", "controller-killed"] {
+        let r = rig(phase)?;
+        let (plog, clog) = (
+            format!("{phase}-plant.log"),
+            format!("{phase}-controller.log"),
+        );
+        eprintln!("soak {phase}: {minutes} min at {rate} Hz …");
+        let mut plant = r.plant(seconds + 1.0, &plog)?;
+        std::thread::sleep(Duration::from_millis(300));
+        let mut ctl = r.control(phase == "cpu-hog", &clog)?;
+        r.wait_first_command(&clog, Duration::from_secs(30))?;
+        let t_start = Instant::now();
+        let mut hogs = Vec::new();
+        let mut rearm_calls = 0u32;
+        let mut killed_at = None;
+        match phase {
+            "cpu-hog" => {
+                let cores = std::thread::available_parallelism()
+                    .map_or(2, |n| n.get())
+                    .min(4);
+                for _ in 0..cores {
+                    hogs.push(Proc(
+                        Command::new("sh")
+                            .args(["-c", "while :; do :; done"])
+                            .stdout(Stdio::null())
+                            .spawn()
+                            .map_err(|e| e.to_string())?,
+                    ));
+                }
+                // the operator: re-arm whenever the plant faulted
+                let mut seen = 0;
+                while plant.0.try_wait().map_err(|e| e.to_string())?.is_none() {
+                    std::thread::sleep(Duration::from_millis(200));
+                    let faults = times(&r.log(&plog), "plant faulted").len();
+                    if faults > seen {
+                        seen = faults;
+                        rearm_calls += 1;
+                        r.arm()?;
+                    }
+                }
+                hogs.clear();
+            }
+            "controller-killed" => {
+                std::thread::sleep(Duration::from_secs_f64(seconds / 2.0));
+                let _ = ctl.0.kill();
+                let _ = ctl.0.wait();
+                killed_at = Some(t_start.elapsed().as_secs_f64());
+                std::thread::sleep(Duration::from_secs(1));
+                r.arm()?;
+                rearm_calls += 1;
+                ctl = r.control(false, &format!("{phase}-controller2.log"))?;
+            }
+            _ => {}
+        }
+        let ps = wait(&mut plant, Duration::from_secs_f64(seconds + 120.0))?;
+        let cs = wait(&mut ctl, Duration::from_secs(30))?;
+        let st = r.status(&plog)?;
+        let plant_log = r.log(&plog);
+        let ctl_log = r.log(&clog) + &r.log(&format!("{phase}-controller2.log"));
+        // the other side's detection: each plant fault line to the next
+        // controller fault line
+        let pf = times(&plant_log, "plant faulted");
+        let cf = times(&ctl_log, "plant faulted: commands stopped");
+        let mut delays: Vec<f64> = pf
+            .iter()
+            .filter_map(|p| cf.iter().find(|c| *c >= p).map(|c| (c - p) * 1e3))
+            .collect();
+        delays.sort_by(f64::total_cmp);
+        let g = |k: &str| st[k].as_f64().unwrap_or(f64::NAN);
+        let periods = g("final_step") - g("first_command_step");
+        let pct = |k: &str| 100.0 * g(k) / periods;
+        rows.push(format!(
+            "| {phase} | {:.0} | {} | {} | {} | {:.3} % | {:.3} % | {} | {} | {} | plant {ps}, controller {cs} |",
+            periods,
+            g("faults"),
+            g("rearms"),
+            g("rejected_corrupt"),
+            pct("late_periods"),
+            pct("late_over_one_period"),
+            g("tick_overruns"),
+            if delays.is_empty() {
+                "–".to_string()
+            } else {
+                format!(
+                    "{} faults: median {:.1} ms, max {:.1} ms",
+                    delays.len(),
+                    delays[delays.len() / 2],
+                    delays[delays.len() - 1]
+                )
+            },
+            st["fault"]["since_last_command_ms"]
+                .as_f64()
+                .map_or("–".into(), |v| format!("{v:.2} ms")),
+        ));
+        json.insert(
+            phase.into(),
+            serde_json::json!({
+                "status": st, "periods_from_first_command": periods,
+                "controller_detection_delay_ms": delays, "rearm_calls": rearm_calls,
+                "controller_killed_at_s": killed_at,
+                "plant_exit_ok": ps.success(), "controller_exit_ok": cs.success(),
+            }),
+        );
+    }
+    let md = format!(
+        "# Bridge soak\n\n`cargo xtask soak --minutes {minutes} --rate {rate}`: `scenarios/ch6.toml` \
+         across two processes on loopback, default watchdog policy; counts from the first command. \
+         Logs beside this file.\n\n\
+         | run | periods | faults | re-arms | corrupt | late | late > 1 period | tick overruns | \
+         controller saw the fault after the plant | plant's reaction (last fault) | exits |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
+        rows.join("\n")
+    );
+    std::fs::write(out.join("SOAK.md"), &md).map_err(|e| e.to_string())?;
+    std::fs::write(
+        out.join("soak.json"),
+        serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
+    println!("{md}");
+    Ok(())
+}
