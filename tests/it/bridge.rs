@@ -237,75 +237,11 @@ fn control(port: u16, rig: &str, extra: &[&str]) -> Guard {
     spawn(&mut c)
 }
 
-/// Real time at 50 Hz with a 100 ms watchdog deadline (five periods; the
-/// default is two): clear of the scheduling delays of a loaded 2-core
-/// machine (at 250 Hz with the default 8 ms, parallel case runs caused
-/// spurious faults; at 50 Hz with 40 ms, a build running beside the tests
-/// did once, at t = 0.74 s, before the signal). The default two-period
-/// deadline is tested in shri-bridge-zenoh's own fault tests. (20 Hz would
-/// widen the default deadline instead, but the computed-torque PD of the
-/// scenario is unstable sampled at 20 Hz.)
-const RT: [&str; 10] = [
-    "--mode",
-    "real-time",
-    "--rate",
-    "50",
-    "--duration",
-    "3",
-    "--deadline",
-    "0.1",
-    "--safe",
-    "damping:5",
-];
-
-/// Freezes (SIGSTOP) or kills (SIGKILL) the controller process mid-run:
-/// the plant applies its safe action within the deadline (here 100 ms) plus
-/// two periods and reports the fault.
-fn controller_fault(sig: &str) {
-    let port = free_port();
-    let rig = format!("fault{port}");
-    let mut plant = plant_serve(port, &rig, &RT);
-    let ctl = control(port, &rig, &RT[..4]);
-    std::thread::sleep(Duration::from_millis(1500));
-    ctl.signal(sig);
-    let (ok, out, err) = plant.wait(Duration::from_secs(20));
-    assert!(ok, "{err}");
-    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    eprintln!("controller {sig}: plant status {s}");
-    assert_eq!(s["fault"]["kind"], "Deadline");
-    let ms = s["fault"]["since_last_command_ms"].as_f64().unwrap();
-    // the fault follows the signal (not a spurious one before it)
-    assert!(s["fault"]["t"].as_f64().unwrap() >= 1.0, "{s}");
-    assert_eq!(s["faults"], 1);
-    // deadline 100 ms; applied within two more periods (20 ms each)
-    assert!((100.0..=140.0).contains(&ms), "{ms} ms");
-    // the link ran before the signal. Not "about a second of commands":
-    // the controller process's start-up is not timed, and on a loaded
-    // 2-core machine (the whole suite beside it) it applied 34 of the 60
-    // periods before the signal at 1.2 s, failing a `> 40` here once
-    assert!(s["commands_applied"].as_f64().unwrap() >= 5.0, "{s}");
-    drop(ctl);
-}
-
-/// The controller process stalls (SIGSTOP) for 0.25 s, 2.5 times the
-/// plant's 100 ms deadline (and inside the controller's own 0.5 s plant
-/// timeout), and resumes: the plant faulted meanwhile, and
-/// the resumed controller learns it from the plant (status or the flag on
-/// its states) and exits non-zero naming the plant's fault, instead of
-/// commanding a robot that no longer obeys. Nothing here depends on
-/// start-up time: the stall follows the first command, the fault is
-/// certain, and the plant's 12 s leave the re-arm and a second controller's
-/// start-up seconds to spare.
-#[test]
-fn controller_exits_naming_the_plant_fault() {
-    let _cpu = crate::common::alone();
-    let port = free_port();
-    let rig = format!("named{port}");
-    let mut rt = RT.to_vec();
-    rt[5] = "12";
-    let mut plant = plant_serve(port, &rig, &rt);
-    let mut ctl = control(port, &rig, &RT[..4]);
-    // stderr line by line, to stall the controller only once it commands
+/// Takes `ctl`'s stderr and blocks until its log says it sent its first
+/// command (within 30 s): what the process-fault tests count from, instead
+/// of a wall-clock window that includes the process's start-up. The
+/// returned thread gives the whole stderr when the process has exited.
+fn after_first_command(ctl: &mut Guard) -> std::thread::JoinHandle<String> {
     let stderr = ctl.0.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     let reader = std::thread::spawn(move || {
@@ -327,9 +263,84 @@ fn controller_exits_naming_the_plant_fault() {
             .recv_timeout(Duration::from_secs(30).saturating_sub(started.elapsed()))
             .expect("the controller's first command within 30 s");
         if line.contains("first command") {
-            break;
+            return reader;
         }
     }
+}
+
+/// Real time at 50 Hz with a 100 ms watchdog deadline (five periods; the
+/// default is two): clear of the scheduling delays of a loaded 2-core
+/// machine (at 250 Hz with the default 8 ms, parallel case runs caused
+/// spurious faults; at 50 Hz with 40 ms, a build running beside the tests
+/// did once, at t = 0.74 s, before the signal). The default two-period
+/// deadline is tested in shri-bridge-zenoh's own fault tests. (20 Hz would
+/// widen the default deadline instead, but the computed-torque PD of the
+/// scenario is unstable sampled at 20 Hz.)
+const RT: [&str; 10] = [
+    "--mode",
+    "real-time",
+    "--rate",
+    "50",
+    "--duration",
+    "3",
+    "--deadline",
+    "0.1",
+    "--safe",
+    "damping:5",
+];
+
+/// Freezes (SIGSTOP) or kills (SIGKILL) the controller process mid-run,
+/// 0.5 s after its first command: the plant applies its safe action within
+/// the deadline (here 100 ms) plus two periods and reports the fault.
+fn controller_fault(sig: &str) {
+    let port = free_port();
+    let rig = format!("fault{port}");
+    // 6 s: a slow controller start-up still leaves seconds to run
+    let mut rt = RT.to_vec();
+    rt[5] = "6";
+    let mut plant = plant_serve(port, &rig, &rt);
+    let mut ctl = control(port, &rig, &RT[..4]);
+    let _log = after_first_command(&mut ctl);
+    std::thread::sleep(Duration::from_millis(500));
+    ctl.signal(sig);
+    let (ok, out, err) = plant.wait(Duration::from_secs(20));
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    eprintln!("controller {sig}: plant status {s}");
+    assert_eq!(s["fault"]["kind"], "Deadline");
+    let ms = s["fault"]["since_last_command_ms"].as_f64().unwrap();
+    // the fault follows the signal (not a spurious one before it): at
+    // least the 0.5 s (25 periods) after the first command
+    let first = s["first_command_step"].as_f64().unwrap();
+    assert!(s["fault"]["step"].as_f64().unwrap() >= first + 25.0, "{s}");
+    assert_eq!(s["faults"], 1);
+    // deadline 100 ms; applied within two more periods (20 ms each)
+    assert!((100.0..=140.0).contains(&ms), "{ms} ms");
+    // the link ran before the signal: most of its 25 periods commanded
+    assert!(s["commands_applied"].as_f64().unwrap() >= 15.0, "{s}");
+    drop(ctl);
+}
+
+/// The controller process stalls (SIGSTOP) for 0.25 s, 2.5 times the
+/// plant's 100 ms deadline (and inside the controller's own 0.5 s plant
+/// timeout), and resumes: the plant faulted meanwhile, and
+/// the resumed controller learns it from the plant (status or the flag on
+/// its states) and exits non-zero naming the plant's fault, instead of
+/// commanding a robot that no longer obeys. Nothing here depends on
+/// start-up time: the stall follows the first command, the fault is
+/// certain, and the plant's 12 s leave the re-arm and a second controller's
+/// start-up seconds to spare.
+#[test]
+fn controller_exits_naming_the_plant_fault() {
+    let _cpu = crate::common::alone();
+    let port = free_port();
+    let rig = format!("named{port}");
+    let mut rt = RT.to_vec();
+    rt[5] = "12";
+    let mut plant = plant_serve(port, &rig, &rt);
+    let mut ctl = control(port, &rig, &RT[..4]);
+    // stall the controller only once it commands
+    let reader = after_first_command(&mut ctl);
     // a few periods of running, then the stall
     std::thread::sleep(Duration::from_millis(200));
     ctl.signal("-STOP");
@@ -392,12 +403,16 @@ fn killed_plant_stops_the_controller() {
     let _cpu = crate::common::alone();
     let port = free_port();
     let rig = format!("plantkill{port}");
-    let plant = plant_serve(port, &rig, &RT[..6]);
+    let mut rt = RT[..6].to_vec();
+    rt[5] = "10";
+    let plant = plant_serve(port, &rig, &rt);
     let mut ctl = control(port, &rig, &RT[..4]);
-    std::thread::sleep(Duration::from_millis(1200));
+    let log = after_first_command(&mut ctl);
+    std::thread::sleep(Duration::from_millis(500));
     plant.signal("-KILL");
     let killed = Instant::now();
-    let (ok, _, err) = ctl.wait(Duration::from_secs(20));
+    let (ok, _, _) = ctl.wait(Duration::from_secs(20));
+    let err = log.join().unwrap();
     eprintln!(
         "plant killed: controller exited after {:?}: {}",
         killed.elapsed(),

@@ -62,7 +62,10 @@ pub fn out_dir(tag: &str) -> PathBuf {
 
 /// The command line under test.
 pub fn shri() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shri-cli"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_shri-cli"));
+    // the tests read the bridge nodes' default log (e.g. "first command")
+    c.env_remove("SHRI_LOG");
+    c
 }
 
 /// The numbers of a metrics.json.

@@ -5,29 +5,35 @@
 //! control` on loopback with the default watchdog policy:
 //!
 //! 1. **idle**: nothing else running;
-//! 2. **CPU hog**: two busy-looping processes beside the nodes (as many as
-//!    this machine has cores, at most 4), started after the first command
-//!    and killed at the end; the controller waits for re-arms
+//! 2. **CPU hog**: busy-looping threads of this process beside the nodes
+//!    (one per core, at most 4), started after the first command and
+//!    stopped at the end; the controller waits for re-arms
 //!    (`--wait-rearm`) and an operator loop re-arms the plant
-//!    (`shri plant arm`) whenever it faulted, so that every fault is
-//!    counted, reported by both ends, and the run still completes;
+//!    (`shri plant arm`) whenever it faulted; the run fails unless every
+//!    fault was re-armed, seen by the controller, and the run completed;
 //! 3. **controller killed**: the controller is killed (SIGKILL) half-way;
 //!    the plant applies its safe action (measured on its own clock),
 //!    is re-armed, a new controller connects and the run completes.
 //!
-//! For each: the plant's final counters (faults, late periods, corrupt
-//! frames…), and for the faults the delay between the plant's log line
-//! and the controller's (the other side's detection, from the two logs'
-//! timestamps). Writes `DIR/SOAK.md` and `DIR/soak.json` (default
-//! `out/soak`).
+//! For each: the plant's final counters (faults, late periods as a share
+//! of the periods commanded, corrupt frames…), and for the faults the
+//! delay between the plant's log line and the controller's (the other
+//! side's detection, the n-th fault of one to the n-th of the other, from
+//! the two logs' timestamps). Writes `DIR/SOAK.md` and `DIR/soak.json`
+//! (default `out/soak`), and fails if a run did not end as it must.
 
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use crate::workspace::Workspace;
 use crate::{Result, shri_release};
+
+/// The plant's log line of a fault (`PlantCore::log_fault`).
+const PLANT_FAULT: &str = "plant faulted:";
+/// The controller's log line of a fault it saw (`FaultWatch::enter`).
+const CONTROLLER_FAULT: &str = "plant fault seen";
 
 /// A child process killed when dropped.
 struct Proc(Child);
@@ -145,12 +151,13 @@ impl Rig {
         self.node(&a, log)
     }
 
-    fn arm(&self) -> Result<String> {
+    /// `shri plant arm`: whether the plant said it was re-armed.
+    fn arm(&self) -> Result<bool> {
         let out = Command::new(&self.shri)
             .args(["plant", "arm", "--connect", &self.ep(), "--rig", &self.rig])
             .output()
             .map_err(|e| e.to_string())?;
-        Ok(String::from_utf8_lossy(&out.stderr).into_owned())
+        Ok(out.status.success() && String::from_utf8_lossy(&out.stderr).contains("re-armed"))
     }
 
     fn log(&self, name: &str) -> String {
@@ -173,6 +180,41 @@ impl Rig {
     fn status(&self, log: &str) -> Result<serde_json::Value> {
         let text = self.log(&format!("{log}.out"));
         serde_json::from_str(text.trim()).map_err(|e| format!("{log}: status: {e}: {text}"))
+    }
+}
+
+/// Busy-looping threads until dropped.
+struct Hog {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    threads: Vec<std::thread::JoinHandle<()>>,
+}
+
+impl Hog {
+    fn new(n: usize) -> Self {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let threads = (0..n)
+            .map(|_| {
+                let s = stop.clone();
+                std::thread::spawn(move || {
+                    let mut x = 0u64;
+                    while !s.load(std::sync::atomic::Ordering::Relaxed) {
+                        x = std::hint::black_box(
+                            x.wrapping_mul(6364136223846793005).wrapping_add(1),
+                        );
+                    }
+                })
+            })
+            .collect();
+        Self { stop, threads }
+    }
+}
+
+impl Drop for Hog {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
     }
 }
 
@@ -223,6 +265,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         })
     };
     let mut rows = Vec::new();
+    let mut failures: Vec<String> = Vec::new();
     let mut json = serde_json::Map::new();
     for phase in ["idle", "cpu-hog", "controller-killed"] {
         let r = rig(phase)?;
@@ -236,35 +279,28 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         let mut ctl = r.control(phase == "cpu-hog", &clog)?;
         r.wait_first_command(&clog, Duration::from_secs(30))?;
         let t_start = Instant::now();
-        let mut hogs = Vec::new();
         let mut rearm_calls = 0u32;
+        let mut rearm_failed = 0u32;
         let mut killed_at = None;
         match phase {
             "cpu-hog" => {
                 let cores = std::thread::available_parallelism()
                     .map_or(2, |n| n.get())
                     .min(4);
-                for _ in 0..cores {
-                    hogs.push(Proc(
-                        Command::new("sh")
-                            .args(["-c", "while :; do :; done"])
-                            .stdout(Stdio::null())
-                            .spawn()
-                            .map_err(|e| e.to_string())?,
-                    ));
-                }
+                let _hog = Hog::new(cores);
                 // the operator: re-arm whenever the plant faulted
                 let mut seen = 0;
                 while plant.0.try_wait().map_err(|e| e.to_string())?.is_none() {
                     std::thread::sleep(Duration::from_millis(200));
-                    let faults = times(&r.log(&plog), "plant faulted").len();
+                    let faults = times(&r.log(&plog), PLANT_FAULT).len();
                     if faults > seen {
                         seen = faults;
                         rearm_calls += 1;
-                        r.arm()?;
+                        if !r.arm()? {
+                            rearm_failed += 1;
+                        }
                     }
                 }
-                hogs.clear();
             }
             "controller-killed" => {
                 std::thread::sleep(Duration::from_secs_f64(seconds / 2.0));
@@ -272,8 +308,10 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
                 let _ = ctl.0.wait();
                 killed_at = Some(t_start.elapsed().as_secs_f64());
                 std::thread::sleep(Duration::from_secs(1));
-                r.arm()?;
                 rearm_calls += 1;
+                if !r.arm()? {
+                    rearm_failed += 1;
+                }
                 ctl = r.control(false, &format!("{phase}-controller2.log"))?;
             }
             _ => {}
@@ -282,21 +320,57 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         let cs = wait(&mut ctl, Duration::from_secs(30))?;
         let st = r.status(&plog)?;
         let plant_log = r.log(&plog);
-        let ctl_log = r.log(&clog) + &r.log(&format!("{phase}-controller2.log"));
-        // the other side's detection: each plant fault line to the next
-        // controller fault line
-        let pf = times(&plant_log, "plant faulted");
-        let cf = times(&ctl_log, "plant faulted: commands stopped");
-        let mut delays: Vec<f64> = pf
-            .iter()
-            .filter_map(|p| cf.iter().find(|c| *c >= p).map(|c| (c - p) * 1e3))
-            .collect();
+        // the other side's detection: the n-th plant fault to the n-th
+        // fault the (one, living) controller saw (times of the day, mod 24 h)
+        let pf = times(&plant_log, PLANT_FAULT);
+        let cf = times(&r.log(&clog), CONTROLLER_FAULT);
+        let mut delays: Vec<f64> = if phase == "cpu-hog" {
+            pf.iter()
+                .zip(&cf)
+                .map(|(p, c)| (c - p).rem_euclid(86_400.0) * 1e3)
+                .collect()
+        } else {
+            Vec::new()
+        };
         delays.sort_by(f64::total_cmp);
         let g = |k: &str| st[k].as_f64().unwrap_or(f64::NAN);
         let periods = g("final_step") - g("first_command_step");
-        let pct = |k: &str| 100.0 * g(k) / periods;
+        // late periods are counted while running: their share of those
+        let pct = |k: &str| 100.0 * g(k) / g("commands_applied");
+        let mut problems: Vec<String> = Vec::new();
+        if !ps.success() {
+            problems.push(format!("plant exited {ps}"));
+        }
+        if !cs.success() {
+            problems.push(format!("controller exited {cs}"));
+        }
+        if st["state"] != "Finished" {
+            problems.push(format!("plant ended {}", st["state"]));
+        }
+        if g("rejected_corrupt") != 0.0 {
+            problems.push("corrupt frames".into());
+        }
+        if rearm_failed > 0 {
+            problems.push(format!("{rearm_failed} re-arms failed"));
+        }
+        match phase {
+            "idle" if g("faults") != 0.0 => problems.push("faults when idle".into()),
+            "cpu-hog" if g("faults") != g("rearms") || cf.len() != pf.len() => {
+                problems.push(format!(
+                    "{} faults, {} re-arms, {} seen by the controller",
+                    pf.len(),
+                    g("rearms"),
+                    cf.len()
+                ))
+            }
+            "controller-killed" if g("faults") != 1.0 || g("rearms") != 1.0 => {
+                problems.push("not exactly one fault and one re-arm".into())
+            }
+            _ => {}
+        }
+        failures.extend(problems.iter().map(|p| format!("{phase}: {p}")));
         rows.push(format!(
-            "| {phase} | {:.0} | {} | {} | {} | {:.3} % | {:.3} % | {} | {} | {} | plant {ps}, controller {cs} |",
+            "| {phase} | {:.0} | {} | {} | {} | {:.3} % | {:.3} % | {} | {} | {} | {} |",
             periods,
             g("faults"),
             g("rearms"),
@@ -317,6 +391,11 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
             st["fault"]["since_last_command_ms"]
                 .as_f64()
                 .map_or("–".into(), |v| format!("{v:.2} ms")),
+            if problems.is_empty() {
+                "ok".to_string()
+            } else {
+                format!("**FAILED**: {}", problems.join("; "))
+            },
         ));
         json.insert(
             phase.into(),
@@ -325,6 +404,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
                 "controller_detection_delay_ms": delays, "rearm_calls": rearm_calls,
                 "controller_killed_at_s": killed_at,
                 "plant_exit_ok": ps.success(), "controller_exit_ok": cs.success(),
+                "problems": problems,
             }),
         );
     }
@@ -333,7 +413,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
          across two processes on loopback, default watchdog policy; counts from the first command. \
          Logs beside this file.\n\n\
          | run | periods | faults | re-arms | corrupt | late | late > 1 period | tick overruns | \
-         controller saw the fault after the plant | plant's reaction (last fault) | exits |\n\
+         controller saw the fault after the plant | plant's reaction (last fault) | result |\n\
          |---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
         rows.join("\n")
     );
@@ -344,5 +424,9 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
     )
     .map_err(|e| e.to_string())?;
     println!("{md}");
-    Ok(())
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(format!("soak: {}", failures.join("; ")))
+    }
 }

@@ -187,6 +187,13 @@ pub struct RoundTrip {
     pub load_before: [f64; 3],
     /// See `load_before`.
     pub load_after: [f64; 3],
+    /// Paced runs: the fraction of bridge round trips longer than one
+    /// period (their command would be late at that rate); `None` back to
+    /// back.
+    pub bridge_over_one_period: Option<f64>,
+    /// Paced runs: the same for the raw ping-pong — what the transport
+    /// itself gives a loop at that rate.
+    pub raw_over_one_period: Option<f64>,
 }
 
 /// The 1, 5 and 15 minute load averages (NaN where unknown).
@@ -469,6 +476,13 @@ pub fn measure(
             done_b += 1;
         }
     }
+    let over = |ns: &[u64]| {
+        pace.map(|p| {
+            let limit = p.as_nanos() as u64;
+            ns.iter().filter(|&&v| v > limit).count() as f64 / ns.len().max(1) as f64
+        })
+    };
+    let (bridge_over_one_period, raw_over_one_period) = (over(&bridge_ns), over(&raw_ns));
     let bridge = LatencyStats::of(&mut bridge_ns);
     let raw = LatencyStats::of(&mut raw_ns);
     Ok(RoundTrip {
@@ -480,6 +494,8 @@ pub fn measure(
         rejected: core.counters().rejected(),
         load_before,
         load_after: load_average(),
+        bridge_over_one_period,
+        raw_over_one_period,
     })
 }
 

@@ -45,7 +45,7 @@ use zenoh::qos::{CongestionControl, Priority};
 
 use crate::config::Keys;
 use crate::error::{Error, zerr};
-use crate::fault_watch::FaultWatch;
+use crate::fault_watch::{FaultWatch, News};
 use crate::msg::{
     self, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, Header, Kind, MAX_MESSAGE, MsgError,
 };
@@ -82,7 +82,9 @@ pub struct ControllerCounters {
     pub rejected: u64,
     /// States with a `seq` not above the last one (out of order).
     pub out_of_order: u64,
-    /// States skipped because a newer one was already queued.
+    /// States skipped: a newer one was already queued, or (after a fault
+    /// or re-arm) it was published before what the controller already
+    /// knew.
     pub skipped: u64,
     /// Faults of the plant seen (status or [`FLAG_FAULTED`]).
     pub plant_faults: u64,
@@ -131,7 +133,7 @@ pub struct ControllerCore<C: Controller, R: ReferenceSource> {
     u_refuse: Vec<f64>,
     r: Reference,
     seq: u64,
-    last_state_seq: Option<u64>,
+    pub(crate) last_state_seq: Option<u64>,
     /// The step whose update is pending (derivative not yet applied).
     pending: Option<u64>,
     last_step: Option<u64>,
@@ -233,6 +235,15 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
     /// period is integrated.
     pub fn freeze(&mut self) {
         self.pending = None;
+    }
+
+    #[cfg(test)]
+    pub(crate) fn set_pending_for_test(&mut self, k: Option<u64>) {
+        self.pending = k;
+    }
+    #[cfg(test)]
+    pub(crate) fn pending_for_test(&self) -> Option<u64> {
+        self.pending
     }
 
     /// Counts a state that was skipped for a newer one.
@@ -540,6 +551,12 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
     let mut watch = FaultWatch::default();
     let mut last_rx: Option<Instant> = None;
     let mut waiting_since = Instant::now();
+    let mut last_turn = Instant::now();
+    let report = |core: &ControllerCore<C, R>, finished: bool| ControllerReport {
+        counters: core.counters,
+        last_step: core.last_step(),
+        finished,
+    };
     loop {
         if stop
             .as_ref()
@@ -547,41 +564,56 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
         {
             break;
         }
+        let now = Instant::now();
+        if now.duration_since(last_turn) > Duration::from_millis(200) {
+            // this process itself was stalled (stopped, descheduled): the
+            // plant's silence is measured from now, not from before
+            last_rx = Some(now);
+        }
+        last_turn = now;
         // the plant's status first: a fault stops the commands at once
         while let Ok(Some(smp)) = sub_status.try_recv() {
             last_rx = Some(Instant::now());
-            if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) {
-                watch.on_status(core, &st, opts)?;
+            let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
+                continue;
+            };
+            match watch.on_status(core, &st, opts.lockstep) {
+                News::Fault if !opts.wait_rearm => {
+                    return Err(Error::PlantFaulted {
+                        step: st.fault.map_or(st.counters.states_published, |f| f.step),
+                        fault: watch.last,
+                    });
+                }
+                News::EndedFaulted => {
+                    return Err(Error::PlantFaulted {
+                        step: st.fault.map_or(st.counters.states_published, |f| f.step),
+                        fault: watch.last,
+                    });
+                }
+                _ => {}
             }
         }
         let wait = Duration::from_millis(if watch.faulted { 5 } else { 20 });
         let sample = match sub_state.recv_timeout(wait) {
             Ok(Some(s)) => s,
             Ok(None) => {
+                if watch.plant_finished && sub_state.is_empty() {
+                    // the plant ended its run (its last state was lost)
+                    return Ok(report(core, true));
+                }
                 let since = last_rx.unwrap_or(waiting_since);
-                if since.elapsed() < opts.plant_timeout {
+                if since.elapsed() < opts.plant_timeout || !sub_status.is_empty() {
                     continue;
                 }
-                let lost = |core: &ControllerCore<C, R>| {
-                    tracing::error!(
-                        last_step = ?core.last_step().map(|(k, _)| k),
-                        waited_ms = opts.plant_timeout.as_secs_f64() * 1e3,
-                        "plant lost: no state within the timeout"
-                    );
-                };
-                // once more before giving up: after a stall of this
-                // process the clock ran while zenoh still held the data
-                match sub_state.try_recv() {
-                    Ok(Some(s)) => s,
-                    _ if !sub_status.is_empty() => continue,
-                    _ => {
-                        lost(core);
-                        return Err(Error::PlantLost {
-                            last_step: core.last_step().map(|(k, _)| k),
-                            waited: opts.plant_timeout,
-                        });
-                    }
-                }
+                tracing::error!(
+                    last_step = ?core.last_step().map(|(k, _)| k),
+                    waited_ms = opts.plant_timeout.as_secs_f64() * 1e3,
+                    "plant lost: no state within the timeout"
+                );
+                return Err(Error::PlantLost {
+                    last_step: core.last_step().map(|(k, _)| k),
+                    waited: opts.plant_timeout,
+                });
             }
             Err(e) => {
                 return Err(Error::Zenoh {
@@ -612,7 +644,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                 }
                 // a state published after the fault without the flag: the
                 // plant was re-armed (its status may still be on the way)
-                watch.rearmed(core, h.seq);
+                watch.rearmed_on_state(core, h.seq);
             } else if !watch.faulted && flagged && h.seq <= watch.rearm_seq {
                 // published before the re-arm the controller already saw
                 core.count_skipped();
@@ -644,32 +676,33 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                         plant_rearms = c.plant_rearms,
                         "controller run finished with the plant's last sample"
                     );
-                    return Ok(ControllerReport {
-                        counters: core.counters,
-                        last_step: core.last_step(),
-                        finished: true,
-                    });
+                    return Ok(report(core, true));
                 }
             }
             Ok(StateOutcome::PlantFaulted { step, last }) => {
                 if !watch.faulted {
-                    // the flag came before the status: give the status
-                    // (the cause) a moment to arrive
+                    let seq = core.last_state_seq.unwrap_or(0);
+                    // seen first on the state: stop at once, then give the
+                    // status (the cause) a moment to arrive
+                    watch.fault_on_state(core, seq, opts.lockstep);
                     let until = Instant::now() + Duration::from_millis(100);
-                    let mut fault = None;
                     while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
                         if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
-                            && st.counters.faults > watch.faults_seen
-                            && let Some(f) = st.fault
+                            && watch.cause_from(&st, seq)
                         {
-                            watch.faults_seen = st.counters.faults;
-                            watch.rearms_seen = st.counters.rearms;
-                            fault = Some(f);
                             break;
                         }
                     }
-                    let seq = core.last_state_seq.unwrap_or(0);
-                    watch.enter(core, step, fault, seq.saturating_sub(1), opts)?;
+                    match watch.last {
+                        Some(f) => tracing::warn!("plant fault cause: {f}"),
+                        None => tracing::warn!("plant fault cause: its status did not arrive"),
+                    }
+                    if !opts.wait_rearm {
+                        return Err(Error::PlantFaulted {
+                            step,
+                            fault: watch.last,
+                        });
+                    }
                 }
                 if last {
                     // the run ended with the plant still faulted

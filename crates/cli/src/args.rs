@@ -216,6 +216,13 @@ pub fn bench(
             );
         }
         println!("median ratio bridge/raw {:.3}", r.median_ratio);
+        if let (Some(b), Some(w)) = (r.bridge_over_one_period, r.raw_over_one_period) {
+            println!(
+                "over one period: bridge {:.4} %, raw zenoh {:.4} %",
+                100.0 * b,
+                100.0 * w
+            );
+        }
     };
     table("in one process, back to back", &rt);
     if let Some(x) = &cross {
@@ -293,11 +300,8 @@ fn cross_round_trip(
 /// until stdin closes.
 pub fn echo(connect: &str, rig: &str, channels: usize) -> Result<(), String> {
     use shri_bridge_zenoh::{Keys, SessionConfig, open_session};
-    let keys = Keys::new("shri", rig).map_err(|e| e.to_string())?;
-    let zc = SessionConfig::connect_to(connect)
-        .to_zenoh(&keys)
-        .map_err(|e| e.to_string())?;
-    let session = open_session(zc).map_err(|e| e.to_string())?;
+    // the parent closing stdin (or dying) ends this process, whatever it
+    // is doing: watched before anything can block
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let s2 = stop.clone();
     std::thread::spawn(move || {
@@ -306,6 +310,14 @@ pub fn echo(connect: &str, rig: &str, channels: usize) -> Result<(), String> {
         let mut stdin = std::io::stdin();
         while matches!(stdin.read(&mut sink), Ok(n) if n > 0) {}
         s2.store(true, std::sync::atomic::Ordering::Relaxed);
+        // a session that never opened cannot see the flag
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        std::process::exit(0);
     });
+    let keys = Keys::new("shri", rig).map_err(|e| e.to_string())?;
+    let zc = SessionConfig::connect_to(connect)
+        .to_zenoh(&keys)
+        .map_err(|e| e.to_string())?;
+    let session = open_session(zc).map_err(|e| e.to_string())?;
     shri_bridge_zenoh::bench::echo_side(&session, &keys, channels, &stop).map_err(|e| e.to_string())
 }

@@ -321,14 +321,22 @@ impl<B: Backend> PlantCore<B> {
             since_last_command_ns: since,
         });
         self.counters.faults += 1;
-        tracing::warn!(
-            kind = ?kind,
-            step = self.step,
-            t = self.t,
-            since_last_command_ms = since as f64 / 1e6,
-            faults = self.counters.faults,
-            "plant faulted: {kind}; safe action applied, commands ignored until re-armed"
-        );
+    }
+
+    /// Logs the latched fault: called once the safe action is applied and
+    /// the status published (a log write must not delay either).
+    pub(super) fn log_fault(&self) {
+        if let Some(f) = &self.fault {
+            tracing::warn!(
+                kind = ?f.kind,
+                step = f.step,
+                t = f.t,
+                since_last_command_ms = f.since_last_command_ns as f64 / 1e6,
+                faults = self.counters.faults,
+                "plant faulted: {}; safe action applied, commands ignored until re-armed",
+                f.kind
+            );
+        }
     }
 
     /// Accepts a re-arm request: from a fault back to waiting for a first

@@ -172,6 +172,7 @@ pub fn run_plant<B: Backend>(
                         }
                         CommandOutcome::Refused => {
                             publish(&pub_status, core.status_message()?)?;
+                            core.log_fault();
                             if !wait_rearm(core)? {
                                 break 'run;
                             }
@@ -183,6 +184,7 @@ pub fn run_plant<B: Backend>(
                     Ok(None) => {
                         if core.check_watchdog(Instant::now()) {
                             publish(&pub_status, core.status_message()?)?;
+                            core.log_fault();
                             if !wait_rearm(core)? {
                                 break 'run;
                             }
@@ -226,6 +228,7 @@ pub fn run_plant<B: Backend>(
                         {
                             core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
                             publish(&pub_status, core.status_message()?)?;
+                            core.log_fault();
                         }
                     }
                     Ok(None) => {}
@@ -240,6 +243,7 @@ pub fn run_plant<B: Backend>(
                 if core.check_watchdog(now) {
                     core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
                     publish(&pub_status, core.status_message()?)?;
+                    core.log_fault();
                 }
                 if core.node == NodeState::Faulted
                     && let Ok(Some(s)) = sub_arm.try_recv()

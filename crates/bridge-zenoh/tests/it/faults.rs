@@ -83,16 +83,21 @@ fn real_time<C: shri_core::Controller, R: shri_core::ReferenceSource>(
 }
 
 /// The controller freezes (stops sending) mid-run: the plant applies its
-/// safe action within the deadline (two periods) plus at most one period
+/// safe action within the deadline (here 50 ms) plus at most one period
 /// of detection delay, reports the fault; the controller (told to wait for
 /// the re-arm) sees it, stops commanding and freezes its state, and after
 /// the re-arm both run again.
 #[test]
 fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let period = 0.01; // 100 Hz; deadline two periods = 20 ms
+    let period = 0.01; // 100 Hz
     let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
-    cfg.duration = Some(4.0);
+    // 8 s from the plant's start: a slow connect still leaves the freeze,
+    // the fault, the re-arm and a resumed run; a 50 ms deadline (five
+    // periods) keeps a loaded machine's hiccups from faulting before the
+    // freeze (the two-period default is tested by the tests below)
+    cfg.duration = Some(8.0);
+    cfg.deadline = Some(0.05);
     cfg.safe_action = SafeAction::Damping {
         velocity_offset: N,
         gains: vec![5.0; N],
@@ -271,53 +276,107 @@ fn controller_stops_and_names_the_plant_fault() {
     }
 }
 
-/// The plant goes away: the controller stops within its timeout and says so.
+/// Hardware whose measurement blocks while `frozen`: a plant node that
+/// hangs (no state, no status) as a dead or stuck process does.
+struct Freezable {
+    frozen: Arc<AtomicBool>,
+}
+
+impl Hardware for Freezable {
+    fn n_outputs(&self) -> usize {
+        2 * N
+    }
+    fn n_inputs(&self) -> usize {
+        N
+    }
+    fn read(&mut self, y: &mut [f64]) -> Result<(), HardwareError> {
+        while self.frozen.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        y.fill(0.0);
+        Ok(())
+    }
+    fn write(&mut self, _u: &[f64]) -> Result<(), HardwareError> {
+        Ok(())
+    }
+}
+
+/// The plant node hangs 0.5 s after the controller's first command (not at
+/// a wall-clock instant from its own start): the controller stops within
+/// its timeout and says the plant is lost. (A plant that ends its run
+/// says so on its status, and the controller ends finished.)
 #[test]
 fn controller_stops_when_the_plant_is_lost() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let period = 0.002;
-    // no set length: the plant runs until it is stopped after 1 s, and then
-    // its session is closed (as if the process died: no final sample)
     let cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
-    let mut core = plant(cfg);
+    let frozen = Arc::new(AtomicBool::new(false));
+    let mut core = PlantCore::new(
+        Real(Freezable {
+            frozen: frozen.clone(),
+        }),
+        cfg,
+    )
+    .unwrap();
     let (sa, sb, keys, _) = common::pair("lost");
     let timeout = Duration::from_millis(200);
     let stop = Arc::new(AtomicBool::new(false));
+    let commanding = Arc::new(AtomicBool::new(false));
     let (p, c, lost_after) = std::thread::scope(|s| {
-        let stop_p = stop.clone();
-        s.spawn(move || {
-            std::thread::sleep(Duration::from_secs(1));
-            stop_p.store(true, Ordering::Relaxed);
-        });
-        let (keys_c, sb) = (keys.clone(), &sb);
+        let (keys_c, sb, commanding_c) = (keys.clone(), &sb, commanding.clone());
         let ctl = s.spawn(move || {
-            let mut c = controller(period);
+            let mut c = controller_with_telemetry(period, 0);
             let opts = ControllerOptions {
                 lockstep: false,
                 plant_timeout: timeout,
                 ..ControllerOptions::default()
             };
-            let r = run_controller(sb, &keys_c, &mut c, opts, None, &mut |_| {}, &mut |_| false);
+            let r = run_controller(
+                sb,
+                &keys_c,
+                &mut c,
+                opts,
+                None,
+                &mut |_| commanding_c.store(true, Ordering::Relaxed),
+                &mut |_| false,
+            );
             (r, Instant::now())
         });
+        let (stop_p, frozen_p) = (stop.clone(), frozen.clone());
+        let hang = s.spawn(move || {
+            let t0 = Instant::now();
+            while !commanding.load(Ordering::Relaxed) && t0.elapsed() < Duration::from_secs(30) {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            std::thread::sleep(Duration::from_millis(500));
+            frozen_p.store(true, Ordering::Relaxed);
+            let hung = Instant::now();
+            let c = ctl.join().unwrap();
+            // let the plant go and end
+            stop_p.store(true, Ordering::Relaxed);
+            frozen_p.store(false, Ordering::Relaxed);
+            (c, hung)
+        });
         let p = run_plant(&sa, &keys, &mut core, Some(stop.clone()));
-        let ended = Instant::now();
-        drop(sa);
-        let (c, at) = ctl.join().unwrap();
-        (p, c, at.duration_since(ended))
+        let ((c, at), hung) = hang.join().unwrap();
+        (p, c, at.duration_since(hung))
     });
     let p = p.unwrap();
-    // the loop ran (how many of the ~500 periods got a command depends on how
-    // long the sessions take to connect on a loaded machine, so only > 0)
-    assert!(p.status.counters.commands_applied > 0);
+    // the loop ran for its 0.5 s (250 periods) after the first command
+    assert!(
+        p.status.counters.commands_applied > 100,
+        "{:?}",
+        p.status.counters
+    );
     match c {
         Err(Error::PlantLost { last_step, .. }) => {
             eprintln!(
-                "plant lost: controller stopped {lost_after:?} after the plant, last step {last_step:?}"
+                "plant hung: controller stopped {lost_after:?} after it, last step {last_step:?}"
             );
             assert!(last_step.is_some());
+            assert!(lost_after >= timeout, "{lost_after:?}");
             assert!(
-                lost_after < timeout + Duration::from_millis(200),
+                lost_after < timeout + Duration::from_millis(300),
                 "{lost_after:?}"
             );
         }
@@ -580,4 +639,92 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
             }
         }
     }
+}
+
+/// Lockstep: the controller's commands are lost for longer than the
+/// plant's deadline (from its 100th on), the plant faults and waits for a
+/// re-arm publishing no states — the controller learns it from the status
+/// alone, waits (`wait_rearm`), and after the re-arm answers the state
+/// again: the run completes and is exactly the run without the fault (in
+/// lockstep the pending update is kept, as the plant held still).
+#[test]
+fn lockstep_fault_and_rearm_keep_the_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let period = 1e-3;
+    let run = |fault: bool| {
+        let mut cfg = PlantConfig::new(LoopMode::Lockstep, period, 1);
+        cfg.duration = Some(0.3);
+        cfg.retry = Some(0.002);
+        cfg.deadline = Some(0.2);
+        let mut core = plant(cfg);
+        let (sa, sb, keys, _) = common::pair("lsfault");
+        let mut rows = Vec::new();
+        // 0: commanding; 1: losing every command; 2: released
+        let phase = Arc::new(std::sync::atomic::AtomicU8::new(0));
+        let (p, c, ctl) = std::thread::scope(|s| {
+            let (keys_c, sb, rows, phase_c) = (keys.clone(), &sb, &mut rows, phase.clone());
+            let ctl = s.spawn(move || {
+                let mut c = controller(period);
+                let opts = ControllerOptions {
+                    wait_rearm: true,
+                    ..ControllerOptions::default()
+                };
+                let r = run_controller(
+                    sb,
+                    &keys_c,
+                    &mut c,
+                    opts,
+                    None,
+                    &mut |r| rows.push((r.t, r.telemetry.to_vec(), r.u.to_vec())),
+                    &mut |seq| {
+                        if fault && seq == 100 {
+                            let _ = phase_c.compare_exchange(
+                                0,
+                                1,
+                                Ordering::Relaxed,
+                                Ordering::Relaxed,
+                            );
+                        }
+                        phase_c.load(Ordering::Relaxed) == 1
+                    },
+                );
+                (r, *c.counters())
+            });
+            let (keys_w, phase_w) = (keys.clone(), phase.clone());
+            let watcher = s.spawn(move || {
+                if !fault {
+                    return;
+                }
+                let sub = sb.declare_subscriber(keys_w.status()).wait().unwrap();
+                let t0 = Instant::now();
+                while t0.elapsed() < Duration::from_secs(20) {
+                    if let Ok(Some(smp)) = sub.recv_timeout(Duration::from_millis(50))
+                        && let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
+                        && st.state == NodeState::Faulted
+                    {
+                        phase_w.store(2, Ordering::Relaxed);
+                        std::thread::sleep(Duration::from_millis(150));
+                        send_arm(sb, &keys_w, 1).unwrap();
+                        return;
+                    }
+                }
+            });
+            let p = run_plant(&sa, &keys, &mut core, None);
+            let (c, counters) = ctl.join().unwrap();
+            watcher.join().unwrap();
+            (p.unwrap(), c, counters)
+        });
+        (rows, p.status.counters, c, ctl)
+    };
+    let (clean, _, ok, _) = run(false);
+    assert!(ok.is_ok(), "{ok:?}");
+    let (faulted, plant, r, ctl) = run(true);
+    eprintln!("lockstep fault and re-arm: plant {plant:?}, controller {ctl:?}");
+    assert!(r.as_ref().is_ok_and(|r| r.finished), "{r:?}");
+    assert_eq!((plant.faults, plant.rearms), (1, 1), "{plant:?}");
+    assert_eq!((ctl.plant_faults, ctl.plant_rearms), (1, 1), "{ctl:?}");
+    assert_eq!(
+        clean, faulted,
+        "the run across the fault is the run without it"
+    );
 }

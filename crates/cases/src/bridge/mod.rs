@@ -288,12 +288,19 @@ fn control_run(
     session: &shri_bridge_zenoh::zenoh::Session,
     drop_rate: f64,
     seed: u64,
+    keep_trace: bool,
 ) -> Result<ControlRun, CaseError> {
     let keys = opts.keys()?;
     let (period, substeps) = opts.period(case)?;
     let p = case.system(period, substeps)?;
     let cols = columns(&p);
-    let rows = (opts.duration(p.duration)? / period).ceil() as usize + 2;
+    // the rows are allocated here, not in the loop (a run longer than the
+    // file's says so with --duration); none when nothing is written
+    let rows = if keep_trace {
+        (opts.duration(p.duration)? / period).ceil() as usize + 2
+    } else {
+        0
+    };
     let mut trace = Trace::new(cols, rows);
     let ny = p.plant.n_outputs();
     let nt = p.plant.n_states();
@@ -320,6 +327,9 @@ fn control_run(
         copts,
         None,
         &mut |r| {
+            if !keep_trace {
+                return;
+            }
             row[0] = r.t;
             for (slot, v) in row[1..]
                 .iter_mut()
@@ -377,7 +387,7 @@ pub fn control(
     let mut s = SessionConfig::connect_to(connect);
     s.credentials = credentials.map(|(user, password)| Credentials { user, password });
     let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
-    let run = control_run(&case, opts, &session, drop_rate, 1)?;
+    let run = control_run(&case, opts, &session, drop_rate, 1, out.is_some())?;
     let mut m = Metrics::default();
     m.insert("rows", run.trace.n_rows() as f64);
     if let Ok(r) = &run.report {
@@ -486,7 +496,7 @@ pub fn demo(
     let stop = Arc::new(AtomicBool::new(false));
     let (plant_report, run) = std::thread::scope(|s| {
         let (case_c, opts_c, cs) = (case.clone(), opts.clone(), &ctrl_session);
-        let ctl = s.spawn(move || control_run(&case_c, &opts_c, cs, drop_rate, 7));
+        let ctl = s.spawn(move || control_run(&case_c, &opts_c, cs, drop_rate, 7, true));
         let p = run_plant(&plant_session, &keys, &mut core, Some(stop.clone()));
         let c = ctl.join();
         (p, c)
