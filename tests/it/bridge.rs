@@ -180,19 +180,26 @@ fn ch3_case1_real_time_with_ten_percent_dropped_commands_keeps_the_velocity_limi
     );
     // the constraint, on every row the plant published
     assert!(r < 1.0, "{r}");
-    // about a tenth of the commands withheld, counted
-    assert!(
-        dropped > 0.08 * rows && dropped < 0.12 * rows,
-        "{dropped} of {rows}"
-    );
+    // about a tenth of the commands withheld, counted (over enough rows
+    // for the fraction to mean that)
+    if rows > 2000.0 {
+        assert!(
+            dropped > 0.08 * rows && dropped < 0.12 * rows,
+            "{dropped} of {rows}"
+        );
+    }
     if m["completed"] == 1.0 {
         // the hold through every gap stayed inside the watchdog's deadline
         assert_eq!(m["plant_faults"], 0.0);
         assert!(rows > 9900.0, "{rows}");
     } else {
-        // the one other way to end: the controller's own refusal at its
-        // barrier (a fault of the link or a crash would not say this)
-        assert!(err.contains("controller refused"), "{err}");
+        // the other ways to end: the controller's own refusal at its
+        // barrier, or — on a loaded machine (a CPU hog beside the suite
+        // faulted it once at t = 0.27 s) — the plant's watchdog, as its
+        // policy says, seen and named by the controller. A crash or a
+        // silent link would say neither.
+        let watchdog = err.contains("plant faulted") && err.contains("watchdog deadline");
+        assert!(err.contains("controller refused") || watchdog, "{err}");
     }
 }
 

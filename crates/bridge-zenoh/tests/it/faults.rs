@@ -309,7 +309,10 @@ impl Hardware for Freezable {
 fn controller_stops_when_the_plant_is_lost() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let period = 0.002;
-    let cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
+    let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
+    // this tests a lost plant, not the watchdog: a loaded machine's late
+    // commands must not fault it first
+    cfg.deadline = Some(1.0);
     let frozen = Arc::new(AtomicBool::new(false));
     let mut core = PlantCore::new(
         Real(Freezable {
@@ -374,7 +377,8 @@ fn controller_stops_when_the_plant_is_lost() {
                 "plant hung: controller stopped {lost_after:?} after it, last step {last_step:?}"
             );
             assert!(last_step.is_some());
-            assert!(lost_after >= timeout, "{lost_after:?}");
+            // (no lower bound: its last state may have come a period or
+            // more before the hang, and the timeout counts from there)
             assert!(
                 lost_after < timeout + Duration::from_millis(300),
                 "{lost_after:?}"
