@@ -577,20 +577,15 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
             let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
                 continue;
             };
-            match watch.on_status(core, &st, opts.lockstep) {
-                News::Fault if !opts.wait_rearm => {
-                    return Err(Error::PlantFaulted {
-                        step: st.fault.map_or(st.counters.states_published, |f| f.step),
-                        fault: watch.last,
-                    });
-                }
-                News::EndedFaulted => {
-                    return Err(Error::PlantFaulted {
-                        step: st.fault.map_or(st.counters.states_published, |f| f.step),
-                        fault: watch.last,
-                    });
-                }
-                _ => {}
+            let news = watch.on_status(core, &st, opts.lockstep);
+            // a fault stops the run unless told to wait; a run that ended
+            // faulted always does
+            if news == News::EndedFaulted || (news == News::Fault && !opts.wait_rearm) {
+                let last_step = core.last_step().map_or(0, |(k, _)| k);
+                return Err(Error::PlantFaulted {
+                    step: st.fault.map_or(last_step, |f| f.step),
+                    fault: watch.last,
+                });
             }
         }
         let wait = Duration::from_millis(if watch.faulted { 5 } else { 20 });
@@ -722,11 +717,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
             Err(e) => return Err(e),
         }
     }
-    Ok(ControllerReport {
-        counters: core.counters,
-        last_step: core.last_step(),
-        finished: false,
-    })
+    Ok(report(core, false))
 }
 
 /// Sends a re-arm request to the plant of `keys`.
