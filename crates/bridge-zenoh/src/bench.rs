@@ -269,8 +269,9 @@ fn raw_keys(keys: &Keys) -> (String, String) {
 }
 
 /// The answering side of [`round_trip`]: a controller core answering each
-/// state with its command, and a raw echo answering each ping with a pong
-/// of the command's size, each on its own thread, until `stop`; then
+/// state with its command on its own thread (as the controller node does),
+/// and a raw echo answering each ping with a pong of the command's size in
+/// zenoh's callback (as zenoh's `z_pong` does), until `stop`; then
 /// declares the controller's liveliness token, so that the measuring side
 /// (in this process or another: `shri bridge bench --cross-process`) knows
 /// both are subscribed.
@@ -291,11 +292,22 @@ pub fn echo_side(
         .wait()
         .map_err(zerr("declare subscriber"))?;
     let pub_cmd = fast_publisher(session, keys.command())?;
-    let sub_ping = session
+    // the raw echo answers in zenoh's callback, as zenoh's z_pong does: no
+    // channel, no thread of its own
+    let pub_pong = session
+        .declare_publisher(pong_k)
+        .congestion_control(CongestionControl::Block)
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+        .map_err(zerr("declare publisher"))?;
+    let _sub_ping = session
         .declare_subscriber(ping_k)
+        .callback(move |_ping| {
+            let _ = pub_pong.put(&pong_payload[..]).wait();
+        })
         .wait()
         .map_err(zerr("declare subscriber"))?;
-    let pub_pong = fast_publisher(session, pong_k)?;
     let _token = session
         .liveliness()
         .declare_token(keys.alive_controller())
@@ -317,45 +329,14 @@ pub fn echo_side(
             }
             Ok(())
         });
-        let echo = scope.spawn(|| -> Result<(), Error> {
-            while !stop.load(Ordering::Relaxed) {
-                if let Ok(Some(s)) = sub_ping.recv_timeout(Duration::from_millis(50)) {
-                    let _in = s.payload().to_bytes();
-                    pub_pong
-                        .put(&pong_payload[..])
-                        .wait()
-                        .map_err(zerr("put"))?;
-                }
-            }
-            Ok(())
-        });
-        for h in [ctrl, echo] {
-            h.join().map_err(|_| Error::Zenoh {
-                what: "round trip",
-                reason: "an echo thread panicked".into(),
-            })??;
-        }
-        Ok(())
+        ctrl.join().map_err(|_| Error::Zenoh {
+            what: "round trip",
+            reason: "the controller thread panicked".into(),
+        })?
     })
 }
 
-/// Sleeps until `at`: coarse sleep to 200 µs before it, then a spin (the
-/// scheduler's wake-up latency is in the coarse part, not in the deadline).
-pub fn sleep_until(at: Instant) {
-    const SPIN: Duration = Duration::from_micros(200);
-    loop {
-        let now = Instant::now();
-        if now >= at {
-            return;
-        }
-        let left = at - now;
-        if left > SPIN {
-            std::thread::sleep(left - SPIN);
-        } else {
-            std::hint::spin_loop();
-        }
-    }
-}
+pub use crate::rt::sleep_until;
 
 /// The measuring side of [`round_trip`] on `session`, against an
 /// [`echo_side`] reachable through it (same process or another): `samples`

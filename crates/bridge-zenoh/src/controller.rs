@@ -472,6 +472,14 @@ pub struct ControllerReport {
     pub last_step: Option<(u64, f64)>,
     /// Whether the plant signalled the end of a lockstep run.
     pub finished: bool,
+    /// From handing a state to the loop to its command put (the
+    /// controller's share of the round trip), from the first command on.
+    pub compute: crate::rt::Histogram,
+    /// This process's threads and context switches at the first command
+    /// sent (`None`: none, or not on Linux) …
+    pub process_start: Option<crate::rt::ProcessStats>,
+    /// … and at the end.
+    pub process_end: Option<crate::rt::ProcessStats>,
 }
 
 /// Options of [`run_controller`].
@@ -552,11 +560,20 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
     let mut last_rx: Option<Instant> = None;
     let mut waiting_since = Instant::now();
     let mut last_turn = Instant::now();
-    let report = |core: &ControllerCore<C, R>, finished: bool| ControllerReport {
-        counters: core.counters,
-        last_step: core.last_step(),
-        finished,
-    };
+    let mut compute = crate::rt::Histogram::default();
+    let mut process_start = None;
+    let report =
+        |core: &ControllerCore<C, R>,
+         finished: bool,
+         compute: crate::rt::Histogram,
+         process_start: Option<crate::rt::ProcessStats>| ControllerReport {
+            counters: core.counters,
+            last_step: core.last_step(),
+            finished,
+            compute,
+            process_end: process_start.and_then(|_| crate::rt::ProcessStats::read()),
+            process_start,
+        };
     loop {
         if stop
             .as_ref()
@@ -594,7 +611,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
             Ok(None) => {
                 if watch.plant_finished && sub_state.is_empty() {
                     // the plant ended its run (its last state was lost)
-                    return Ok(report(core, true));
+                    return Ok(report(core, true, compute, process_start));
                 }
                 let since = last_rx.unwrap_or(waiting_since);
                 if since.elapsed() < opts.plant_timeout || !sub_status.is_empty() {
@@ -625,8 +642,9 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                 sample = newer;
             }
         }
-        last_rx = Some(Instant::now());
-        waiting_since = Instant::now();
+        let received = Instant::now();
+        last_rx = Some(received);
+        waiting_since = received;
         let bytes = sample.payload().to_bytes();
         if let Ok(h) = peek_state(&bytes) {
             let flagged = h.flags & FLAG_FAULTED != 0;
@@ -655,9 +673,13 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                         .wait()
                         .map_err(zerr("put command"))?;
                 }
+                if process_start.is_some() {
+                    compute.record(received.elapsed());
+                }
                 if core.counters.commands_sent == 1
                     && let Some((k, t)) = core.last_step()
                 {
+                    process_start = crate::rt::ProcessStats::read();
                     tracing::info!(step = k, t, "controller: first command at plant step {k}");
                 }
                 if last {
@@ -671,7 +693,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
                         plant_rearms = c.plant_rearms,
                         "controller run finished with the plant's last sample"
                     );
-                    return Ok(report(core, true));
+                    return Ok(report(core, true, compute, process_start));
                 }
             }
             Ok(StateOutcome::PlantFaulted { step, last }) => {
@@ -717,7 +739,7 @@ pub fn run_controller<C: Controller, R: ReferenceSource>(
             Err(e) => return Err(e),
         }
     }
-    Ok(report(core, false))
+    Ok(report(core, false, compute, process_start))
 }
 
 /// Sends a re-arm request to the plant of `keys`.

@@ -33,6 +33,7 @@ mod error;
 mod fault_watch;
 pub mod msg;
 pub mod plant;
+pub mod rt;
 pub mod secret;
 
 pub use config::{Credentials, Keys, LoopMode, PlantConfig, SafeAction, SessionConfig};
@@ -42,8 +43,8 @@ pub use controller::{
 };
 pub use error::{Error, HardwareError};
 pub use plant::{
-    Backend, CommandOutcome, Hardware, PlantCore, PlantReport, Real, Rejection, STATUS_PERIOD,
-    Simulated, StopFlag, open_session, run_plant,
+    Backend, CommandOutcome, Hardware, LoopTiming, PlantCore, PlantReport, Real, Rejection,
+    STATUS_PERIOD, Simulated, StopFlag, open_session, run_plant,
 };
 
 /// The zenoh version of this crate's API (re-exported so that callers use the same one).

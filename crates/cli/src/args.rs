@@ -33,6 +33,32 @@ pub struct BridgeArgs {
     pub duration: Option<f64>,
 }
 
+/// The optional real-time setup of a node's loop thread (plant serve,
+/// control); each item refused with a warning where the OS does not allow it.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RtArgs {
+    /// Run the loop thread under SCHED_FIFO at this priority (1-99; needs CAP_SYS_NICE or an rtprio limit). zenoh's threads stay as they are.
+    #[arg(long)]
+    pub rt_priority: Option<u8>,
+    /// Pin the loop thread to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+    /// Lock the process's memory (mlockall): no page faults in the loop.
+    #[arg(long)]
+    pub lock_memory: bool,
+}
+
+impl RtArgs {
+    /// As the bridge takes it.
+    pub fn setup(&self) -> shri_bridge_zenoh::rt::RtSetup {
+        shri_bridge_zenoh::rt::RtSetup {
+            fifo_priority: self.rt_priority,
+            cpu: self.cpu,
+            lock_memory: self.lock_memory,
+        }
+    }
+}
+
 impl BridgeArgs {
     /// The options as shri-cases takes them.
     pub fn options(&self) -> Result<BridgeOptions, String> {
@@ -51,6 +77,7 @@ impl BridgeArgs {
             safe: SafeSpec::parse(&self.safe).map_err(|e| format!("--safe: {e}"))?,
             duration: self.duration,
             wait_rearm: false,
+            rt: Default::default(),
         })
     }
 }

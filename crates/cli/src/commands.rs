@@ -128,6 +128,8 @@ pub(crate) enum Command {
         #[arg(long, default_value_t = 0.0)]
         drop_rate: f64,
         #[command(flatten)]
+        rt: crate::args::RtArgs,
+        #[command(flatten)]
         bridge: crate::args::BridgeArgs,
     },
     /// Bridge tools: a one-process demo, benchmarks.
@@ -158,6 +160,8 @@ pub(crate) enum PlantCommand {
         /// Users allowed to command (repeatable; needs --dictionary).
         #[arg(long)]
         allow: Vec<String>,
+        #[command(flatten)]
+        rt: crate::args::RtArgs,
         #[command(flatten)]
         bridge: crate::args::BridgeArgs,
     },

@@ -9,7 +9,7 @@
 //! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
 //! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
 //! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
-//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ]
+//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--rt-priority N] [--cpu N] [--lock-memory]
 //! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
 //! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
@@ -168,17 +168,22 @@ fn run(cli: Cli) -> Result<(), String> {
                     listen,
                     dictionary,
                     allow,
+                    rt,
                     bridge,
                 },
         } => {
-            let status = shri_cases::bridge::serve(
-                &scenario,
-                &bridge.options()?,
-                &listen,
-                dictionary,
-                allow,
-            )
-            .map_err(c)?;
+            let mut opts = bridge.options()?;
+            opts.rt = rt.setup();
+            // SIGINT or SIGTERM: the run ends at the next period, with the
+            // final status printed (the process is not killed mid-period)
+            let stop = shri_bridge_zenoh::StopFlag::default();
+            for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+                signal_hook::flag::register(sig, stop.clone())
+                    .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+            }
+            let status =
+                shri_cases::bridge::serve(&scenario, &opts, &listen, dictionary, allow, Some(stop))
+                    .map_err(c)?;
             println!("{status}");
         }
         Command::Plant {
@@ -204,11 +209,13 @@ fn run(cli: Cli) -> Result<(), String> {
             wait_rearm,
             out,
             drop_rate,
+            rt,
             bridge,
         } => {
             let credentials = args::credentials(user, password_file, password)?;
             let mut opts = bridge.options()?;
             opts.wait_rearm = wait_rearm;
+            opts.rt = rt.setup();
             let line = shri_cases::bridge::control(
                 &scenario,
                 &opts,

@@ -28,9 +28,10 @@
 //! nothing; zenoh's `put` copies the encoded bytes into its own buffer.
 
 mod backend;
+mod inbox;
 mod node;
 mod run;
 
 pub use backend::{Backend, Hardware, Real, Simulated};
-pub use node::{CommandOutcome, PlantCore, Rejection};
+pub use node::{CommandOutcome, LoopTiming, PlantCore, Rejection};
 pub use run::{PlantReport, STATUS_PERIOD, StopFlag, open_session, run_plant};

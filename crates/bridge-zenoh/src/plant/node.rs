@@ -11,6 +11,7 @@ use crate::msg::{
     self, Counters, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, FaultInfo, FaultKind, Header, Kind,
     MAX_MESSAGE, MsgError, NodeState, Status,
 };
+use crate::rt::Histogram;
 
 /// What [`PlantCore::on_command`] did with a message.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,7 +80,28 @@ pub struct PlantCore<B: Backend> {
     last_valid: Option<Instant>,
     /// Bit `i`: the state of step `step − i` has been answered.
     answered: u64,
+    /// When each of the last [`PUBLISHED`] states was encoded (ns since
+    /// `epoch`), by `seq % PUBLISHED`.
+    published_ns: [u64; PUBLISHED],
+    epoch: Instant,
+    timing: LoopTiming,
     buf: Box<[u8; MAX_MESSAGE]>,
+}
+
+/// How many publication instants the plant keeps, for the round trips
+/// (a command answering an older state is stale anyway).
+const PUBLISHED: usize = 64;
+
+/// The plant loop's timing from its first applied command on
+/// ([`PlantCore::timing`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoopTiming {
+    /// State→command round trip as the plant sees it: from encoding a
+    /// state to receiving the valid command that answers it.
+    pub round_trip: Histogram,
+    /// How late each real-time tick started after its nominal instant
+    /// `start + kT`.
+    pub tick_lateness: Histogram,
 }
 
 impl<B: Backend> PlantCore<B> {
@@ -133,6 +155,9 @@ impl<B: Backend> PlantCore<B> {
             counters: Counters::default(),
             last_valid: None,
             answered: 0,
+            published_ns: [0; PUBLISHED],
+            epoch: Instant::now(),
+            timing: LoopTiming::default(),
             buf: Box::new([0u8; MAX_MESSAGE]),
         })
     }
@@ -148,6 +173,17 @@ impl<B: Backend> PlantCore<B> {
     /// The counters.
     pub fn counters(&self) -> &Counters {
         &self.counters
+    }
+    /// The loop's timing since the first applied command.
+    pub fn timing(&self) -> &LoopTiming {
+        &self.timing
+    }
+    /// Counts a real-time tick that started `late` after its instant
+    /// (from the first applied command on).
+    pub fn record_tick_lateness(&mut self, late: Duration) {
+        if self.counters.first_command_step.is_some() {
+            self.timing.tick_lateness.record(late);
+        }
     }
     /// Where the loop is.
     pub fn node_state(&self) -> NodeState {
@@ -203,6 +239,8 @@ impl<B: Backend> PlantCore<B> {
         }
         let h = Header::new(Kind::State, self.state_seq, self.step, 0, self.t, flags);
         let n = msg::encode_state(&h, &self.y, &self.telemetry, &mut self.buf[..])?;
+        self.published_ns[self.state_seq as usize % PUBLISHED] =
+            u64::try_from(self.epoch.elapsed().as_nanos()).unwrap_or(u64::MAX);
         self.counters.states_published += 1;
         self.answered <<= 1;
         Ok(&self.buf[..n])
@@ -281,6 +319,12 @@ impl<B: Backend> PlantCore<B> {
         if self.node == NodeState::Faulted {
             self.counters.ignored_while_faulted += 1;
             return CommandOutcome::Ignored;
+        }
+        if self.counters.first_command_step.is_some() && age < PUBLISHED as u64 {
+            let sent = self.published_ns[h.answers as usize % PUBLISHED];
+            let at = now.saturating_duration_since(self.epoch).as_nanos();
+            let rt = u64::try_from(at).unwrap_or(u64::MAX).saturating_sub(sent);
+            self.timing.round_trip.record(Duration::from_nanos(rt));
         }
         self.u_cmd.copy_from_slice(&self.u_rx);
         self.last_valid = Some(now);

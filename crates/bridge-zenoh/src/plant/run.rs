@@ -6,10 +6,12 @@ use std::time::{Duration, Instant};
 use zenoh::Wait;
 use zenoh::qos::{CongestionControl, Priority};
 
-use super::{Backend, CommandOutcome, PlantCore};
+use super::inbox::{Batch, Inbox};
+use super::{Backend, CommandOutcome, LoopTiming, PlantCore};
 use crate::config::{Keys, LoopMode};
 use crate::error::{Error, zerr};
 use crate::msg::{FaultInfo, FaultKind, NodeState, Status};
+use crate::rt::{ProcessStats, sleep_until};
 
 /// How a plant node's run ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +20,16 @@ pub struct PlantReport {
     pub status: Status,
     /// The final step.
     pub step: u64,
+    /// The loop's timing from the first applied command.
+    pub timing: LoopTiming,
+    /// This process's threads and context switches at the first applied
+    /// command (`None`: none came, or not on Linux).
+    pub process_start: Option<ProcessStats>,
+    /// … and at the end.
+    pub process_end: Option<ProcessStats>,
+    /// Commands overwritten in the real-time receive ring before the loop
+    /// took them (a flood of more than its slots within one period).
+    pub inbox_overwritten: u64,
 }
 
 fn open_for(what: &'static str, cfg: zenoh::Config) -> Result<zenoh::Session, Error> {
@@ -30,6 +42,34 @@ fn open_for(what: &'static str, cfg: zenoh::Config) -> Result<zenoh::Session, Er
 /// [`Error::Zenoh`] when zenoh cannot open it (e.g. the port is taken).
 pub fn open_session(config: zenoh::Config) -> Result<zenoh::Session, Error> {
     open_for("open", config)
+}
+
+/// Where commands arrive: a channel (lockstep) or the callback's ring
+/// (real time).
+enum Commands {
+    Channel(zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>),
+    Inbox {
+        /// Kept: undeclared when dropped.
+        _sub: zenoh::pubsub::Subscriber<()>,
+        inbox: Inbox,
+        batch: std::cell::RefCell<Batch>,
+    },
+}
+
+impl Commands {
+    /// Hands every command waiting to `f`, with when it arrived.
+    fn drain(&self, mut f: impl FnMut(&[u8], Instant)) {
+        match self {
+            Self::Channel(sub) => {
+                while let Ok(Some(s)) = sub.try_recv() {
+                    f(&s.payload().to_bytes(), Instant::now());
+                }
+            }
+            Self::Inbox { inbox, batch, .. } => {
+                inbox.drain(&mut batch.borrow_mut(), f);
+            }
+        }
+    }
 }
 
 /// How often a plant node publishes its status besides at its start,
@@ -77,10 +117,29 @@ pub fn run_plant<B: Backend>(
         .express(true)
         .wait()
         .map_err(zerr("declare status publisher"))?;
-    let sub_cmd = session
-        .declare_subscriber(keys.command())
-        .wait()
-        .map_err(zerr("declare command subscriber"))?;
+    // lockstep answers each command at once: a channel wakes the loop;
+    // real time takes them at its own instants: the callback fills a ring
+    let cmds = if lockstep {
+        Commands::Channel(
+            session
+                .declare_subscriber(keys.command())
+                .wait()
+                .map_err(zerr("declare command subscriber"))?,
+        )
+    } else {
+        let inbox = Inbox::new();
+        let rx = inbox.clone();
+        let sub = session
+            .declare_subscriber(keys.command())
+            .callback(move |s| rx.push(s.payload().slices()))
+            .wait()
+            .map_err(zerr("declare command subscriber"))?;
+        Commands::Inbox {
+            _sub: sub,
+            inbox,
+            batch: std::cell::RefCell::new(Batch::new()),
+        }
+    };
     let sub_arm = session
         .declare_subscriber(keys.arm())
         .wait()
@@ -106,6 +165,13 @@ pub fn run_plant<B: Backend>(
     );
 
     let status_every = Duration::from_secs_f64(STATUS_PERIOD);
+    // this process's threads and switches from the first command (read once)
+    let mut process_start: Option<ProcessStats> = None;
+    let mut note_start = |core: &PlantCore<B>| {
+        if process_start.is_none() && core.counters.first_command_step.is_some() {
+            process_start = ProcessStats::read();
+        }
+    };
     // waits for a re-arm after a fault, counting commands meanwhile
     let wait_rearm = |core: &mut PlantCore<B>| -> Result<bool, Error> {
         let give_up = core
@@ -121,9 +187,9 @@ pub fn run_plant<B: Backend>(
                 publish(&pub_status, core.status_message()?)?;
                 status_at += status_every;
             }
-            while let Ok(Some(s)) = sub_cmd.try_recv() {
-                core.on_command(&s.payload().to_bytes(), Instant::now());
-            }
+            cmds.drain(|b, at| {
+                core.on_command(b, at);
+            });
             if let Ok(Some(s)) = sub_arm.recv_timeout(Duration::from_millis(5))
                 && let Ok(true) = core.on_arm(&s.payload().to_bytes())
             {
@@ -164,9 +230,13 @@ pub fn run_plant<B: Backend>(
                 // with the same command, so the run stays deterministic
                 let retry_at = wait_from + core.retry;
                 let at = core.watchdog_at().map_or(retry_at, |w| w.min(retry_at));
+                let Commands::Channel(sub_cmd) = &cmds else {
+                    unreachable!("lockstep receives on a channel")
+                };
                 match sub_cmd.recv_deadline(at) {
                     Ok(Some(s)) => match core.on_command(&s.payload().to_bytes(), Instant::now()) {
                         CommandOutcome::Applied => {
+                            note_start(core);
                             core.advance_period()?;
                             continue 'run;
                         }
@@ -220,26 +290,18 @@ pub fn run_plant<B: Backend>(
                 if stopped() {
                     break 'rt;
                 }
+                // the next tick, or the watchdog's deadline if sooner
+                // (absolute: no drift, no timer slack on the tick)
                 let until = core.watchdog_at().map_or(next, |w| w.min(next));
-                match sub_cmd.recv_deadline(until) {
-                    Ok(Some(s)) => {
-                        let now = Instant::now();
-                        if core.on_command(&s.payload().to_bytes(), now) == CommandOutcome::Refused
-                        {
-                            core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
-                            publish(&pub_status, core.status_message()?)?;
-                            core.log_fault();
-                        }
-                    }
-                    Ok(None) => {}
-                    Err(e) => {
-                        return Err(Error::Zenoh {
-                            what: "receive command",
-                            reason: e.to_string(),
-                        });
-                    }
-                }
+                sleep_until(until);
+                let mut refused = false;
+                cmds.drain(|b, at| refused |= core.on_command(b, at) == CommandOutcome::Refused);
                 let now = Instant::now();
+                if refused {
+                    core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
+                    publish(&pub_status, core.status_message()?)?;
+                    core.log_fault();
+                }
                 if core.check_watchdog(now) {
                     core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
                     publish(&pub_status, core.status_message()?)?;
@@ -255,8 +317,10 @@ pub fn run_plant<B: Backend>(
                     break;
                 }
             }
-            let late = Instant::now().saturating_duration_since(next) > period;
-            core.tick(late)?;
+            note_start(core);
+            let lateness = Instant::now().saturating_duration_since(next);
+            core.record_tick_lateness(lateness);
+            core.tick(lateness > period)?;
             k += 1;
             publish(&pub_state, core.state_message()?)?;
             if core.is_final() {
@@ -306,5 +370,12 @@ pub fn run_plant<B: Backend>(
     Ok(PlantReport {
         status: core.status(),
         step: core.step,
+        timing: *core.timing(),
+        process_end: process_start.and_then(|_| ProcessStats::read()),
+        process_start,
+        inbox_overwritten: match &cmds {
+            Commands::Inbox { inbox, .. } => inbox.overwritten(),
+            Commands::Channel(_) => 0,
+        },
     })
 }

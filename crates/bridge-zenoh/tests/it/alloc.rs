@@ -53,3 +53,55 @@ fn encoding_and_decoding_allocate_nothing() {
     assert_eq!(n, 0, "{n} allocations");
     assert_eq!((y2, telemetry2, u2), (y, telemetry, u));
 }
+
+/// The real-time plant's per-period work — a command validated (its round
+/// trip counted), the tick (hold, latch, late counts, tick lateness), the
+/// next state encoded — and the controller's answer allocate nothing after
+/// the first period.
+#[test]
+fn a_real_time_period_allocates_nothing() {
+    use shri_bridge_zenoh::bench::{PidController, Sines, UnitMasses};
+    use shri_bridge_zenoh::{
+        CommandOutcome, ControllerCore, LoopMode, PlantConfig, PlantCore, Simulated, StateOutcome,
+    };
+    use std::time::{Duration, Instant};
+
+    let n = 2;
+    let mut cfg = PlantConfig::new(LoopMode::RealTime, 1e-3, 4);
+    cfg.duration = Some(1.0);
+    let mut plant = PlantCore::new(
+        Simulated::new(UnitMasses { n, stiffness: 2.0 }, vec![0.1; 2 * n], 4).unwrap(),
+        cfg,
+    )
+    .unwrap();
+    let pid = PidController {
+        n,
+        kp: 30.0,
+        kd: 9.0,
+        ki: 5.0,
+    };
+    let mut ctrl = ControllerCore::new(pid, Sines { n }, vec![0.0; n], 1e-3, 2 * n, 2 * n).unwrap();
+    let mut cmd = [0u8; MAX_MESSAGE];
+    let mut period = |plant: &mut PlantCore<_>, ctrl: &mut ControllerCore<_, _>| {
+        let state = plant.state_message().unwrap();
+        let len = match ctrl.on_state(state, &mut |_| {}).unwrap() {
+            StateOutcome::Command { len, .. } => len,
+            other => panic!("{other:?}"),
+        };
+        cmd[..len].copy_from_slice(ctrl.command_bytes(len));
+        let outcome = plant.on_command(&cmd[..len], Instant::now());
+        assert_eq!(outcome, CommandOutcome::Applied);
+        plant.record_tick_lateness(Duration::from_micros(3));
+        plant.tick(false).unwrap();
+    };
+    period(&mut plant, &mut ctrl);
+    let n_alloc = allocations(|| {
+        for _ in 0..100 {
+            period(&mut plant, &mut ctrl);
+        }
+    });
+    assert_eq!(n_alloc, 0, "{n_alloc} allocations in 100 periods");
+    let t = plant.timing();
+    assert_eq!((t.round_trip.count(), t.tick_lateness.count()), (100, 101));
+    assert_eq!(plant.counters().commands_applied, 101);
+}

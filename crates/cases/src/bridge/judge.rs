@@ -44,6 +44,40 @@ pub(super) fn status_json(s: &shri_bridge_zenoh::msg::Status) -> serde_json::Val
     })
 }
 
+/// A latency histogram as JSON (µs): count, mean, quantile bounds,
+/// maximum, and the buckets as `[upper edge or null, count]`.
+pub(super) fn histogram_json(h: &shri_bridge_zenoh::rt::Histogram) -> serde_json::Value {
+    serde_json::json!({
+        "count": h.count(),
+        "mean": h.mean_us(),
+        "p50_at_most": h.quantile_us(0.5),
+        "p99_at_most": h.quantile_us(0.99),
+        "p999_at_most": h.quantile_us(0.999),
+        "max": h.max_us(),
+        "buckets": h.buckets().map(|(e, c)| serde_json::json!([e, c])).collect::<Vec<_>>(),
+    })
+}
+
+/// A node's threads and context switches per period between two
+/// snapshots, as JSON (`null` when either is missing).
+pub fn process_json(
+    start: Option<shri_bridge_zenoh::rt::ProcessStats>,
+    end: Option<shri_bridge_zenoh::rt::ProcessStats>,
+    periods: u64,
+) -> serde_json::Value {
+    match (start, end) {
+        (Some(a), Some(b)) => {
+            let (vol, inv) = b.per_period_since(&a, periods);
+            serde_json::json!({
+                "threads_at_first_command": a.threads, "threads_at_end": b.threads,
+                "wakeups_per_period": vol, "preemptions_per_period": inv,
+                "periods": periods,
+            })
+        }
+        _ => serde_json::Value::Null,
+    }
+}
+
 /// The controller node's counters as metrics.
 pub(super) fn counters_metrics(m: &mut Metrics, c: &shri_bridge_zenoh::ControllerCounters) {
     m.insert("controller_states_received", c.states_received as f64);

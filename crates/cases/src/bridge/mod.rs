@@ -54,6 +54,9 @@ pub struct BridgeOptions {
     /// Controller node: on a plant fault, wait for the re-arm (not
     /// commanding, state frozen) instead of stopping with the fault.
     pub wait_rearm: bool,
+    /// The real-time setup of the node's loop thread (`shri plant serve`,
+    /// `shri control`: the calling thread runs the loop).
+    pub rt: shri_bridge_zenoh::rt::RtSetup,
 }
 
 impl Default for BridgeOptions {
@@ -68,6 +71,7 @@ impl Default for BridgeOptions {
             safe: SafeSpec::Zero,
             duration: None,
             wait_rearm: false,
+            rt: shri_bridge_zenoh::rt::RtSetup::default(),
         }
     }
 }
@@ -236,7 +240,8 @@ fn plant_core(case: &Case, opts: &BridgeOptions) -> Result<(SimulatedCore, f64, 
 }
 
 /// `shri plant serve`: serves the case's simulated plant on `listen` until
-/// the run ends; the final status as JSON.
+/// the run ends or `stop` is set (at the next period); the final status as
+/// JSON.
 ///
 /// # Errors
 /// An invalid file or options, a session that cannot open.
@@ -246,6 +251,7 @@ pub fn serve(
     listen: &str,
     dictionary: Option<std::path::PathBuf>,
     allow: Vec<String>,
+    stop: Option<shri_bridge_zenoh::StopFlag>,
 ) -> Result<serde_json::Value, CaseError> {
     let case = Case::load(file)?;
     let keys = opts.keys()?;
@@ -268,9 +274,25 @@ pub fn serve(
         1.0 / period,
         opts.mode
     );
-    let report = run_plant(&session, &keys, &mut core, None).map_err(bridge_err)?;
+    let rt = opts.rt.apply();
+    let report = run_plant(&session, &keys, &mut core, stop.clone()).map_err(bridge_err)?;
+    let stopped = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
     let mut j = judge::status_json(&report.status);
     j["final_step"] = report.step.into();
+    let periods = report
+        .status
+        .counters
+        .first_command_step
+        .map_or(0, |s| report.step.saturating_sub(s));
+    j["timing_us"] = serde_json::json!({
+        "round_trip": judge::histogram_json(&report.timing.round_trip),
+        "tick_lateness": judge::histogram_json(&report.timing.tick_lateness),
+    });
+    j["process"] = judge::process_json(report.process_start, report.process_end, periods);
+    j["inbox_overwritten"] = report.inbox_overwritten.into();
+    j["rt_setup"] = rt.to_string().into();
+    // ended by `stop` (SIGINT/SIGTERM in `shri plant serve`) before its end
+    j["stopped_early"] = stopped.into();
     Ok(j)
 }
 
@@ -387,6 +409,7 @@ pub fn control(
     let mut s = SessionConfig::connect_to(connect);
     s.credentials = credentials.map(|(user, password)| Credentials { user, password });
     let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
+    let rt = opts.rt.apply();
     let run = control_run(&case, opts, &session, drop_rate, 1, out.is_some())?;
     let mut m = Metrics::default();
     m.insert("rows", run.trace.n_rows() as f64);
@@ -400,10 +423,31 @@ pub fn control(
         write_outputs(out, &run.trace, &m)?;
     }
     let r = run.report.map_err(bridge_err)?;
-    Ok(format!(
+    let mut line = format!(
         "controller: {} steps, last {:?}, finished {}",
         r.counters.commands_sent, r.last_step, r.finished
-    ))
+    );
+    let p = judge::process_json(r.process_start, r.process_end, r.counters.commands_sent);
+    if !p.is_null() {
+        line += &format!(
+            "; process: {} threads, {:.2} wake-ups and {:.2} preemptions per period",
+            p["threads_at_end"],
+            p["wakeups_per_period"].as_f64().unwrap_or(f64::NAN),
+            p["preemptions_per_period"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    if r.compute.count() > 0 {
+        line += &format!(
+            "; state to command: median ≤ {} µs, p99.9 ≤ {} µs, max {:.0} µs",
+            r.compute.quantile_us(0.5),
+            r.compute.quantile_us(0.999),
+            r.compute.max_us()
+        );
+    }
+    if opts.rt != shri_bridge_zenoh::rt::RtSetup::default() {
+        line += &format!("; {rt}");
+    }
+    Ok(line)
 }
 
 /// `shri plant arm`: re-arms the faulted plant node of `opts`' rig at
