@@ -249,7 +249,13 @@ fn control(port: u16, rig: &str, extra: &[&str]) -> Guard {
 /// of a wall-clock window that includes the process's start-up. The
 /// returned thread gives the whole stderr when the process has exited.
 fn after_first_command(ctl: &mut Guard) -> std::thread::JoinHandle<String> {
-    let stderr = ctl.0.stderr.take().unwrap();
+    after_line(ctl, "first command")
+}
+
+/// Takes `g`'s stderr and blocks until a line contains `needle` (within
+/// 30 s); the returned thread gives the whole stderr once `g` has exited.
+fn after_line(g: &mut Guard, needle: &str) -> std::thread::JoinHandle<String> {
+    let stderr = g.0.stderr.take().unwrap();
     let (tx, rx) = std::sync::mpsc::channel();
     let reader = std::thread::spawn(move || {
         use std::io::BufRead;
@@ -268,11 +274,23 @@ fn after_first_command(ctl: &mut Guard) -> std::thread::JoinHandle<String> {
     loop {
         let line = rx
             .recv_timeout(Duration::from_secs(30).saturating_sub(started.elapsed()))
-            .expect("the controller's first command within 30 s");
-        if line.contains("first command") {
+            .unwrap_or_else(|_| panic!("'{needle}' on stderr within 30 s"));
+        if line.contains(needle) {
             return reader;
         }
     }
+}
+
+/// Ends a plant node's run with SIGTERM (at its next period, the final
+/// status printed): the tests end on events, not on a run length chosen
+/// to outlast a slow start-up. Its status as JSON.
+fn stop_plant(plant: &mut Guard) -> serde_json::Value {
+    plant.signal("-TERM");
+    let (ok, out, err) = plant.wait(Duration::from_secs(20));
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(s["stopped_early"], true, "{s}");
+    s
 }
 
 /// Real time at 50 Hz with a 100 ms watchdog deadline (five periods; the
@@ -302,17 +320,16 @@ const RT: [&str; 10] = [
 fn controller_fault(sig: &str) {
     let port = free_port();
     let rig = format!("fault{port}");
-    // 6 s: a slow controller start-up still leaves seconds to run
+    // 60 s, ended by SIGTERM once the plant logged its fault
     let mut rt = RT.to_vec();
-    rt[5] = "6";
+    rt[5] = "60";
     let mut plant = plant_serve(port, &rig, &rt);
     let mut ctl = control(port, &rig, &RT[..4]);
     let _log = after_first_command(&mut ctl);
     std::thread::sleep(Duration::from_millis(500));
     ctl.signal(sig);
-    let (ok, out, err) = plant.wait(Duration::from_secs(20));
-    assert!(ok, "{err}");
-    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let _plant_log = after_line(&mut plant, "plant faulted:");
+    let s = stop_plant(&mut plant);
     eprintln!("controller {sig}: plant status {s}");
     assert_eq!(s["fault"]["kind"], "Deadline");
     let ms = s["fault"]["since_last_command_ms"].as_f64().unwrap();
@@ -335,15 +352,15 @@ fn controller_fault(sig: &str) {
 /// its states) and exits non-zero naming the plant's fault, instead of
 /// commanding a robot that no longer obeys. Nothing here depends on
 /// start-up time: the stall follows the first command, the fault is
-/// certain, and the plant's 12 s leave the re-arm and a second controller's
-/// start-up seconds to spare.
+/// certain, and the plant's run (60 s) is ended by SIGTERM once the second
+/// controller has commanded for a while.
 #[test]
 fn controller_exits_naming_the_plant_fault() {
     let _cpu = crate::common::alone();
     let port = free_port();
     let rig = format!("named{port}");
     let mut rt = RT.to_vec();
-    rt[5] = "12";
+    rt[5] = "60";
     let mut plant = plant_serve(port, &rig, &rt);
     let mut ctl = control(port, &rig, &RT[..4]);
     // stall the controller only once it commands
@@ -378,18 +395,22 @@ fn controller_exits_naming_the_plant_fault() {
     eprintln!("{}", err.trim());
     assert!(ok && err.contains("re-armed"), "{err}");
     let mut ctl = control(port, &rig, &RT[..4]);
-    let (ok, out, err) = plant.wait(Duration::from_secs(30));
-    assert!(ok, "{err}");
-    let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let ctl_log = after_first_command(&mut ctl);
+    // half a second (25 periods) of the second controller's commands
+    std::thread::sleep(Duration::from_millis(500));
+    let s = stop_plant(&mut plant);
     eprintln!("after the re-arm: plant status {s}");
     assert_eq!(s["faults"], 1, "{s}");
     assert_eq!(s["rearms"], 1, "{s}");
     assert_eq!(s["state"], "Finished", "{s}");
     // the new controller's commands, numbered from 1 again, are taken
     assert_eq!(s["rejected_out_of_order"], 0, "{s}");
-    let (ok, _, err) = ctl.wait(Duration::from_secs(10));
+    let first = s["first_command_step"].as_f64().unwrap();
+    assert!(s["commands_applied"].as_f64().unwrap() >= 15.0, "{s}");
+    let (ok, _, _) = ctl.wait(Duration::from_secs(10));
+    let err = ctl_log.join().unwrap();
     assert!(ok, "the second controller finishes with the plant: {err}");
-    assert!(err.contains("first command"), "it commanded: {err}");
+    assert!(s["final_step"].as_f64().unwrap() > first, "{s}");
 }
 
 #[test]
@@ -472,15 +493,15 @@ fn only_the_allowed_user_commands_through_the_cli() {
         let rig = format!("acl{port}");
         // the plant's watchdog at RT's 100 ms (with RT[..6], the default
         // two periods, 40 ms: a loaded machine tripped it once in a
-        // fresh-clone CI run, failing a test that is about access)
-        // 5 s, so that even a slow controller start leaves periods to count
+        // fresh-clone CI run, failing a test that is about access);
+        // 60 s, ended by SIGTERM one second after the first command
         let mut extra = RT[..8].to_vec();
-        extra[5] = "5";
+        extra[5] = "60";
         extra.extend(["--dictionary", &dict_s, "--allow", "ctl"]);
         let mut plant = plant_serve(port, &rig, &extra);
         let mut c = RT[..4].to_vec();
         c.extend(["--user", user]);
-        let ctl = match pw {
+        let mut ctl = match pw {
             Some(pw) => {
                 let mut cmd = shri();
                 cmd.arg("control")
@@ -495,10 +516,11 @@ fn only_the_allowed_user_commands_through_the_cli() {
                 control(port, &rig, &c)
             }
         };
-        let (ok, out, err) = plant.wait(Duration::from_secs(20));
-        assert!(ok, "{err}");
+        // sent (applied or not, as the ACL says) for a second, 50 periods
+        let _log = after_first_command(&mut ctl);
+        std::thread::sleep(Duration::from_secs(1));
+        let s = stop_plant(&mut plant);
         drop(ctl);
-        let s: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
         eprintln!("{user}: plant status {s}");
         s
     };
@@ -506,9 +528,8 @@ fn only_the_allowed_user_commands_through_the_cli() {
     assert_eq!(obs["commands_received"], 0);
     assert_eq!(obs["commands_applied"], 0);
     let ok = run("ctl", None);
-    // 5 s at 50 Hz: 250 periods, of which the controller catches those
-    // after its process started and connected — counted from its first
-    // applied command, not from the plant's start: what must hold is that
+    // counted from its first applied command, not from the plant's
+    // start (the run is ended a second after it): what must hold is that
     // what it sent was applied (bar the one state that was already stale
     // when its first command arrived) and nothing was refused
     let (received, applied) = (
@@ -519,7 +540,7 @@ fn only_the_allowed_user_commands_through_the_cli() {
         .as_f64()
         .expect("a command applied");
     let periods = ok["final_step"].as_f64().unwrap() - first;
-    assert!(periods >= 1.0, "{ok}");
+    assert!(periods >= 40.0, "a second of commands: {ok}");
     // late periods (a command that arrived after the next tick) still count
     // as applied; at most a few lost on a loaded machine
     assert!(applied >= 0.9 * periods, "{ok}");
