@@ -32,12 +32,15 @@
 //!                      panda, g1_29dof → DIR/PINOCCHIO-<L>.md|json (default
 //!                      out/bench, label native); a skip line without the binary.
 //!                      `bench` runs it too.
-//! cargo xtask soak [--minutes 10] [--rate 1000] [--out DIR]
-//!                      opt-in: the bridge across two processes for M minutes
-//!                      each idle, beside a CPU hog (re-armed after each
-//!                      fault), and with the controller killed half-way and
-//!                      replaced → DIR/SOAK.md, soak.json, the logs (default
-//!                      out/soak)
+//! cargo xtask soak [--minutes 10] [--rate 1000] [--out DIR] [--only RUN,..]
+//!                  [--reference-samples 20000]
+//!                      opt-in: first raw zenoh's and the bridge's round trip
+//!                      between two processes (the reference), then the bridge
+//!                      across two processes for M minutes each idle (late
+//!                      periods judged against the reference), beside a CPU
+//!                      hog (re-armed after each fault), and with the
+//!                      controller killed half-way and replaced → DIR/SOAK.md,
+//!                      soak.json, the logs (default out/soak)
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -215,7 +218,7 @@ fn main() -> ExitCode {
         "pinocchio" => pinocchio::compare(&ws, &rest).map(|_| ()),
         "soak" => soak::soak(&ws, &rest),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ]>"
+            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ] [--only RUN,..]>"
                 .into(),
         ),
     });

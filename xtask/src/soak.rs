@@ -1,22 +1,34 @@
-//! `cargo xtask soak [--minutes M] [--rate HZ] [--out DIR]`: the bridge
-//! across two processes for a long time at a real rig's rate (opt-in, not
-//! in CI's default run). Three runs of `M` minutes each (default 10) at
-//! `HZ` (default 1000), plant `shri plant serve` and controller `shri
-//! control` on loopback with the default watchdog policy:
+//! `cargo xtask soak [--minutes M] [--rate HZ] [--out DIR] [--only RUN,..]
+//! [--reference-samples N]`: the bridge across two processes for a long
+//! time at a real rig's rate (opt-in, not in CI's default run).
 //!
-//! 1. **idle**: nothing else running;
-//! 2. **CPU hog**: busy-looping threads of this process beside the nodes
+//! First the **reference**, in the same run: `shri bridge bench
+//! --cross-process` (`N` round trips, default 20 000, of raw zenoh
+//! ping-pong and of the bridge between two processes, paced at `HZ`; 0
+//! skips it). Then three runs (or those `--only` names) of `M` minutes
+//! each (default 10) at `HZ` (default 1000), plant `shri plant serve` and
+//! controller `shri control` on loopback with the default watchdog policy:
+//!
+//! 1. **idle**: nothing else running; fails on a fault, or on late periods
+//!    above max(0.1 %, 2 × the reference's raw fraction of round trips
+//!    over one period);
+//! 2. **two-period**: idle, with the tightest watchdog deadline (two
+//!    periods) instead of the default policy's; the controller waits for
+//!    re-arms (`--wait-rearm`) and an operator loop re-arms the plant
+//!    (`shri plant arm`) whenever it faulted: faults per minute reported;
+//!    the run fails unless every fault was re-armed, seen by the
+//!    controller, and the run completed;
+//! 3. **CPU hog**: busy-looping threads of this process beside the nodes
 //!    (one per core, at most 4), started after the first command and
-//!    stopped at the end; the controller waits for re-arms
-//!    (`--wait-rearm`) and an operator loop re-arms the plant
-//!    (`shri plant arm`) whenever it faulted; the run fails unless every
-//!    fault was re-armed, seen by the controller, and the run completed;
-//! 3. **controller killed**: the controller is killed (SIGKILL) half-way;
+//!    stopped at the end; re-armed and judged as the two-period run;
+//! 4. **controller killed**: the controller is killed (SIGKILL) half-way;
 //!    the plant applies its safe action (measured on its own clock),
 //!    is re-armed, a new controller connects and the run completes.
 //!
 //! For each: the plant's final counters (faults, late periods as a share
-//! of the periods commanded, corrupt frames…), and for the faults the
+//! of the periods commanded, corrupt frames…), its round trip and tick
+//! lateness (the idle run's histograms too), both nodes' threads and
+//! wake-ups per period, and for the faults the
 //! delay between the plant's log line and the controller's (the other
 //! side's detection, the n-th fault of one to the n-th of the other, from
 //! the two logs' timestamps). Writes `DIR/SOAK.md` and `DIR/soak.json`
@@ -29,6 +41,9 @@ use std::time::{Duration, Instant};
 
 use crate::workspace::Workspace;
 use crate::{Result, shri_release};
+
+/// The runs, in order.
+const PHASES: [&str; 4] = ["idle", "two-period", "cpu-hog", "controller-killed"];
 
 /// The plant's log line of a fault (`PlantCore::log_fault`).
 const PLANT_FAULT: &str = "plant faulted:";
@@ -107,27 +122,30 @@ impl Rig {
         format!("tcp/127.0.0.1:{}", self.port)
     }
 
-    fn plant(&self, seconds: f64, log: &str) -> Result<Proc> {
+    /// The plant node; `deadline` (s) instead of the default policy's.
+    fn plant(&self, seconds: f64, deadline: Option<f64>, log: &str) -> Result<Proc> {
         let (rate, dur, ep) = (self.rate.to_string(), seconds.to_string(), self.ep());
         let sc = self.scenario.to_string_lossy().to_string();
-        self.node(
-            &[
-                "plant",
-                "serve",
-                &sc,
-                "--mode",
-                "real-time",
-                "--rate",
-                &rate,
-                "--duration",
-                &dur,
-                "--listen",
-                &ep,
-                "--rig",
-                &self.rig,
-            ],
-            log,
-        )
+        let mut a = vec![
+            "plant".to_string(),
+            "serve".into(),
+            sc,
+            "--mode".into(),
+            "real-time".into(),
+            "--rate".into(),
+            rate,
+            "--duration".into(),
+            dur,
+            "--listen".into(),
+            ep,
+            "--rig".into(),
+            self.rig.clone(),
+        ];
+        if let Some(d) = deadline {
+            a.extend(["--deadline".into(), d.to_string()]);
+        }
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        self.node(&a, log)
     }
 
     fn control(&self, wait_rearm: bool, log: &str) -> Result<Proc> {
@@ -233,6 +251,8 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
     let mut minutes = 10.0f64;
     let mut rate = 1000.0f64;
     let mut out = ws.root.join("out/soak");
+    let mut phases: Vec<String> = PHASES.iter().map(|p| p.to_string()).collect();
+    let mut reference_samples = 20_000u64;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut val = |what: &str| it.next().cloned().ok_or(format!("{what} needs a value"));
@@ -244,6 +264,17 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
             }
             "--rate" => rate = val("--rate")?.parse().map_err(|e| format!("--rate: {e}"))?,
             "--out" => out = PathBuf::from(val("--out")?),
+            "--only" => {
+                phases = val("--only")?.split(',').map(str::to_string).collect();
+                if let Some(p) = phases.iter().find(|p| !PHASES.contains(&p.as_str())) {
+                    return Err(format!("soak --only: unknown run '{p}' (runs: {PHASES:?})"));
+                }
+            }
+            "--reference-samples" => {
+                reference_samples = val("--reference-samples")?
+                    .parse()
+                    .map_err(|e| format!("--reference-samples: {e}"))?
+            }
             other => return Err(format!("soak: unknown argument {other}")),
         }
     }
@@ -265,29 +296,48 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         })
     };
     let mut rows = Vec::new();
+    let mut timing_rows = Vec::new();
+    let mut histograms = String::new();
     let mut failures: Vec<String> = Vec::new();
     let mut json = serde_json::Map::new();
-    for phase in ["idle", "cpu-hog", "controller-killed"] {
+    // the reference, in the same run: raw zenoh ping-pong and the bridge's
+    // round trip between two processes, paced at the rate
+    let reference = if reference_samples > 0 {
+        eprintln!("soak reference: {reference_samples} round trips of each kind at {rate} Hz …");
+        Some(reference_bench(&shri, rate, reference_samples)?)
+    } else {
+        None
+    };
+    let raw_over = reference
+        .as_ref()
+        .and_then(|r| r["round_trip"]["raw_over_one_period"].as_f64());
+    if let Some(r) = &reference {
+        json.insert("reference".into(), r.clone());
+    }
+    for phase in phases.iter().map(String::as_str) {
         let r = rig(phase)?;
         let (plog, clog) = (
             format!("{phase}-plant.log"),
             format!("{phase}-controller.log"),
         );
         eprintln!("soak {phase}: {minutes} min at {rate} Hz …");
-        let mut plant = r.plant(seconds + 1.0, &plog)?;
+        // the two-period run: the tightest deadline, re-armed after each fault
+        let deadline = (phase == "two-period").then_some(2.0 / rate);
+        let operated = phase == "cpu-hog" || phase == "two-period";
+        let mut plant = r.plant(seconds + 1.0, deadline, &plog)?;
         std::thread::sleep(Duration::from_millis(300));
-        let mut ctl = r.control(phase == "cpu-hog", &clog)?;
+        let mut ctl = r.control(operated, &clog)?;
         r.wait_first_command(&clog, Duration::from_secs(30))?;
         let t_start = Instant::now();
         let mut rearm_calls = 0u32;
         let mut rearm_failed = 0u32;
         let mut killed_at = None;
         match phase {
-            "cpu-hog" => {
+            "cpu-hog" | "two-period" => {
                 let cores = std::thread::available_parallelism()
                     .map_or(2, |n| n.get())
                     .min(4);
-                let _hog = Hog::new(cores);
+                let _hog = (phase == "cpu-hog").then(|| Hog::new(cores));
                 // the operator: re-arm whenever the plant faulted
                 let mut seen = 0;
                 while plant.0.try_wait().map_err(|e| e.to_string())?.is_none() {
@@ -324,7 +374,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         // fault the (one, living) controller saw (times of the day, mod 24 h)
         let pf = times(&plant_log, PLANT_FAULT);
         let cf = times(&r.log(&clog), CONTROLLER_FAULT);
-        let mut delays: Vec<f64> = if phase == "cpu-hog" {
+        let mut delays: Vec<f64> = if operated {
             pf.iter()
                 .zip(&cf)
                 .map(|(p, c)| (c - p).rem_euclid(86_400.0) * 1e3)
@@ -353,9 +403,26 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         if rearm_failed > 0 {
             problems.push(format!("{rearm_failed} re-arms failed"));
         }
+        // the late-period criterion against the transport measured now
+        let late_bound = raw_over.map(|r| (2.0 * 100.0 * r).max(0.1));
+        if phase == "idle"
+            && let Some(b) = late_bound
+            && (pct("late_periods").is_nan() || pct("late_periods") > b)
+        {
+            problems.push(format!(
+                "late periods {:.3} % above max(0.1 %, 2 × raw zenoh's {:.3} % over one period) = {b:.3} %",
+                pct("late_periods"),
+                100.0 * raw_over.unwrap_or(f64::NAN)
+            ));
+        }
+        let ctl_process = controller_process(&r.log(&clog));
+        timing_rows.push(timing_row(phase, &st, &ctl_process));
+        if phase == "idle" {
+            histograms = histogram_table(&st);
+        }
         match phase {
             "idle" if g("faults") != 0.0 => problems.push("faults when idle".into()),
-            "cpu-hog" if g("faults") != g("rearms") || cf.len() != pf.len() => {
+            "cpu-hog" | "two-period" if g("faults") != g("rearms") || cf.len() != pf.len() => {
                 problems.push(format!(
                     "{} faults, {} re-arms, {} seen by the controller",
                     pf.len(),
@@ -370,9 +437,10 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         }
         failures.extend(problems.iter().map(|p| format!("{phase}: {p}")));
         rows.push(format!(
-            "| {phase} | {:.0} | {} | {} | {} | {:.3} % | {:.3} % | {} | {} | {} | {} |",
+            "| {phase} | {:.0} | {} ({:.1} / min) | {} | {} | {:.3} % | {:.3} % | {} | {} | {} | {} |",
             periods,
             g("faults"),
+            g("faults") / (periods / rate / 60.0),
             g("rearms"),
             g("rejected_corrupt"),
             pct("late_periods"),
@@ -404,6 +472,8 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
                 "controller_detection_delay_ms": delays, "rearm_calls": rearm_calls,
                 "controller_killed_at_s": killed_at,
                 "plant_exit_ok": ps.success(), "controller_exit_ok": cs.success(),
+                "controller_process": ctl_process,
+                "late_bound_pct": late_bound,
                 "problems": problems,
             }),
         );
@@ -414,8 +484,20 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
          Logs beside this file.\n\n\
          | run | periods | faults | re-arms | corrupt | late | late > 1 period | tick overruns | \
          controller saw the fault after the plant | plant's reaction (last fault) | result |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
-        rows.join("\n")
+         |---|---|---|---|---|---|---|---|---|---|---|\n{}\n\n\
+         ## Timing (µs) and scheduling, from the first command\n\n\
+         Round trip: from the plant encoding a state to its callback receiving the command \
+         answering it. Tick lateness: how late the plant's tick started. Quantiles are bucket \
+         upper bounds. Wake-ups: voluntary context switches of all the node's threads per period.\n\n\
+         | run | round trip p50 / p99 / p99.9 / max | tick lateness p50 / p99 / max | \
+         plant threads, wake-ups / period | controller threads, wake-ups / period |\n\
+         |---|---|---|---|---|\n{}\n\n{}{}",
+        rows.join("\n"),
+        timing_rows.join("\n"),
+        reference
+            .as_ref()
+            .map_or(String::new(), |r| reference_text(r, raw_over)),
+        histograms,
     );
     std::fs::write(out.join("SOAK.md"), &md).map_err(|e| e.to_string())?;
     std::fs::write(
@@ -429,4 +511,120 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
     } else {
         Err(format!("soak: {}", failures.join("; ")))
     }
+}
+
+/// `shri bridge bench --cross-process --json` paced at `rate`, `samples`
+/// round trips of each kind (raw zenoh, the bridge).
+fn reference_bench(shri: &PathBuf, rate: f64, samples: u64) -> Result<serde_json::Value> {
+    let out = Command::new(shri)
+        .args([
+            "bridge",
+            "bench",
+            "--cross-process",
+            "--json",
+            "--realtime-seconds",
+            "0",
+        ])
+        .args([
+            "--rate",
+            &rate.to_string(),
+            "--samples",
+            &samples.to_string(),
+        ])
+        .output()
+        .map_err(|e| e.to_string())?;
+    if !out.status.success() {
+        return Err(format!(
+            "bridge bench: {}",
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    serde_json::from_slice(&out.stdout).map_err(|e| format!("bridge bench: {e}"))
+}
+
+/// The reference's lines for SOAK.md.
+fn reference_text(r: &serde_json::Value, raw_over: Option<f64>) -> String {
+    let rt = &r["round_trip"];
+    let q = |k: &str, f: &str| rt[k][f].as_f64().unwrap_or(f64::NAN);
+    let row = |k: &str| {
+        format!(
+            "| {k} | {:.0} | {:.0} | {:.0} | {:.0} | {:.3} % |",
+            q(k, "median_us"),
+            q(k, "p99_us"),
+            q(k, "p999_us"),
+            q(k, "max_us"),
+            100.0
+                * rt[format!("{k}_over_one_period")]
+                    .as_f64()
+                    .unwrap_or(f64::NAN)
+        )
+    };
+    format!(
+        "## Reference, measured in this run\n\n`shri bridge bench --cross-process`: {} round trips \
+         of each kind between two processes, paced at {} Hz (µs). The idle run's late periods must \
+         stay within max(0.1 %, 2 × raw's over one period) = {:.3} %.\n\n\
+         | kind | median | p99 | p99.9 | max | over one period |\n|---|---|---|---|---|---|\n{}\n{}\n\n\
+         bridge / raw median: {:.3}\n\n",
+        q("raw", "samples"),
+        r["paced_hz"],
+        raw_over.map_or(f64::NAN, |v| (200.0 * v).max(0.1)),
+        row("raw"),
+        row("bridge"),
+        rt["median_ratio"].as_f64().unwrap_or(f64::NAN)
+    )
+}
+
+/// The controller's threads and wake-ups per period, from its last line
+/// (`…; process: 2 threads, 3.00 wake-ups and 0.01 preemptions per period; …`).
+fn controller_process(log: &str) -> serde_json::Value {
+    let Some(p) = log.lines().rev().find_map(|l| l.split("process: ").nth(1)) else {
+        return serde_json::Value::Null;
+    };
+    let words: Vec<&str> = p.split_whitespace().collect();
+    let num = |i: usize| {
+        words
+            .get(i)
+            .and_then(|w| w.trim_end_matches(',').parse::<f64>().ok())
+    };
+    serde_json::json!({"threads": num(0), "wakeups_per_period": num(2)})
+}
+
+fn timing_row(phase: &str, st: &serde_json::Value, ctl: &serde_json::Value) -> String {
+    let t = &st["timing_us"];
+    let f = |v: &serde_json::Value| v.as_f64().map_or("–".into(), |x| format!("{x:.0}"));
+    let h = |k: &str, qs: &[&str]| {
+        qs.iter()
+            .map(|q| f(&t[k][*q]))
+            .collect::<Vec<_>>()
+            .join(" / ")
+    };
+    let pr = &st["process"];
+    let wk = |v: &serde_json::Value| v.as_f64().map_or("–".into(), |x| format!("{x:.2}"));
+    format!(
+        "| {phase} | {} | {} | {}, {} | {}, {} |",
+        h(
+            "round_trip",
+            &["p50_at_most", "p99_at_most", "p999_at_most", "max"]
+        ),
+        h("tick_lateness", &["p50_at_most", "p99_at_most", "max"]),
+        pr["threads_at_end"],
+        wk(&pr["wakeups_per_period"]),
+        ctl["threads"],
+        wk(&ctl["wakeups_per_period"]),
+    )
+}
+
+/// The idle run's histograms of round trip and tick lateness.
+fn histogram_table(st: &serde_json::Value) -> String {
+    let t = &st["timing_us"];
+    let b = |k: &str| t[k]["buckets"].as_array().cloned().unwrap_or_default();
+    let (rt, tl) = (b("round_trip"), b("tick_lateness"));
+    let mut s = String::from(
+        "## Idle run: histograms\n\n| below (µs) | round trips | ticks |\n|---|---|---|\n",
+    );
+    for (a, c) in rt.iter().zip(&tl) {
+        let edge = a[0].as_u64().map_or("above".into(), |e| e.to_string());
+        s += &format!("| {edge} | {} | {} |\n", a[1], c[1]);
+    }
+    s
 }
