@@ -13,10 +13,13 @@ use std::time::{Duration, Instant};
 /// (or in its environment).
 ///
 /// Measured on a 2-core VM, `scenarios/ch6.toml` at 1 kHz across two
-/// processes, three interleaved 20 s pairs: the plant's threads 7 → 2 and
-/// the controller's 6–7 → 2, context switches per period 6.0 → 4.0 and
-/// 5.1 → 3.0, late periods 0.57 / 0.64 / 0.63 % → 0.35 / 0.51 / 0.36 %
-/// (zenoh's default: two `rx` workers and one thread per other runtime).
+/// processes (zenoh's default: two `rx` workers and one thread per other
+/// runtime): with the channel-based plant loop, three interleaved 20 s
+/// pairs, the plant's threads 7 → 2 and the controller's 6–7 → 2, context
+/// switches per period 6.0 → 4.0 and 5.1 → 3.0, late periods
+/// 0.57 / 0.64 / 0.63 % → 0.35 / 0.51 / 0.36 %; with the plant loop of this
+/// crate, two interleaved 60 s pairs, late periods 0.75 / 0.95 % → 0.55 /
+/// 0.46 %, wake-ups per period (plant) 5.0 → 3.0.
 pub const ZENOH_RUNTIME: &str = "(app: (worker_threads: 1), rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app))";
 
 /// The upper edges of [`Histogram`]'s buckets (µs); a last bucket holds
@@ -246,12 +249,23 @@ pub struct RtSetup {
     /// Lock the process's memory, current and future (`mlockall`): no
     /// page faults in the loop.
     pub lock_memory: bool,
+    /// Ask the kernel to keep every CPU's idle-state exit latency at most
+    /// this many µs while the node runs (Linux PM QoS, `/dev/cpu_dma_latency`;
+    /// 0: idle CPUs poll instead of halting). System-wide and power-hungry:
+    /// measured on a 2-core VM it cut the state→command round trip's
+    /// median about 3× (266 → 90 µs) but not the late periods, and the
+    /// worst tick came later (7 ms against 2 ms).
+    pub idle_latency_us: Option<u32>,
 }
 
 /// What [`RtSetup::apply`] did: per item asked for, `Ok` or the OS's
-/// reason for refusing it.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+/// reason for refusing it. Keep it for the run: it holds the idle-latency
+/// request, which ends when it is dropped.
+#[derive(Debug, Clone, Default)]
 pub struct RtApplied {
+    /// The idle-latency request (µs).
+    pub idle_latency: Option<Result<u32, String>>,
+    idle_request: Option<std::sync::Arc<std::fs::File>>,
     /// SCHED_FIFO.
     pub fifo: Option<Result<u8, String>>,
     /// CPU pinning.
@@ -266,6 +280,7 @@ impl RtApplied {
         self.fifo.as_ref().is_none_or(Result::is_ok)
             && self.cpu.as_ref().is_none_or(Result::is_ok)
             && self.lock_memory.as_ref().is_none_or(Result::is_ok)
+            && self.idle_latency.as_ref().is_none_or(Result::is_ok)
     }
 }
 
@@ -285,6 +300,11 @@ impl std::fmt::Display for RtApplied {
         match &self.lock_memory {
             Some(Ok(())) => parts.push("memory locked".into()),
             Some(Err(e)) => parts.push(format!("memory locking: refused ({e})")),
+            None => {}
+        }
+        match &self.idle_latency {
+            Some(Ok(us)) => parts.push(format!("idle latency ≤ {us} µs")),
+            Some(Err(e)) => parts.push(format!("idle latency: refused ({e})")),
             None => {}
         }
         if parts.is_empty() {
@@ -308,6 +328,15 @@ impl RtSetup {
         }
         if self.lock_memory {
             done.lock_memory = Some(lock_memory());
+        }
+        if let Some(us) = self.idle_latency_us {
+            match idle_latency(us) {
+                Ok(f) => {
+                    done.idle_latency = Some(Ok(us));
+                    done.idle_request = Some(std::sync::Arc::new(f));
+                }
+                Err(e) => done.idle_latency = Some(Err(e)),
+            }
         }
         if *self != Self::default() {
             if done.all_applied() {
@@ -369,6 +398,20 @@ fn lock_memory() -> Result<(), String> {
     Err("mlockall exists on Unix only".into())
 }
 
+/// Opens the PM QoS request; it holds while the file is open.
+fn idle_latency(us: u32) -> Result<std::fs::File, String> {
+    use std::io::Write;
+    let path = "/dev/cpu_dma_latency";
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| format!("{path}: {e}"))?;
+    let v = i32::try_from(us).map_err(|_| format!("{us} µs is too large"))?;
+    f.write_all(&v.to_ne_bytes())
+        .map_err(|e| format!("{path}: {e}"))?;
+    Ok(f)
+}
+
 #[cfg(test)]
 mod setup_tests {
     use super::*;
@@ -380,6 +423,7 @@ mod setup_tests {
             fifo_priority: Some(0),
             cpu: Some(4096),
             lock_memory: false,
+            idle_latency_us: None,
         }
         .apply();
         assert!(!done.all_applied(), "{done}");

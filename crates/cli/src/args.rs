@@ -46,6 +46,9 @@ pub struct RtArgs {
     /// Lock the process's memory (mlockall): no page faults in the loop.
     #[arg(long)]
     pub lock_memory: bool,
+    /// Keep idle CPUs within this exit latency while the node runs (µs; 0: they poll; Linux PM QoS, system-wide, power-hungry).
+    #[arg(long)]
+    pub idle_latency_us: Option<u32>,
 }
 
 impl RtArgs {
@@ -55,6 +58,7 @@ impl RtArgs {
             fifo_priority: self.rt_priority,
             cpu: self.cpu,
             lock_memory: self.lock_memory,
+            idle_latency_us: self.idle_latency_us,
         }
     }
 }

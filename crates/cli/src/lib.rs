@@ -9,7 +9,7 @@
 //! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
 //! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
 //! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
-//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--rt-priority N] [--cpu N] [--lock-memory]
+//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--rt-priority N] [--cpu N] [--lock-memory] [--idle-latency-us N]
 //! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
 //! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
