@@ -212,6 +212,12 @@ pub fn run_plant<B: Backend>(
     };
 
     if lockstep {
+        let Commands::Channel(sub_cmd) = &cmds else {
+            return Err(Error::Zenoh {
+                what: "receive command",
+                reason: "a lockstep node without its command channel".into(),
+            });
+        };
         'run: loop {
             let fin = core.is_final();
             publish(&pub_state, core.state_message()?)?;
@@ -230,9 +236,6 @@ pub fn run_plant<B: Backend>(
                 // with the same command, so the run stays deterministic
                 let retry_at = wait_from + core.retry;
                 let at = core.watchdog_at().map_or(retry_at, |w| w.min(retry_at));
-                let Commands::Channel(sub_cmd) = &cmds else {
-                    unreachable!("lockstep receives on a channel")
-                };
                 match sub_cmd.recv_deadline(at) {
                     Ok(Some(s)) => match core.on_command(&s.payload().to_bytes(), Instant::now()) {
                         CommandOutcome::Applied => {
@@ -297,12 +300,8 @@ pub fn run_plant<B: Backend>(
                 let mut refused = false;
                 cmds.drain(|b, at| refused |= core.on_command(b, at) == CommandOutcome::Refused);
                 let now = Instant::now();
-                if refused {
-                    core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
-                    publish(&pub_status, core.status_message()?)?;
-                    core.log_fault();
-                }
-                if core.check_watchdog(now) {
+                // a refusal or the watchdog: the safe action at once
+                if refused || core.check_watchdog(now) {
                     core.apply_now(wall_t(now).min(core.t + core.cfg.period))?;
                     publish(&pub_status, core.status_message()?)?;
                     core.log_fault();
@@ -317,12 +316,13 @@ pub fn run_plant<B: Backend>(
                     break;
                 }
             }
-            note_start(core);
             let lateness = Instant::now().saturating_duration_since(next);
             core.record_tick_lateness(lateness);
             core.tick(lateness > period)?;
             k += 1;
             publish(&pub_state, core.state_message()?)?;
+            // the one read of /proc, in the period's slack after the state
+            note_start(core);
             if core.is_final() {
                 break;
             }

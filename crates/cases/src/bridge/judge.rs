@@ -60,7 +60,7 @@ pub(super) fn histogram_json(h: &shri_bridge_zenoh::rt::Histogram) -> serde_json
 
 /// A node's threads and context switches per period between two
 /// snapshots, as JSON (`null` when either is missing).
-pub fn process_json(
+pub(super) fn process_json(
     start: Option<shri_bridge_zenoh::rt::ProcessStats>,
     end: Option<shri_bridge_zenoh::rt::ProcessStats>,
     periods: u64,
