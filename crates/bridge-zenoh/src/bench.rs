@@ -268,32 +268,25 @@ fn raw_keys(keys: &Keys) -> (String, String) {
     )
 }
 
-/// The answering side of [`round_trip`]: a controller core answering each
-/// state with its command on its own thread (as the controller node does),
-/// and a raw echo answering each ping with a pong of the command's size in
-/// zenoh's callback (as zenoh's `z_pong` does), until `stop`; then
-/// declares the controller's liveliness token, so that the measuring side
-/// (in this process or another: `shri bridge bench --cross-process`) knows
-/// both are subscribed.
+/// The answering side of [`round_trip`]: the controller node's own
+/// [`run_controller`] answering each state in zenoh's callback, and a raw
+/// echo answering each ping with a pong of the command's size, also in
+/// zenoh's callback (as zenoh's `z_pong` does), until `stop`. The
+/// controller's liveliness token tells the measuring side (in this process
+/// or another: `shri bridge bench --cross-process`) that both are
+/// subscribed.
 ///
 /// # Errors
-/// zenoh failures.
+/// zenoh failures, no measuring side within 60 s.
 pub fn echo_side(
     session: &zenoh::Session,
     keys: &Keys,
     n: usize,
-    stop: &AtomicBool,
+    stop: crate::StopFlag,
 ) -> Result<(), Error> {
     let (_, command_bytes) = message_sizes(n)?;
     let pong_payload = vec![0x5Au8; command_bytes];
     let (ping_k, pong_k) = raw_keys(keys);
-    let sub_state = session
-        .declare_subscriber(keys.state())
-        .wait()
-        .map_err(zerr("declare subscriber"))?;
-    let pub_cmd = fast_publisher(session, keys.command())?;
-    // the raw echo answers in zenoh's callback, as zenoh's z_pong does: no
-    // channel, no thread of its own
     let pub_pong = session
         .declare_publisher(pong_k)
         .congestion_control(CongestionControl::Block)
@@ -308,32 +301,17 @@ pub fn echo_side(
         })
         .wait()
         .map_err(zerr("declare subscriber"))?;
-    let _token = session
-        .liveliness()
-        .declare_token(keys.alive_controller())
-        .wait()
-        .map_err(zerr("declare liveliness token"))?;
-    std::thread::scope(|scope| -> Result<(), Error> {
-        let ctrl = scope.spawn(|| -> Result<(), Error> {
-            let mut core = bench_controller(n, 0.5)?;
-            while !stop.load(Ordering::Relaxed) {
-                if let Ok(Some(s)) = sub_state.recv_timeout(Duration::from_millis(50))
-                    && let Ok(StateOutcome::Command { len, .. }) =
-                        core.on_state(&s.payload().to_bytes(), &mut |_| {})
-                {
-                    pub_cmd
-                        .put(core.command_bytes(len))
-                        .wait()
-                        .map_err(zerr("put"))?;
-                }
-            }
-            Ok(())
-        });
-        ctrl.join().map_err(|_| Error::Zenoh {
-            what: "round trip",
-            reason: "the controller thread panicked".into(),
-        })?
-    })
+    let opts = ControllerOptions {
+        connect_timeout: Duration::from_secs(60),
+        // the measuring side pauses between its blocks of round trips
+        plant_timeout: Duration::from_secs(3600),
+        lockstep: false,
+        ..ControllerOptions::default()
+    };
+    let core = bench_controller(n, 0.5)?;
+    run_controller(session, keys, core, opts, Some(stop), &mut |_| {}, None)
+        .1
+        .map(|_| ())
 }
 
 pub use crate::rt::sleep_until;
@@ -373,6 +351,12 @@ pub fn measure(
         .map_err(zerr("declare subscriber"))?;
     let (state_bytes, command_bytes) = message_sizes(n)?;
     let ping_payload = vec![0xA5u8; state_bytes];
+    // the controller node waits for a plant's token
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_plant())
+        .wait()
+        .map_err(zerr("declare liveliness token"))?;
     crate::controller::wait_for_token(session, &keys.alive_controller(), Duration::from_secs(10))?;
     // the echo's token is up; ping until a pong proves the path both ways
     let handshake = Instant::now();
@@ -490,9 +474,9 @@ pub fn measure(
 /// zenoh failures, or a peer that stops answering for 5 s.
 pub fn round_trip(samples: usize, warmup: usize, n: usize) -> Result<RoundTrip, Error> {
     let (sa, sb, keys) = pair("rt")?;
-    let stop = AtomicBool::new(false);
+    let stop = Arc::new(AtomicBool::new(false));
     std::thread::scope(|scope| {
-        let echo = scope.spawn(|| echo_side(&sb, &keys, n, &stop));
+        let echo = scope.spawn(|| echo_side(&sb, &keys, n, stop.clone()));
         let r = measure(&sa, &keys, samples, warmup, n, None);
         stop.store(true, Ordering::Relaxed);
         let e = echo.join();
@@ -568,7 +552,7 @@ pub fn real_time(
         let stop_c = stop.clone();
         let sb_ref = &sb;
         let ctrl = scope.spawn(move || {
-            let mut c = ControllerCore::new(
+            let c = ControllerCore::new(
                 PidController {
                     n,
                     kp: 20.0,
@@ -586,15 +570,7 @@ pub fn real_time(
                 plant_timeout: Duration::from_secs(1),
                 ..ControllerOptions::default()
             };
-            run_controller(
-                sb_ref,
-                &keys_c,
-                &mut c,
-                opts,
-                Some(stop_c),
-                &mut |_| {},
-                &mut |_| false,
-            )
+            run_controller(sb_ref, &keys_c, c, opts, Some(stop_c), &mut |_| {}, None).1
         });
         // give the controller time to subscribe before the clock starts
         std::thread::sleep(Duration::from_millis(500));

@@ -38,8 +38,8 @@ pub mod secret;
 
 pub use config::{Credentials, Keys, LoopMode, PlantConfig, SafeAction, SessionConfig};
 pub use controller::{
-    ControllerCore, ControllerCounters, ControllerOptions, ControllerReport, Row, StateOutcome,
-    run_controller, send_arm, wait_for_token,
+    ControllerCore, ControllerCounters, ControllerOptions, ControllerReport, DropHook, Row,
+    StateOutcome, run_controller, send_arm, wait_for_token,
 };
 pub use error::{Error, HardwareError};
 pub use plant::{
@@ -60,6 +60,12 @@ pub fn free_local_port() -> std::io::Result<u16> {
         .local_addr()?
         .port())
 }
+
+/// Counts allocations per thread in the unit tests (the answering
+/// callback's allocation-free step); forwards to the system allocator.
+#[cfg(test)]
+#[global_allocator]
+static GLOBAL: shri_core::testing::CountingAllocator = shri_core::testing::CountingAllocator;
 
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]

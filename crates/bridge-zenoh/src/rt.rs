@@ -215,10 +215,11 @@ mod tests {
     #[test]
     fn the_process_is_read_on_linux() {
         if cfg!(target_os = "linux") {
-            let a = ProcessStats::read().expect("/proc/self/task");
             std::thread::sleep(Duration::from_millis(2));
-            let b = ProcessStats::read().expect("/proc/self/task");
-            assert!(a.threads >= 1 && b.voluntary > a.voluntary, "{a:?} {b:?}");
+            let a = ProcessStats::read().expect("/proc/self/task");
+            // not compared with a second reading: the sums are over the
+            // threads alive, and other tests' threads come and go
+            assert!(a.threads >= 1 && a.voluntary >= 1, "{a:?}");
         }
     }
 
@@ -233,8 +234,10 @@ mod tests {
 }
 
 /// The optional real-time setup of a node's loop thread (the thread that
-/// calls [`run_plant`](crate::run_plant) or
-/// [`run_controller`](crate::run_controller)): each item is tried, and
+/// calls [`run_plant`](crate::run_plant); for the controller node, the
+/// thread that answers the states in zenoh's callback, given its
+/// [`thread_part`](Self::thread_part) through
+/// [`ControllerOptions::rt`](crate::ControllerOptions::rt)): each item is tried, and
 /// refused without failing the run where the OS does not permit it
 /// ([`RtSetup::apply`] says which). zenoh's own threads are left as they
 /// are: SCHED_FIFO on a whole zenoh process made a raw ping-pong's tail
@@ -316,6 +319,26 @@ impl std::fmt::Display for RtApplied {
 }
 
 impl RtSetup {
+    /// The items of one thread (SCHED_FIFO, pinning): what the controller
+    /// node applies to the thread that answers states (zenoh's callback
+    /// thread, [`ControllerOptions::rt`](crate::ControllerOptions::rt)).
+    pub fn thread_part(&self) -> Self {
+        Self {
+            fifo_priority: self.fifo_priority,
+            cpu: self.cpu,
+            ..Self::default()
+        }
+    }
+
+    /// The items of the whole process (locked memory, idle latency).
+    pub fn process_part(&self) -> Self {
+        Self {
+            lock_memory: self.lock_memory,
+            idle_latency_us: self.idle_latency_us,
+            ..Self::default()
+        }
+    }
+
     /// Applies the setup to the calling thread (and, for the memory, the
     /// process); logs what was applied and what refused.
     pub fn apply(&self) -> RtApplied {

@@ -77,7 +77,7 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
     system_with(sc, model, &cfg, bounds)
 }
 
-fn system_with<B: BoundSource + 'static>(
+fn system_with<B: BoundSource + Send + 'static>(
     sc: &Scenario,
     model: &Model,
     cfg: &TanBlfConfig,

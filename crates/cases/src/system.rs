@@ -32,9 +32,9 @@ pub struct System {
     /// The plant.
     pub plant: Box<dyn Plant>,
     /// The controller.
-    pub controller: Box<dyn Controller>,
+    pub controller: Box<dyn Controller + Send>,
     /// The reference the controller tracks.
-    pub reference: Box<dyn ReferenceSource>,
+    pub reference: Box<dyn ReferenceSource + Send>,
     /// Initial plant state.
     pub x0: Vec<f64>,
     /// Initial controller state.
@@ -54,7 +54,8 @@ pub struct System {
 }
 
 /// The local closed loop of a [`System`].
-pub type Sim = Simulation<Box<dyn Plant>, Box<dyn Controller>, Box<dyn ReferenceSource>>;
+pub type Sim =
+    Simulation<Box<dyn Plant>, Box<dyn Controller + Send>, Box<dyn ReferenceSource + Send>>;
 
 impl System {
     /// The same loop sampled at `period` with `substeps` RK4 steps.
@@ -487,7 +488,7 @@ pub fn noise(sc: &Scenario) -> Option<Noise> {
 ///
 /// # Errors
 /// A reference that is not one channel per joint, or invalid.
-pub fn joint_system<C: Controller + 'static>(
+pub fn joint_system<C: Controller + Send + 'static>(
     sc: &Scenario,
     model: &Model,
     plant: JointPlant,
@@ -503,7 +504,7 @@ pub fn joint_system<C: Controller + 'static>(
     }
     let reference: Analytic = sc.analytic_reference()?;
     let mode = mode(sc)?;
-    let (controller, safety): (Box<dyn Controller>, _) = match &sc.safety {
+    let (controller, safety): (Box<dyn Controller + Send>, _) = match &sc.safety {
         Some(spec) if spec.enabled => {
             let Mode::Sampled { period, .. } = mode else {
                 return Err(sc.err(

@@ -350,5 +350,5 @@ pub fn echo(connect: &str, rig: &str, channels: usize) -> Result<(), String> {
         .to_zenoh(&keys)
         .map_err(|e| e.to_string())?;
     let session = open_session(zc).map_err(|e| e.to_string())?;
-    shri_bridge_zenoh::bench::echo_side(&session, &keys, channels, &stop).map_err(|e| e.to_string())
+    shri_bridge_zenoh::bench::echo_side(&session, &keys, channels, stop).map_err(|e| e.to_string())
 }

@@ -66,20 +66,34 @@ fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
 /// Runs a controller node in real time until `stop` or the plant's final
 /// sample, withholding the commands for which `withhold` says so; on a
 /// plant fault it stops, or waits for the re-arm with `wait_rearm`.
-fn real_time<C: shri_core::Controller, R: shri_core::ReferenceSource>(
+fn real_time<C, R>(
     session: &zenoh::Session,
     keys: &shri_bridge_zenoh::Keys,
-    core: &mut ControllerCore<C, R>,
+    core: ControllerCore<C, R>,
     stop: Arc<AtomicBool>,
     wait_rearm: bool,
-    withhold: &mut dyn FnMut(u64) -> bool,
-) -> Result<shri_bridge_zenoh::ControllerReport, Error> {
+    withhold: impl FnMut(u64) -> bool + Send + 'static,
+) -> Result<shri_bridge_zenoh::ControllerReport, Error>
+where
+    C: shri_core::Controller + Send + 'static,
+    R: shri_core::ReferenceSource + Send + 'static,
+{
     let opts = ControllerOptions {
         lockstep: false,
         wait_rearm,
         ..ControllerOptions::default()
     };
-    run_controller(session, keys, core, opts, Some(stop), &mut |_| {}, withhold)
+    let hook: shri_bridge_zenoh::DropHook = Box::new(withhold);
+    run_controller(
+        session,
+        keys,
+        core,
+        opts,
+        Some(stop),
+        &mut |_| {},
+        Some(hook),
+    )
+    .1
 }
 
 /// The controller freezes (stops sending) mid-run: the plant applies its
@@ -113,27 +127,27 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     let (report, rearmed_at) = std::thread::scope(|s| {
         let (keys_c, phase_c, stop_c, sb) = (keys.clone(), phase.clone(), stop.clone(), &sb);
         let ctl = s.spawn(move || {
-            let mut c = controller(period);
+            let c = controller(period);
             let mut rows: Vec<(u64, Vec<f64>)> = Vec::new();
             let opts = ControllerOptions {
                 lockstep: false,
                 wait_rearm: true,
                 ..ControllerOptions::default()
             };
-            let r = run_controller(
+            let (c, r) = run_controller(
                 sb,
                 &keys_c,
-                &mut c,
+                c,
                 opts,
                 Some(stop_c),
                 &mut |row| rows.push((row.step, row.xi.to_vec())),
-                &mut |seq| {
+                Some(Box::new(move |seq| {
                     if seq > 40 {
                         let _ =
                             phase_c.compare_exchange(0, 1, Ordering::Relaxed, Ordering::Relaxed);
                     }
                     phase_c.load(Ordering::Relaxed) == 1
-                },
+                })),
             );
             (r, *c.counters(), rows)
         });
@@ -228,14 +242,13 @@ fn controller_stops_and_names_the_plant_fault() {
     let (p, (c, stopped_at), fault_seen_at) = std::thread::scope(|s| {
         let (keys_c, sb, stop_c) = (keys.clone(), &sb, stop.clone());
         let ctl = s.spawn(move || {
-            let mut c = controller(period);
+            let c = controller(period);
             let opts = ControllerOptions {
                 lockstep: false,
                 ..ControllerOptions::default()
             };
-            let r = run_controller(sb, &keys_c, &mut c, opts, None, &mut |_| {}, &mut |seq| {
-                seq > 30
-            });
+            let hook: shri_bridge_zenoh::DropHook = Box::new(|seq| seq > 30);
+            let (_, r) = run_controller(sb, &keys_c, c, opts, None, &mut |_| {}, Some(hook));
             // the plant has nothing more to show once the controller stopped
             stop_c.store(true, Ordering::Relaxed);
             (r, Instant::now())
@@ -328,20 +341,20 @@ fn controller_stops_when_the_plant_is_lost() {
     let (p, c, lost_after) = std::thread::scope(|s| {
         let (keys_c, sb, commanding_c) = (keys.clone(), &sb, commanding.clone());
         let ctl = s.spawn(move || {
-            let mut c = controller_with_telemetry(period, 0);
+            let c = controller_with_telemetry(period, 0);
             let opts = ControllerOptions {
                 lockstep: false,
                 plant_timeout: timeout,
                 ..ControllerOptions::default()
             };
-            let r = run_controller(
+            let (_, r) = run_controller(
                 sb,
                 &keys_c,
-                &mut c,
+                c,
                 opts,
                 None,
                 &mut |_| commanding_c.store(true, Ordering::Relaxed),
-                &mut |_| false,
+                None,
             );
             (r, Instant::now())
         });
@@ -401,14 +414,14 @@ fn random_command_drops_are_survived_and_counted() {
     cfg.deadline = Some(10.0 * period);
     let mut core = plant(cfg);
     let (sa, sb, keys, _) = common::pair("drops");
-    let dropped = AtomicU64::new(0);
+    let dropped = Arc::new(AtomicU64::new(0));
     let stop = Arc::new(AtomicBool::new(false));
     let p = std::thread::scope(|s| {
-        let (keys_c, sb, stop_c, dropped) = (keys.clone(), &sb, stop.clone(), &dropped);
+        let (keys_c, sb, stop_c, dropped) = (keys.clone(), &sb, stop.clone(), dropped.clone());
         let ctl = s.spawn(move || {
-            let mut c = controller(period);
+            let c = controller(period);
             let mut rng = shri_core::rng::SplitMix64::new(3);
-            real_time(sb, &keys_c, &mut c, stop_c, false, &mut |_| {
+            real_time(sb, &keys_c, c, stop_c, false, move |_| {
                 let d = rng.uniform() < 0.1;
                 if d {
                     dropped.fetch_add(1, Ordering::Relaxed);
@@ -455,21 +468,21 @@ fn lockstep_with_lost_commands_gives_the_same_run() {
         let p = std::thread::scope(|s| {
             let (keys_c, sb, rows, dropped) = (keys.clone(), &sb, &mut rows, &mut dropped);
             let ctl = s.spawn(move || {
-                let mut c = controller(period);
+                let c = controller(period);
                 let mut rng = shri_core::rng::SplitMix64::new(11);
-                run_controller(
+                let (_, r) = run_controller(
                     sb,
                     &keys_c,
-                    &mut c,
+                    c,
                     ControllerOptions::default(),
                     None,
                     &mut |r| rows.push((r.t, r.telemetry.to_vec(), r.u.to_vec())),
-                    &mut |_| {
-                        let d = rng.uniform() < drop_rate;
-                        *dropped += u64::from(d);
-                        d
-                    },
-                )
+                    Some(Box::new(move |_| rng.uniform() < drop_rate)),
+                );
+                if let Ok(r) = &r {
+                    *dropped = r.dropped;
+                }
+                r
             });
             let p = run_plant(&sa, &keys, &mut core, None);
             ctl.join().unwrap().unwrap();
@@ -554,8 +567,8 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
         let (report, t_freeze) = std::thread::scope(|s| {
             let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
             let ctl = s.spawn(move || {
-                let mut c = controller_with_telemetry(period, 0);
-                real_time(sb, &keys_c, &mut c, stop_c, false, &mut |_| {
+                let c = controller_with_telemetry(period, 0);
+                real_time(sb, &keys_c, c, stop_c, false, move |_| {
                     frozen_c.load(Ordering::Relaxed)
                 })
             });
@@ -668,19 +681,19 @@ fn lockstep_fault_and_rearm_keep_the_run() {
         let (p, c, ctl) = std::thread::scope(|s| {
             let (keys_c, sb, rows, phase_c) = (keys.clone(), &sb, &mut rows, phase.clone());
             let ctl = s.spawn(move || {
-                let mut c = controller(period);
+                let c = controller(period);
                 let opts = ControllerOptions {
                     wait_rearm: true,
                     ..ControllerOptions::default()
                 };
-                let r = run_controller(
+                let (c, r) = run_controller(
                     sb,
                     &keys_c,
-                    &mut c,
+                    c,
                     opts,
                     None,
                     &mut |r| rows.push((r.t, r.telemetry.to_vec(), r.u.to_vec())),
-                    &mut |seq| {
+                    Some(Box::new(move |seq| {
                         if fault && seq == 100 {
                             let _ = phase_c.compare_exchange(
                                 0,
@@ -690,7 +703,7 @@ fn lockstep_fault_and_rearm_keep_the_run() {
                             );
                         }
                         phase_c.load(Ordering::Relaxed) == 1
-                    },
+                    })),
                 );
                 (r, *c.counters())
             });

@@ -56,7 +56,7 @@ fn lockstep_run_matches_the_local_sampled_simulation() {
         let sb = &sb;
         let rows = &mut rows;
         let c = s.spawn(move || {
-            let mut core =
+            let core =
                 ControllerCore::new(ctrl, Sines { n }, vec![0.0; n], period, 2 * n, 2 * n).unwrap();
             let opts = ControllerOptions {
                 plant_timeout: Duration::from_secs(10),
@@ -65,7 +65,7 @@ fn lockstep_run_matches_the_local_sampled_simulation() {
             run_controller(
                 sb,
                 &keys_c,
-                &mut core,
+                core,
                 opts,
                 None,
                 &mut |r| {
@@ -75,8 +75,9 @@ fn lockstep_run_matches_the_local_sampled_simulation() {
                     row.extend_from_slice(&r.r.pos);
                     rows.push(row);
                 },
-                &mut |_| false,
+                None,
             )
+            .1
         });
         let p = run_plant(&sa, &keys, &mut pcore, None);
         (p, c.join().unwrap())

@@ -326,7 +326,7 @@ fn control_run(
     let mut trace = Trace::new(cols, rows);
     let ny = p.plant.n_outputs();
     let nt = p.plant.n_states();
-    let mut core = ControllerCore::new(p.controller, p.reference, p.xi0, period, ny, nt)
+    let core = ControllerCore::new(p.controller, p.reference, p.xi0, period, ny, nt)
         .map_err(bridge_err)?;
     let lockstep = opts.mode == LoopMode::Lockstep;
     let copts = ControllerOptions {
@@ -338,14 +338,18 @@ fn control_run(
         },
         connect_timeout: Duration::from_secs(10),
         wait_rearm: opts.wait_rearm,
+        // SCHED_FIFO and pinning for the thread that runs the law (zenoh's
+        // callback thread), at its first state
+        rt: opts.rt.thread_part(),
     };
     let mut row = vec![0.0; trace.n_columns()];
     let mut rng = shri_core::rng::SplitMix64::new(seed);
-    let mut dropped = 0u64;
-    let report = run_controller(
+    let drop_hook: Option<shri_bridge_zenoh::DropHook> = (drop_rate > 0.0)
+        .then(|| Box::new(move |_| rng.uniform() < drop_rate) as shri_bridge_zenoh::DropHook);
+    let (_, report) = run_controller(
         session,
         &keys,
-        &mut core,
+        core,
         copts,
         None,
         &mut |r| {
@@ -361,12 +365,9 @@ fn control_run(
             }
             trace.push_row(&row);
         },
-        &mut |_| {
-            let d = drop_rate > 0.0 && rng.uniform() < drop_rate;
-            dropped += u64::from(d);
-            d
-        },
+        drop_hook,
     );
+    let dropped = report.as_ref().map_or(0, |r| r.dropped);
     Ok(ControlRun {
         trace,
         dropped,
@@ -409,7 +410,9 @@ pub fn control(
     let mut s = SessionConfig::connect_to(connect);
     s.credentials = credentials.map(|(user, password)| Credentials { user, password });
     let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
-    let rt = opts.rt.apply();
+    // locked memory and idle latency for the process; the thread items go
+    // to the answering thread (control_run)
+    let rt = opts.rt.process_part().apply();
     let run = control_run(&case, opts, &session, drop_rate, 1, out.is_some())?;
     let mut m = Metrics::default();
     m.insert("rows", run.trace.n_rows() as f64);
@@ -444,8 +447,11 @@ pub fn control(
             r.compute.max_us()
         );
     }
-    if opts.rt != shri_bridge_zenoh::rt::RtSetup::default() {
-        line += &format!("; {rt}");
+    if opts.rt.process_part() != shri_bridge_zenoh::rt::RtSetup::default() {
+        line += &format!("; process: {rt}");
+    }
+    if let Some(t) = &r.rt_setup {
+        line += &format!("; answering thread: {t}");
     }
     Ok(line)
 }

@@ -5,8 +5,7 @@
 //! `Δ = (k_next − k) T` (one period unless states were skipped) — the
 //! arithmetic of `shri_plant::Simulation`'s sampled mode. A state of a
 //! step already answered (the plant published it again, e.g. after a
-//! re-arm) gets the same command again, without touching `ξ`. Older
-//! states queued behind a newer one are skipped (counted).
+//! re-arm) gets the same command again, without touching `ξ`.
 //!
 //! [`ControllerCore`] is the transport-free part; [`run_controller`]
 //! serves it over zenoh, ends normally at a state marked final (the last
@@ -35,19 +34,46 @@
 //! [`ControllerOptions::wait_rearm`] makes it wait for the re-arm instead
 //! and carry on from the frozen state.
 //!
+//! **Each state is answered in zenoh's callback**, on the thread that
+//! received it, as zenoh's own `z_pong` answers a ping: the state is
+//! decoded, the law run, the command encoded and put before the callback
+//! returns, with no channel and no thread between the network and the law.
+//! Measured between two processes on a 2-core VM, paced at 1 kHz: the
+//! state → command round trip's median went from 1.33–1.45× raw zenoh's
+//! median ping-pong (the same law answering on its own thread, woken
+//! through zenoh's FIFO channel) to 0.92–1.06× (six runs of `shri bridge
+//! bench --cross-process` each, interleaved), and the controller process's
+//! wake-ups per period from 3.0 to 1.1. The caller's thread supervises:
+//! it takes the plant's status, watches for a lost plant and the stop flag,
+//! and hands each step to `record`, copied out of the callback through a
+//! pool of [`ROW_POOL`] preallocated rows (nothing allocated per step). The
+//! callback never waits for the caller, so the lock they share is held
+//! only for one step's computation: a caller whose `record` falls more
+//! than [`ROW_POOL`] steps behind loses rows, counted in
+//! [`ControllerReport::rows_lost`] and logged, rather than delay a
+//! command.
+//!
+//! States are answered in the order they arrive. In real time a state
+//! queued behind a newer one is still answered (the callback cannot see
+//! the queue); its command answers an older state and the plant, which
+//! applies the newest command it has, counts its age. The thread items of
+//! [`ControllerOptions::rt`] (SCHED_FIFO, pinning) apply to the answering
+//! thread.
+//!
 //! [`STATUS_PERIOD`]: crate::plant::STATUS_PERIOD
 
-use std::time::{Duration, Instant};
+mod serve;
 
 use shri_core::{Controller, Reference, ReferenceSource};
-use zenoh::Wait;
-use zenoh::qos::{CongestionControl, Priority};
 
-use crate::config::Keys;
-use crate::error::{Error, zerr};
-use crate::fault_watch::{FaultWatch, News};
+use crate::error::Error;
 use crate::msg::{
     self, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, Header, Kind, MAX_MESSAGE, MsgError,
+};
+
+pub use serve::{
+    ControllerOptions, ControllerReport, DropHook, ROW_POOL, run_controller, send_arm,
+    wait_for_token,
 };
 
 /// One controller step as seen by a recorder.
@@ -432,325 +458,4 @@ fn peek_state(bytes: &[u8]) -> Result<Header, MsgError> {
         });
     }
     Ok(h)
-}
-
-/// Waits until some peer holds the liveliness token `key`.
-///
-/// # Errors
-/// [`Error::NotConnected`] after `timeout`.
-pub fn wait_for_token(session: &zenoh::Session, key: &str, timeout: Duration) -> Result<(), Error> {
-    let start = Instant::now();
-    loop {
-        let left = timeout.saturating_sub(start.elapsed());
-        if left.is_zero() {
-            return Err(Error::NotConnected {
-                key: key.into(),
-                waited: timeout,
-            });
-        }
-        let replies = session
-            .liveliness()
-            .get(key)
-            .timeout(left.min(Duration::from_millis(500)))
-            .wait()
-            .map_err(zerr("liveliness get"))?;
-        while let Ok(reply) = replies.recv() {
-            if reply.result().is_ok() {
-                return Ok(());
-            }
-        }
-        std::thread::sleep(Duration::from_millis(20).min(left));
-    }
-}
-
-/// How a controller node's run ended.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ControllerReport {
-    /// The counters.
-    pub counters: ControllerCounters,
-    /// The last step answered and its time.
-    pub last_step: Option<(u64, f64)>,
-    /// Whether the plant signalled the end of a lockstep run.
-    pub finished: bool,
-    /// From handing a state to the loop to its command put (the
-    /// controller's share of the round trip), from the first command on.
-    pub compute: crate::rt::Histogram,
-    /// This process's threads and context switches at the first command
-    /// sent (`None`: none, or not on Linux) …
-    pub process_start: Option<crate::rt::ProcessStats>,
-    /// … and at the end.
-    pub process_end: Option<crate::rt::ProcessStats>,
-}
-
-/// Options of [`run_controller`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerOptions {
-    /// How long to wait for the plant's liveliness token at start.
-    pub connect_timeout: Duration,
-    /// No state for this long: the plant is lost.
-    pub plant_timeout: Duration,
-    /// Lockstep: take every state in order (never skip to the newest).
-    pub lockstep: bool,
-    /// On a plant fault, wait (not commanding, `ξ` frozen) for the plant
-    /// to be re-armed and go on, instead of stopping with
-    /// [`Error::PlantFaulted`]. The plant timeout still applies: a
-    /// faulted plant publishes its status every
-    /// [`STATUS_PERIOD`](crate::plant::STATUS_PERIOD).
-    pub wait_rearm: bool,
-}
-
-impl Default for ControllerOptions {
-    fn default() -> Self {
-        Self {
-            connect_timeout: Duration::from_secs(10),
-            plant_timeout: Duration::from_secs(2),
-            lockstep: true,
-            wait_rearm: false,
-        }
-    }
-}
-
-/// Runs `core` over `session` until the plant ends the run, the plant is
-/// lost or faults (see the [module docs](self)), the law refuses, or
-/// `stop` is set. `record` sees every step.
-/// `drop_command` (tests, fault injection) is asked before each send
-/// whether to drop that command instead.
-///
-/// # Errors
-/// [`Error::NotConnected`] when the plant's token does not appear (not
-/// connected, not authenticated), [`Error::PlantLost`], [`Error::Control`],
-/// [`Error::PlantFaulted`] (the plant faulted; with `wait_rearm`, only when
-/// its run ended faulted), zenoh failures.
-pub fn run_controller<C: Controller, R: ReferenceSource>(
-    session: &zenoh::Session,
-    keys: &Keys,
-    core: &mut ControllerCore<C, R>,
-    opts: ControllerOptions,
-    stop: Option<crate::StopFlag>,
-    record: &mut dyn FnMut(&Row<'_>),
-    drop_command: &mut dyn FnMut(u64) -> bool,
-) -> Result<ControllerReport, Error> {
-    let sub_state = session
-        .declare_subscriber(keys.state())
-        .wait()
-        .map_err(zerr("declare state subscriber"))?;
-    let sub_status = session
-        .declare_subscriber(keys.status())
-        .wait()
-        .map_err(zerr("declare status subscriber"))?;
-    let pub_cmd = session
-        .declare_publisher(keys.command())
-        .congestion_control(if opts.lockstep {
-            CongestionControl::Block
-        } else {
-            CongestionControl::Drop
-        })
-        .priority(Priority::RealTime)
-        .express(true)
-        .wait()
-        .map_err(zerr("declare command publisher"))?;
-    let _token = session
-        .liveliness()
-        .declare_token(keys.alive_controller())
-        .wait()
-        .map_err(zerr("declare liveliness token"))?;
-    wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
-    tracing::info!(key = keys.base(), "controller connected to the plant");
-    let mut watch = FaultWatch::default();
-    let mut last_rx: Option<Instant> = None;
-    let mut waiting_since = Instant::now();
-    let mut last_turn = Instant::now();
-    let mut compute = crate::rt::Histogram::default();
-    let mut process_start = None;
-    let report =
-        |core: &ControllerCore<C, R>,
-         finished: bool,
-         compute: crate::rt::Histogram,
-         process_start: Option<crate::rt::ProcessStats>| ControllerReport {
-            counters: core.counters,
-            last_step: core.last_step(),
-            finished,
-            compute,
-            process_end: process_start.and_then(|_| crate::rt::ProcessStats::read()),
-            process_start,
-        };
-    loop {
-        if stop
-            .as_ref()
-            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
-        {
-            break;
-        }
-        let now = Instant::now();
-        if now.duration_since(last_turn) > Duration::from_millis(200) {
-            // this process itself was stalled (stopped, descheduled): the
-            // plant's silence is measured from now, not from before
-            last_rx = Some(now);
-        }
-        last_turn = now;
-        // the plant's status first: a fault stops the commands at once
-        while let Ok(Some(smp)) = sub_status.try_recv() {
-            last_rx = Some(Instant::now());
-            let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
-                continue;
-            };
-            let news = watch.on_status(core, &st, opts.lockstep);
-            // a fault stops the run unless told to wait; a run that ended
-            // faulted always does
-            if news == News::EndedFaulted || (news == News::Fault && !opts.wait_rearm) {
-                let last_step = core.last_step().map_or(0, |(k, _)| k);
-                return Err(Error::PlantFaulted {
-                    step: st.fault.map_or(last_step, |f| f.step),
-                    fault: watch.last,
-                });
-            }
-        }
-        let wait = Duration::from_millis(if watch.faulted { 5 } else { 20 });
-        let sample = match sub_state.recv_timeout(wait) {
-            Ok(Some(s)) => s,
-            Ok(None) => {
-                if watch.plant_finished && sub_state.is_empty() {
-                    // the plant ended its run (its last state was lost)
-                    return Ok(report(core, true, compute, process_start));
-                }
-                let since = last_rx.unwrap_or(waiting_since);
-                if since.elapsed() < opts.plant_timeout || !sub_status.is_empty() {
-                    continue;
-                }
-                tracing::error!(
-                    last_step = ?core.last_step().map(|(k, _)| k),
-                    waited_ms = opts.plant_timeout.as_secs_f64() * 1e3,
-                    "plant lost: no state within the timeout"
-                );
-                return Err(Error::PlantLost {
-                    last_step: core.last_step().map(|(k, _)| k),
-                    waited: opts.plant_timeout,
-                });
-            }
-            Err(e) => {
-                return Err(Error::Zenoh {
-                    what: "receive state",
-                    reason: e.to_string(),
-                });
-            }
-        };
-        let mut sample = sample;
-        if !opts.lockstep {
-            // real time: act on the newest state only
-            while let Ok(Some(newer)) = sub_state.try_recv() {
-                core.count_skipped();
-                sample = newer;
-            }
-        }
-        let received = Instant::now();
-        last_rx = Some(received);
-        waiting_since = received;
-        let bytes = sample.payload().to_bytes();
-        if let Ok(h) = peek_state(&bytes) {
-            let flagged = h.flags & FLAG_FAULTED != 0;
-            if watch.faulted && !flagged {
-                if h.seq <= watch.fault_seq {
-                    // published before the fault, delivered after its
-                    // status: neither the re-arm nor to be answered
-                    core.count_skipped();
-                    continue;
-                }
-                // a state published after the fault without the flag: the
-                // plant was re-armed (its status may still be on the way)
-                watch.rearmed_on_state(core, h.seq);
-            } else if !watch.faulted && flagged && h.seq <= watch.rearm_seq {
-                // published before the re-arm the controller already saw
-                core.count_skipped();
-                continue;
-            }
-        }
-        match core.on_state(&bytes, record) {
-            Ok(StateOutcome::Command { len, last, .. }) => {
-                let seq = core.seq;
-                if !drop_command(seq) {
-                    pub_cmd
-                        .put(core.command_bytes(len))
-                        .wait()
-                        .map_err(zerr("put command"))?;
-                }
-                if process_start.is_some() {
-                    compute.record(received.elapsed());
-                }
-                if core.counters.commands_sent == 1
-                    && let Some((k, t)) = core.last_step()
-                {
-                    process_start = crate::rt::ProcessStats::read();
-                    tracing::info!(step = k, t, "controller: first command at plant step {k}");
-                }
-                if last {
-                    let c = &core.counters;
-                    tracing::info!(
-                        states = c.states_received,
-                        commands = c.commands_sent,
-                        skipped = c.skipped,
-                        rejected = c.rejected,
-                        plant_faults = c.plant_faults,
-                        plant_rearms = c.plant_rearms,
-                        "controller run finished with the plant's last sample"
-                    );
-                    return Ok(report(core, true, compute, process_start));
-                }
-            }
-            Ok(StateOutcome::PlantFaulted { step, last }) => {
-                if !watch.faulted {
-                    let seq = core.last_state_seq.unwrap_or(0);
-                    // seen first on the state: stop at once, then give the
-                    // status (the cause) a moment to arrive
-                    watch.fault_on_state(core, seq, opts.lockstep);
-                    let until = Instant::now() + Duration::from_millis(100);
-                    while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
-                        if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
-                            && watch.cause_from(&st, seq)
-                        {
-                            break;
-                        }
-                    }
-                    match watch.last {
-                        Some(f) => tracing::warn!("plant fault cause: {f}"),
-                        None => tracing::warn!("plant fault cause: its status did not arrive"),
-                    }
-                    if !opts.wait_rearm {
-                        return Err(Error::PlantFaulted {
-                            step,
-                            fault: watch.last,
-                        });
-                    }
-                }
-                if last {
-                    // the run ended with the plant still faulted
-                    return Err(Error::PlantFaulted {
-                        step,
-                        fault: watch.last,
-                    });
-                }
-            }
-            Ok(StateOutcome::Rejected) => {}
-            Err(e @ Error::Control { .. }) => {
-                let len = core.refusal();
-                let _ = pub_cmd.put(core.command_bytes(len)).wait();
-                tracing::error!("controller refused, the plant told: {e}");
-                return Err(e);
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(report(core, false, compute, process_start))
-}
-
-/// Sends a re-arm request to the plant of `keys`.
-///
-/// # Errors
-/// zenoh failures.
-pub fn send_arm(session: &zenoh::Session, keys: &Keys, seq: u64) -> Result<(), Error> {
-    let mut buf = [0u8; 64];
-    let n = msg::encode_arm(&Header::new(Kind::Arm, seq, 0, 0, 0.0, 0), &mut buf)?;
-    session
-        .put(keys.arm(), &buf[..n])
-        .wait()
-        .map_err(zerr("put arm"))
 }

@@ -1,0 +1,715 @@
+//! Serving a [`ControllerCore`] over zenoh: [`run_controller`] (see the
+//! [module docs](super)).
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::time::{Duration, Instant};
+
+use shri_core::{Controller, Reference, ReferenceSource};
+use zenoh::Wait;
+use zenoh::qos::{CongestionControl, Priority};
+
+use super::{ControllerCore, Row, StateOutcome, peek_state};
+use crate::config::Keys;
+use crate::error::{Error, zerr};
+use crate::fault_watch::{FaultWatch, News};
+use crate::msg::{self, FLAG_FAULTED, FaultInfo, Header, Kind};
+use crate::rt::{Histogram, ProcessStats};
+
+/// Rows preallocated between the answering callback and the caller's
+/// `record` (4 s at 1 kHz).
+pub const ROW_POOL: usize = 4096;
+
+/// Asked, in the answering callback, before each command is sent, whether
+/// to drop it instead (tests, fault injection); sees the command's `seq`.
+pub type DropHook = Box<dyn FnMut(u64) -> bool + Send>;
+
+/// Waits until some peer holds the liveliness token `key`.
+///
+/// # Errors
+/// [`Error::NotConnected`] after `timeout`.
+pub fn wait_for_token(session: &zenoh::Session, key: &str, timeout: Duration) -> Result<(), Error> {
+    let start = Instant::now();
+    loop {
+        let left = timeout.saturating_sub(start.elapsed());
+        if left.is_zero() {
+            return Err(Error::NotConnected {
+                key: key.into(),
+                waited: timeout,
+            });
+        }
+        let replies = session
+            .liveliness()
+            .get(key)
+            .timeout(left.min(Duration::from_millis(500)))
+            .wait()
+            .map_err(zerr("liveliness get"))?;
+        while let Ok(reply) = replies.recv() {
+            if reply.result().is_ok() {
+                return Ok(());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20).min(left));
+    }
+}
+
+/// How a controller node's run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerReport {
+    /// The counters.
+    pub counters: super::ControllerCounters,
+    /// The last step answered and its time.
+    pub last_step: Option<(u64, f64)>,
+    /// Whether the plant signalled the end of a lockstep run.
+    pub finished: bool,
+    /// From a state's arrival in zenoh's callback to its command put (the
+    /// controller's share of the round trip), from the first command on.
+    pub compute: Histogram,
+    /// This process's threads and context switches at the first command
+    /// sent (`None`: none, or not on Linux) …
+    pub process_start: Option<ProcessStats>,
+    /// … and at the end.
+    pub process_end: Option<ProcessStats>,
+    /// Commands the [`DropHook`] dropped.
+    pub dropped: u64,
+    /// Steps not handed to `record` because it fell [`ROW_POOL`] steps
+    /// behind (0 in a healthy run; logged when not).
+    pub rows_lost: u64,
+    /// What [`ControllerOptions::rt`] did on the answering thread (`None`:
+    /// nothing asked, or no state came).
+    pub rt_setup: Option<String>,
+}
+
+/// Options of [`run_controller`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerOptions {
+    /// How long to wait for the plant's liveliness token at start.
+    pub connect_timeout: Duration,
+    /// No state for this long: the plant is lost.
+    pub plant_timeout: Duration,
+    /// Lockstep: the command publisher blocks rather than drops under
+    /// congestion (every state is answered, in order, in both modes).
+    pub lockstep: bool,
+    /// On a plant fault, wait (not commanding, `ξ` frozen) for the plant
+    /// to be re-armed and go on, instead of stopping with
+    /// [`Error::PlantFaulted`]. The plant timeout still applies: a
+    /// faulted plant publishes its status every
+    /// [`STATUS_PERIOD`](crate::plant::STATUS_PERIOD).
+    pub wait_rearm: bool,
+    /// The real-time setup of the thread that answers the states (zenoh's
+    /// callback thread; its [`RtSetup::thread_part`](crate::rt::RtSetup::thread_part)),
+    /// applied at the first state and reported in
+    /// [`ControllerReport::rt_setup`].
+    pub rt: crate::rt::RtSetup,
+}
+
+impl Default for ControllerOptions {
+    fn default() -> Self {
+        Self {
+            connect_timeout: Duration::from_secs(10),
+            plant_timeout: Duration::from_secs(2),
+            lockstep: true,
+            wait_rearm: false,
+            rt: crate::rt::RtSetup::default(),
+        }
+    }
+}
+
+/// One step copied out of the callback for `record`.
+#[derive(Debug)]
+struct RowBuf {
+    t: f64,
+    step: u64,
+    telemetry: Vec<f64>,
+    y: Vec<f64>,
+    xi: Vec<f64>,
+    u: Vec<f64>,
+    r: Reference,
+}
+
+impl RowBuf {
+    fn like<C: Controller, R: ReferenceSource>(core: &ControllerCore<C, R>) -> Self {
+        Self {
+            t: 0.0,
+            step: 0,
+            telemetry: vec![0.0; core.telemetry.len()],
+            y: vec![0.0; core.y.len()],
+            xi: vec![0.0; core.xi.len()],
+            u: vec![0.0; core.u.len()],
+            r: core.r.clone(),
+        }
+    }
+
+    fn fill(&mut self, row: &Row<'_>) {
+        self.t = row.t;
+        self.step = row.step;
+        self.telemetry.copy_from_slice(row.telemetry);
+        self.y.copy_from_slice(row.y);
+        self.xi.copy_from_slice(row.xi);
+        self.u.copy_from_slice(row.u);
+        self.r.t = row.r.t;
+        self.r.pos.copy_from_slice(&row.r.pos);
+        self.r.vel.copy_from_slice(&row.r.vel);
+        self.r.acc.copy_from_slice(&row.r.acc);
+        self.r.jerk.copy_from_slice(&row.r.jerk);
+    }
+
+    fn row(&self) -> Row<'_> {
+        Row {
+            t: self.t,
+            step: self.step,
+            telemetry: &self.telemetry,
+            y: &self.y,
+            xi: &self.xi,
+            u: &self.u,
+            r: &self.r,
+        }
+    }
+}
+
+/// The supervisor's ends of the channels from and to the callback.
+struct Channels {
+    /// Steps for `record` (polled: a step does not wake the supervisor).
+    rows: Receiver<RowBuf>,
+    /// Rows recorded, back to the pool.
+    free: SyncSender<RowBuf>,
+    /// Look at the shared state: a fault seen, or the end.
+    wake: Receiver<()>,
+}
+
+/// What the supervisor reads without taking the lock (so that its polls
+/// never make the callback wait).
+#[derive(Debug)]
+struct Beacon {
+    base: Instant,
+    /// The last message from the plant, in ns since `base`.
+    last_rx_ns: AtomicU64,
+    /// The callback has news: a fault seen, or the end.
+    attention: AtomicBool,
+}
+
+impl Beacon {
+    fn new() -> Self {
+        Self {
+            base: Instant::now(),
+            last_rx_ns: AtomicU64::new(0),
+            attention: AtomicBool::new(false),
+        }
+    }
+    fn heard(&self, at: Instant) {
+        let ns = at.saturating_duration_since(self.base).as_nanos() as u64;
+        self.last_rx_ns.fetch_max(ns, Ordering::Relaxed);
+    }
+    /// Since the last message from the plant, or `since`, whichever is later.
+    fn silence(&self, since: Instant) -> Duration {
+        let last = self.base + Duration::from_nanos(self.last_rx_ns.load(Ordering::Relaxed));
+        last.max(since).elapsed()
+    }
+}
+
+/// How often the supervisor looks at the rows, the status and the clock
+/// when nothing wakes it (a step does not: one wake-up less per period).
+const POLL: Duration = Duration::from_millis(10);
+
+/// A fault first seen on a state (its cause still to come on the status
+/// key).
+#[derive(Debug, Clone, Copy)]
+struct FaultSeen {
+    seq: u64,
+    step: u64,
+    last: bool,
+}
+
+/// Where the answering callback puts its commands (zenoh's publisher; a
+/// buffer in the tests).
+trait CommandSink: Send {
+    fn put(&mut self, bytes: &[u8]) -> Result<(), Error>;
+}
+
+impl CommandSink for zenoh::pubsub::Publisher<'static> {
+    fn put(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        zenoh::pubsub::Publisher::put(self, bytes)
+            .wait()
+            .map_err(zerr("put command"))
+    }
+}
+
+/// What the callback shares with the supervising thread (under one lock).
+struct Answering<C: Controller, R: ReferenceSource, S> {
+    core: ControllerCore<C, R>,
+    watch: FaultWatch,
+    lockstep: bool,
+    wait_rearm: bool,
+    pub_cmd: S,
+    drop_command: Option<DropHook>,
+    dropped: u64,
+    rows: SyncSender<RowBuf>,
+    wake: SyncSender<()>,
+    free: Receiver<RowBuf>,
+    scratch: RowBuf,
+    rows_lost: u64,
+    compute: Histogram,
+    process_start: Option<ProcessStats>,
+    beacon: Arc<Beacon>,
+    /// Set (under the lock) when the run ends: later callbacks do nothing.
+    ended: bool,
+    /// How the callback ended the run.
+    done: Option<Result<bool, Error>>,
+    fault_seen: Option<FaultSeen>,
+    /// The answering thread's real-time setup, until applied.
+    rt: Option<crate::rt::RtSetup>,
+    rt_setup: Option<String>,
+}
+
+impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
+    /// The answering state of `core`, with the rows' channels: the
+    /// supervisor's ends are returned.
+    fn new(
+        core: ControllerCore<C, R>,
+        opts: &ControllerOptions,
+        pub_cmd: S,
+        drop_command: Option<DropHook>,
+    ) -> (Self, Channels) {
+        // every row there is: ROW_POOL free ones and the scratch
+        let (rows_tx, rows_rx) = mpsc::sync_channel(ROW_POOL + 1);
+        let (free_tx, free_rx) = mpsc::sync_channel(ROW_POOL + 1);
+        let (wake_tx, wake_rx) = mpsc::sync_channel(1);
+        for _ in 0..ROW_POOL {
+            let _ = free_tx.try_send(RowBuf::like(&core));
+        }
+        let a = Self {
+            scratch: RowBuf::like(&core),
+            core,
+            watch: FaultWatch::default(),
+            lockstep: opts.lockstep,
+            wait_rearm: opts.wait_rearm,
+            pub_cmd,
+            drop_command,
+            dropped: 0,
+            rows: rows_tx,
+            wake: wake_tx,
+            free: free_rx,
+            rows_lost: 0,
+            compute: Histogram::default(),
+            process_start: None,
+            beacon: Arc::new(Beacon::new()),
+            ended: false,
+            done: None,
+            fault_seen: None,
+            rt: Some(opts.rt.thread_part()).filter(|r| *r != crate::rt::RtSetup::default()),
+            rt_setup: None,
+        };
+        (
+            a,
+            Channels {
+                rows: rows_rx,
+                free: free_tx,
+                wake: wake_rx,
+            },
+        )
+    }
+
+    /// One state, answered in zenoh's callback.
+    fn on_state(&mut self, bytes: &[u8], received: Instant) {
+        if self.ended {
+            return;
+        }
+        if let Some(rt) = self.rt.take() {
+            // the answering thread's setup (held for the thread's life)
+            self.rt_setup = Some(rt.apply().to_string());
+        }
+        self.beacon.heard(received);
+        if let Ok(h) = peek_state(bytes) {
+            let flagged = h.flags & FLAG_FAULTED != 0;
+            if self.watch.faulted && !flagged {
+                if h.seq <= self.watch.fault_seq {
+                    // published before the fault, delivered after its
+                    // status: neither the re-arm nor to be answered
+                    self.core.count_skipped();
+                    return;
+                }
+                // a state published after the fault without the flag: the
+                // plant was re-armed (its status may still be on the way)
+                self.watch.rearmed_on_state(&mut self.core, h.seq);
+            } else if !self.watch.faulted && flagged && h.seq <= self.watch.rearm_seq {
+                // published before the re-arm the controller already saw
+                self.core.count_skipped();
+                return;
+            }
+        }
+        let scratch = &mut self.scratch;
+        let mut recorded = false;
+        let outcome = self.core.on_state(bytes, &mut |row| {
+            scratch.fill(row);
+            recorded = true;
+        });
+        match outcome {
+            Ok(StateOutcome::Command { len, last, .. }) => {
+                let seq = self.core.seq;
+                let drop = self.drop_command.as_mut().is_some_and(|d| d(seq));
+                self.dropped += u64::from(drop);
+                if !drop && let Err(e) = self.pub_cmd.put(self.core.command_bytes(len)) {
+                    self.end(Err(e));
+                    return;
+                }
+                if self.process_start.is_some() {
+                    self.compute.record(received.elapsed());
+                }
+                if self.core.counters.commands_sent == 1
+                    && let Some((k, t)) = self.core.last_step()
+                {
+                    self.process_start = ProcessStats::read();
+                    tracing::info!(step = k, t, "controller: first command at plant step {k}");
+                }
+                if recorded {
+                    self.hand_over_row();
+                }
+                if last {
+                    let c = &self.core.counters;
+                    tracing::info!(
+                        states = c.states_received,
+                        commands = c.commands_sent,
+                        skipped = c.skipped,
+                        rejected = c.rejected,
+                        plant_faults = c.plant_faults,
+                        plant_rearms = c.plant_rearms,
+                        "controller run finished with the plant's last sample"
+                    );
+                    self.end(Ok(true));
+                }
+            }
+            Ok(StateOutcome::PlantFaulted { step, last }) => {
+                if !self.watch.faulted {
+                    let seq = self.core.last_state_seq.unwrap_or(0);
+                    // seen first on the state: stop at once; the supervisor
+                    // gives the status (the cause) a moment to arrive
+                    self.watch
+                        .fault_on_state(&mut self.core, seq, self.lockstep);
+                    self.fault_seen = Some(FaultSeen { seq, step, last });
+                    self.wake();
+                } else if last {
+                    // the run ended with the plant still faulted
+                    self.end(Err(Error::PlantFaulted {
+                        step,
+                        fault: self.watch.last,
+                    }));
+                }
+            }
+            Ok(StateOutcome::Rejected) => {}
+            Err(e @ Error::Control { .. }) => {
+                let len = self.core.refusal();
+                let _ = self.pub_cmd.put(self.core.command_bytes(len));
+                tracing::error!("controller refused, the plant told: {e}");
+                self.end(Err(e));
+            }
+            Err(e) => self.end(Err(e)),
+        }
+    }
+
+    /// A plant status (in the supervisor's thread). `Some`: the run ends.
+    fn on_status(&mut self, st: &msg::Status) -> Option<Error> {
+        self.beacon.heard(Instant::now());
+        let news = self.watch.on_status(&mut self.core, st, self.lockstep);
+        // a fault stops the run unless told to wait; a run that ended
+        // faulted always does
+        (news == News::EndedFaulted || (news == News::Fault && !self.wait_rearm)).then(|| {
+            let last_step = self.core.last_step().map_or(0, |(k, _)| k);
+            Error::PlantFaulted {
+                step: st.fault.map_or(last_step, |f| f.step),
+                fault: self.watch.last,
+            }
+        })
+    }
+
+    /// Hands the step in `scratch` to the supervisor, swapped with a free
+    /// row; never waits (with no free row the step is lost, counted).
+    fn hand_over_row(&mut self) {
+        let Ok(mut row) = self.free.try_recv() else {
+            self.rows_lost += 1;
+            if self.rows_lost.is_power_of_two() {
+                tracing::warn!(
+                    lost = self.rows_lost,
+                    "controller: the recorder is {ROW_POOL} steps behind, rows lost"
+                );
+            }
+            return;
+        };
+        std::mem::swap(&mut row, &mut self.scratch);
+        // never full: the channel holds every row there is
+        let _ = self.rows.try_send(row);
+    }
+
+    /// Wakes the supervisor: a fault seen, or the end.
+    fn wake(&mut self) {
+        self.beacon.attention.store(true, Ordering::Release);
+        // full: a wake-up is already pending
+        let _ = self.wake.try_send(());
+    }
+
+    fn end(&mut self, result: Result<bool, Error>) {
+        if !self.ended {
+            self.ended = true;
+            self.done = Some(result);
+            self.wake();
+        }
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Runs `core` over `session` until the plant ends the run, the plant is
+/// lost or faults (see the [module docs](super)), the law refuses, or
+/// `stop` is set; hands the core back with the result. Each state is
+/// answered in zenoh's callback (see the [module docs](super));
+/// `record` sees every step, in order, in the caller's thread.
+/// `drop_command` (tests, fault injection) is asked before each send
+/// whether to drop that command instead.
+///
+/// # Errors
+/// [`Error::NotConnected`] when the plant's token does not appear (not
+/// connected, not authenticated), [`Error::PlantLost`], [`Error::Control`],
+/// [`Error::PlantFaulted`] (the plant faulted; with `wait_rearm`, only when
+/// its run ended faulted), zenoh failures.
+pub fn run_controller<C, R>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: ControllerCore<C, R>,
+    opts: ControllerOptions,
+    stop: Option<crate::StopFlag>,
+    record: &mut dyn FnMut(&Row<'_>),
+    drop_command: Option<DropHook>,
+) -> (ControllerCore<C, R>, Result<ControllerReport, Error>)
+where
+    C: Controller + Send + 'static,
+    R: ReferenceSource + Send + 'static,
+{
+    let pub_cmd = match session
+        .declare_publisher(keys.command())
+        .congestion_control(if opts.lockstep {
+            CongestionControl::Block
+        } else {
+            CongestionControl::Drop
+        })
+        .priority(Priority::RealTime)
+        .express(true)
+        .wait()
+    {
+        Ok(p) => p,
+        Err(e) => return (core, Err(zerr("declare command publisher")(e))),
+    };
+    let (answering, channels) = Answering::new(core, &opts, pub_cmd, drop_command);
+    let shared = Arc::new(Mutex::new(Some(answering)));
+    let result = supervise(session, keys, &shared, opts, stop, record, &channels);
+    // the callback is gone (or does nothing once `ended`): the core is back
+    let a = lock(&shared)
+        .take()
+        .expect("the answering state is taken only here");
+    let result = result.map(|finished| ControllerReport {
+        counters: a.core.counters,
+        last_step: a.core.last_step(),
+        finished,
+        compute: a.compute,
+        process_end: a.process_start.and_then(|_| ProcessStats::read()),
+        process_start: a.process_start,
+        dropped: a.dropped,
+        rows_lost: a.rows_lost,
+        rt_setup: a.rt_setup,
+    });
+    (a.core, result)
+}
+
+type Shared<C, R> = Arc<Mutex<Option<Answering<C, R, zenoh::pubsub::Publisher<'static>>>>>;
+
+/// The caller's side of [`run_controller`]: subscribes, waits for the
+/// plant, then supervises until the run ends; `Ok(finished)`.
+fn supervise<C, R>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    shared: &Shared<C, R>,
+    opts: ControllerOptions,
+    stop: Option<crate::StopFlag>,
+    record: &mut dyn FnMut(&Row<'_>),
+    ch: &Channels,
+) -> Result<bool, Error>
+where
+    C: Controller + Send + 'static,
+    R: ReferenceSource + Send + 'static,
+{
+    let answering = shared.clone();
+    let _sub_state = session
+        .declare_subscriber(keys.state())
+        .callback(move |sample| {
+            let received = Instant::now();
+            if let Some(a) = lock(&answering).as_mut() {
+                a.on_state(&sample.payload().to_bytes(), received);
+            }
+        })
+        .wait()
+        .map_err(zerr("declare state subscriber"))?;
+    let sub_status = session
+        .declare_subscriber(keys.status())
+        .wait()
+        .map_err(zerr("declare status subscriber"))?;
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_controller())
+        .wait()
+        .map_err(zerr("declare liveliness token"))?;
+    wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
+    tracing::info!(key = keys.base(), "controller connected to the plant");
+    let with = |f: &mut dyn FnMut(&mut Answering<C, R, _>)| {
+        if let Some(a) = lock(shared).as_mut() {
+            f(a);
+        }
+    };
+    // ends the run: no callback acts after this; the rows it produced are
+    // all queued, and recorded
+    let finish = |result: Result<bool, Error>, record: &mut dyn FnMut(&Row<'_>)| {
+        with(&mut |a| a.ended = true);
+        for r in ch.rows.try_iter() {
+            record(&r.row());
+        }
+        result
+    };
+    let waiting_since = Instant::now();
+    let mut last_turn = Instant::now();
+    let mut finished_since: Option<Instant> = None;
+    let mut finished = false;
+    let mut beacon = None;
+    with(&mut |a| beacon = Some(a.beacon.clone()));
+    let Some(beacon) = beacon else {
+        return Ok(false);
+    };
+    loop {
+        if stop
+            .as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            return finish(Ok(false), record);
+        }
+        let now = Instant::now();
+        if now.duration_since(last_turn) > Duration::from_millis(200) {
+            // this process itself was stalled (stopped, descheduled): the
+            // plant's silence is measured from now, not from before
+            beacon.heard(now);
+        }
+        last_turn = now;
+        // the plant's status first: a fault stops the commands at once
+        while let Ok(Some(smp)) = sub_status.try_recv() {
+            let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
+                continue;
+            };
+            let mut end = None;
+            with(&mut |a| {
+                end = a.on_status(&st);
+                finished = a.watch.plant_finished;
+            });
+            if let Some(e) = end {
+                return finish(Err(e), record);
+            }
+        }
+        // woken by a fault or the end, else every POLL (the wake-up's
+        // sender lives as long as `shared`: never disconnected here)
+        let _ = ch.wake.recv_timeout(POLL);
+        for r in ch.rows.try_iter() {
+            record(&r.row());
+            let _ = ch.free.try_send(r);
+        }
+        let (mut done, mut seen) = (None, None);
+        if beacon.attention.swap(false, Ordering::Acquire) {
+            with(&mut |a| {
+                done = a.done.take();
+                seen = a.fault_seen.take();
+            });
+        }
+        if let Some(result) = done {
+            return finish(result, record);
+        }
+        if let Some(f) = seen {
+            let cause = wait_for_cause(&sub_status, shared, f.seq);
+            match cause {
+                Some(c) => tracing::warn!("plant fault cause: {c}"),
+                None => tracing::warn!("plant fault cause: its status did not arrive"),
+            }
+            if !opts.wait_rearm || f.last {
+                return finish(
+                    Err(Error::PlantFaulted {
+                        step: f.step,
+                        fault: cause,
+                    }),
+                    record,
+                );
+            }
+            continue;
+        }
+        if finished {
+            // the plant ended its run and its last state did not come in a
+            // poll's time (lost): over
+            let since = *finished_since.get_or_insert_with(Instant::now);
+            if since.elapsed() >= POLL {
+                return finish(Ok(true), record);
+            }
+        }
+        if beacon.silence(waiting_since) >= opts.plant_timeout && sub_status.is_empty() {
+            let mut last_step = None;
+            with(&mut |a| last_step = a.core.last_step().map(|(k, _)| k));
+            tracing::error!(
+                last_step = ?last_step,
+                waited_ms = opts.plant_timeout.as_secs_f64() * 1e3,
+                "plant lost: no state within the timeout"
+            );
+            return finish(
+                Err(Error::PlantLost {
+                    last_step,
+                    waited: opts.plant_timeout,
+                }),
+                record,
+            );
+        }
+    }
+}
+
+/// Up to 100 ms for the status carrying the cause of the fault first seen
+/// on state `seq`.
+fn wait_for_cause<C, R>(
+    sub_status: &zenoh::pubsub::Subscriber<
+        zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>,
+    >,
+    shared: &Shared<C, R>,
+    seq: u64,
+) -> Option<FaultInfo>
+where
+    C: Controller,
+    R: ReferenceSource,
+{
+    let until = Instant::now() + Duration::from_millis(100);
+    while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
+        if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
+            && let Some(a) = lock(shared).as_mut()
+            && a.watch.cause_from(&st, seq)
+        {
+            return a.watch.last;
+        }
+    }
+    lock(shared).as_ref().and_then(|a| a.watch.last)
+}
+
+/// Sends a re-arm request to the plant of `keys`.
+///
+/// # Errors
+/// zenoh failures.
+pub fn send_arm(session: &zenoh::Session, keys: &Keys, seq: u64) -> Result<(), Error> {
+    let mut buf = [0u8; 64];
+    let n = msg::encode_arm(&Header::new(Kind::Arm, seq, 0, 0, 0.0, 0), &mut buf)?;
+    session
+        .put(keys.arm(), &buf[..n])
+        .wait()
+        .map_err(zerr("put arm"))
+}
+
+#[cfg(test)]
+#[path = "serve_tests.rs"]
+mod tests;
