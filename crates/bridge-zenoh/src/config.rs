@@ -408,7 +408,21 @@ pub struct PlantConfig {
     /// `None`: forever).
     #[serde(default)]
     pub rearm_timeout: Option<f64>,
+    /// Real time: after a watchdog fault, re-arm by itself once this many
+    /// consecutive periods were answered in time (each state's command in
+    /// before the next tick), counted in
+    /// [`PlantCore::auto_rearms`](crate::PlantCore::auto_rearms) and
+    /// reported on the status key as a re-arm. Its faulted states carry
+    /// [`FLAG_REARMING`](crate::msg::FLAG_REARMING), so that a controller
+    /// waiting for the re-arm keeps answering (its state frozen). A
+    /// refusal or a plant failure still needs an explicit re-arm. `None`
+    /// (the default): only an explicit re-arm (`shri plant arm`).
+    #[serde(default)]
+    pub auto_rearm: Option<u32>,
 }
+
+/// The most consecutive good periods [`PlantConfig::auto_rearm`] may ask for.
+pub const MAX_AUTO_REARM: u32 = 1_000_000;
 
 impl PlantConfig {
     /// A configuration with the defaults: zero torque, a deadline of
@@ -425,6 +439,7 @@ impl PlantConfig {
             max_age: None,
             retry: None,
             rearm_timeout: None,
+            auto_rearm: None,
         }
     }
 
@@ -473,6 +488,22 @@ impl PlantConfig {
         }
         if let Some(d) = self.rearm_timeout {
             pos("rearm_timeout", d)?;
+        }
+        match (self.auto_rearm, self.mode) {
+            (Some(0), _) => return Err(config_err("auto_rearm", "must be at least 1 period")),
+            (Some(m), _) if m > MAX_AUTO_REARM => {
+                return Err(config_err(
+                    "auto_rearm",
+                    format!("{m} periods exceed the limit {MAX_AUTO_REARM}"),
+                ));
+            }
+            (Some(_), LoopMode::Lockstep) => {
+                return Err(config_err(
+                    "auto_rearm",
+                    "is for real time (a lockstep plant waits for its command)",
+                ));
+            }
+            _ => {}
         }
         if self.max_age == Some(0) {
             return Err(config_err("max_age", "must be at least 1 period"));

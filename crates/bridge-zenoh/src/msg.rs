@@ -61,6 +61,11 @@ pub const FLAG_REFUSE: u8 = 2;
 /// lost (a lockstep plant publishes no states while faulted: there the
 /// status tells); the status message says why ([`FaultInfo`]).
 pub const FLAG_FAULTED: u8 = 4;
+/// State flag, with [`FLAG_FAULTED`]: the plant re-arms itself after a
+/// number of consecutive periods answered in time
+/// ([`PlantConfig::auto_rearm`](crate::PlantConfig::auto_rearm)); a
+/// controller waiting for the re-arm keeps answering, its state frozen.
+pub const FLAG_REARMING: u8 = 8;
 
 /// The header every message starts with.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -79,7 +84,7 @@ pub struct Header {
     pub t: f64,
     /// The sender's wall clock at sending (ns since the UNIX epoch).
     pub stamp_ns: u64,
-    /// [`FLAG_FINAL`], [`FLAG_REFUSE`], [`FLAG_FAULTED`].
+    /// [`FLAG_FINAL`], [`FLAG_REFUSE`], [`FLAG_FAULTED`], [`FLAG_REARMING`].
     pub flags: u8,
 }
 

@@ -82,6 +82,7 @@ impl BridgeArgs {
             duration: self.duration,
             wait_rearm: false,
             rt: Default::default(),
+            auto_rearm: None,
         })
     }
 }

@@ -160,6 +160,11 @@ pub(crate) enum PlantCommand {
         /// Users allowed to command (repeatable; needs --dictionary).
         #[arg(long)]
         allow: Vec<String>,
+        /// Real time: after a watchdog fault, re-arm by itself once M periods
+        /// in a row were answered in time (a controller with --wait-rearm
+        /// answers meanwhile, its state frozen); default: only `plant arm`.
+        #[arg(long, value_name = "M")]
+        auto_rearm: Option<u32>,
         #[command(flatten)]
         rt: crate::args::RtArgs,
         #[command(flatten)]

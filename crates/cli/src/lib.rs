@@ -9,7 +9,7 @@
 //! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
 //! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
 //! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
-//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--rt-priority N] [--cpu N] [--lock-memory] [--idle-latency-us N]
+//! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--auto-rearm M] [--rt-priority N] [--cpu N] [--lock-memory] [--idle-latency-us N]
 //! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
 //! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
@@ -168,12 +168,14 @@ fn run(cli: Cli) -> Result<(), String> {
                     listen,
                     dictionary,
                     allow,
+                    auto_rearm,
                     rt,
                     bridge,
                 },
         } => {
             let mut opts = bridge.options()?;
             opts.rt = rt.setup();
+            opts.auto_rearm = auto_rearm;
             // SIGINT or SIGTERM: the run ends at the next period, with the
             // final status printed (the process is not killed mid-period)
             let stop = shri_bridge_zenoh::StopFlag::default();

@@ -118,6 +118,10 @@ pub struct ControllerCounters {
     pub faulted_states: u64,
     /// Re-arms of the plant seen while waiting ([`ControllerOptions::wait_rearm`]).
     pub plant_rearms: u64,
+    /// Commands answering a faulted plant that re-arms itself
+    /// ([`FLAG_REARMING`](crate::msg::FLAG_REARMING); [`ControllerCore::probe`]): from the frozen
+    /// `ξ`, not integrated, not recorded.
+    pub probes: u64,
 }
 
 /// What [`ControllerCore::on_state`] produced.
@@ -408,6 +412,57 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
             last,
             repeat: false,
         })
+    }
+
+    /// Answers a state of a faulted plant that re-arms itself once enough
+    /// periods in a row were answered in time ([`FLAG_REARMING`](crate::msg::FLAG_REARMING)): the
+    /// command from the frozen `ξ` and this `y`, nothing integrated (no
+    /// update pending) and nothing recorded — the plant ignores it while
+    /// faulted and applies the newest one when it re-arms. `None`: the
+    /// state was rejected (counted).
+    ///
+    /// # Errors
+    /// [`Error::Control`] when the law refuses (a refusal command is then
+    /// in the buffer, as for [`on_state`](Self::on_state)).
+    pub fn probe(&mut self, bytes: &[u8]) -> Result<Option<usize>, Error> {
+        self.counters.states_received += 1;
+        let Ok(h) = peek_state(bytes) else {
+            self.counters.rejected += 1;
+            return Ok(None);
+        };
+        if self.last_state_seq.is_some_and(|s| h.seq <= s) {
+            self.counters.out_of_order += 1;
+            return Ok(None);
+        }
+        if msg::decode_state(bytes, &mut self.y, &mut self.telemetry).is_err() {
+            self.counters.rejected += 1;
+            return Ok(None);
+        }
+        self.last_state_seq = Some(h.seq);
+        self.pending = None;
+        let t = h.t;
+        self.reference.eval(t, &mut self.r);
+        if let Err(source) = self
+            .controller
+            .output(t, &self.xi, &self.y, &self.r, &mut self.u)
+        {
+            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
+            return Err(Error::Control { t, source });
+        }
+        if let Some(i) = self.u.iter().position(|v| !v.is_finite()) {
+            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
+            return Err(Error::Control {
+                t,
+                source: shri_core::ControlError::NonFiniteOutput {
+                    channel: i,
+                    value: self.u[i],
+                    t,
+                },
+            });
+        }
+        let len = self.encode(h.seq, h.step, t, 0)?;
+        self.counters.probes += 1;
+        Ok(Some(len))
     }
 
     /// Applies the pending controller-state update now, as if the next

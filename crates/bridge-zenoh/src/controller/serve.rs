@@ -14,7 +14,7 @@ use super::{ControllerCore, Row, StateOutcome, peek_state};
 use crate::config::Keys;
 use crate::error::{Error, zerr};
 use crate::fault_watch::{FaultWatch, News};
-use crate::msg::{self, FLAG_FAULTED, FaultInfo, Header, Kind};
+use crate::msg::{self, FLAG_FAULTED, FLAG_REARMING, FaultInfo, Header, Kind};
 use crate::rt::{Histogram, ProcessStats};
 
 /// Rows preallocated between the answering callback and the caller's
@@ -30,8 +30,22 @@ pub type DropHook = Box<dyn FnMut(u64) -> bool + Send>;
 /// # Errors
 /// [`Error::NotConnected`] after `timeout`.
 pub fn wait_for_token(session: &zenoh::Session, key: &str, timeout: Duration) -> Result<(), Error> {
+    wait_for_token_or(session, key, timeout, &|| false)
+}
+
+/// [`wait_for_token`], or until `present` says the peer has been heard
+/// from otherwise.
+fn wait_for_token_or(
+    session: &zenoh::Session,
+    key: &str,
+    timeout: Duration,
+    present: &dyn Fn() -> bool,
+) -> Result<(), Error> {
     let start = Instant::now();
     loop {
+        if present() {
+            return Ok(());
+        }
         let left = timeout.saturating_sub(start.elapsed());
         if left.is_zero() {
             return Err(Error::NotConnected {
@@ -42,7 +56,7 @@ pub fn wait_for_token(session: &zenoh::Session, key: &str, timeout: Duration) ->
         let replies = session
             .liveliness()
             .get(key)
-            .timeout(left.min(Duration::from_millis(500)))
+            .timeout(left.min(Duration::from_millis(200)))
             .wait()
             .map_err(zerr("liveliness get"))?;
         while let Ok(reply) = replies.recv() {
@@ -187,6 +201,8 @@ struct Beacon {
     last_rx_ns: AtomicU64,
     /// The callback has news: a fault seen, or the end.
     attention: AtomicBool,
+    /// A state or a status came from the plant.
+    heard_plant: AtomicBool,
 }
 
 impl Beacon {
@@ -195,7 +211,13 @@ impl Beacon {
             base: Instant::now(),
             last_rx_ns: AtomicU64::new(0),
             attention: AtomicBool::new(false),
+            heard_plant: AtomicBool::new(false),
         }
+    }
+    /// A message from the plant at `at`.
+    fn heard_from_plant(&self, at: Instant) {
+        self.heard_plant.store(true, Ordering::Relaxed);
+        self.heard(at);
     }
     fn heard(&self, at: Instant) {
         let ns = at.saturating_duration_since(self.base).as_nanos() as u64;
@@ -319,7 +341,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             // the answering thread's setup (held for the thread's life)
             self.rt_setup = Some(rt.apply().to_string());
         }
-        self.beacon.heard(received);
+        self.beacon.heard_from_plant(received);
         if let Ok(h) = peek_state(bytes) {
             let flagged = h.flags & FLAG_FAULTED != 0;
             if self.watch.faulted && !flagged {
@@ -337,6 +359,17 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                 self.core.count_skipped();
                 return;
             }
+        }
+        if self.wait_rearm
+            && self.watch.faulted
+            && let Ok(h) = peek_state(bytes)
+            && h.flags & FLAG_FAULTED != 0
+            && h.flags & FLAG_REARMING != 0
+        {
+            // the plant re-arms itself on periods answered in time: answer
+            // from the frozen state, integrate and record nothing
+            self.answer_probe(bytes);
+            return;
         }
         let scratch = &mut self.scratch;
         let mut recorded = false;
@@ -407,9 +440,31 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
         }
     }
 
+    /// A state of a faulted plant that re-arms itself: answered from the
+    /// frozen `ξ` ([`ControllerCore::probe`]).
+    fn answer_probe(&mut self, bytes: &[u8]) {
+        match self.core.probe(bytes) {
+            Ok(Some(len)) => {
+                let seq = self.core.seq;
+                let drop = self.drop_command.as_mut().is_some_and(|d| d(seq));
+                self.dropped += u64::from(drop);
+                if !drop && let Err(e) = self.pub_cmd.put(self.core.command_bytes(len)) {
+                    self.end(Err(e));
+                }
+            }
+            Ok(None) => {}
+            Err(e) => {
+                let len = self.core.refusal();
+                let _ = self.pub_cmd.put(self.core.command_bytes(len));
+                tracing::error!("controller refused, the plant told: {e}");
+                self.end(Err(e));
+            }
+        }
+    }
+
     /// A plant status (in the supervisor's thread). `Some`: the run ends.
     fn on_status(&mut self, st: &msg::Status) -> Option<Error> {
-        self.beacon.heard(Instant::now());
+        self.beacon.heard_from_plant(Instant::now());
         let news = self.watch.on_status(&mut self.core, st, self.lockstep);
         // a fault stops the run unless told to wait; a run that ended
         // faulted always does
@@ -558,7 +613,14 @@ where
         .declare_token(keys.alive_controller())
         .wait()
         .map_err(zerr("declare liveliness token"))?;
-    wait_for_token(session, &keys.alive_plant(), opts.connect_timeout)?;
+    let Some(beacon) = lock(shared).as_ref().map(|a| a.beacon.clone()) else {
+        return Ok(false);
+    };
+    // the callback may answer the plant before its token is seen here (a
+    // short lockstep run may even end): heard from is connected
+    wait_for_token_or(session, &keys.alive_plant(), opts.connect_timeout, &|| {
+        beacon.heard_plant.load(Ordering::Relaxed)
+    })?;
     tracing::info!(key = keys.base(), "controller connected to the plant");
     let with = |f: &mut dyn FnMut(&mut Answering<C, R, _>)| {
         if let Some(a) = lock(shared).as_mut() {
@@ -578,11 +640,6 @@ where
     let mut last_turn = Instant::now();
     let mut finished_since: Option<Instant> = None;
     let mut finished = false;
-    let mut beacon = None;
-    with(&mut |a| beacon = Some(a.beacon.clone()));
-    let Some(beacon) = beacon else {
-        return Ok(false);
-    };
     loop {
         if stop
             .as_ref()

@@ -8,8 +8,8 @@ use super::Backend;
 use crate::config::{LoopMode, PlantConfig};
 use crate::error::Error;
 use crate::msg::{
-    self, Counters, FLAG_FAULTED, FLAG_FINAL, FLAG_REFUSE, FaultInfo, FaultKind, Header, Kind,
-    MAX_MESSAGE, MsgError, NodeState, Status,
+    self, Counters, FLAG_FAULTED, FLAG_FINAL, FLAG_REARMING, FLAG_REFUSE, FaultInfo, FaultKind,
+    Header, Kind, MAX_MESSAGE, MsgError, NodeState, Status,
 };
 use crate::rt::Histogram;
 
@@ -85,6 +85,12 @@ pub struct PlantCore<B: Backend> {
     published_ns: [u64; PUBLISHED],
     epoch: Instant,
     timing: LoopTiming,
+    /// Consecutive periods answered in time while faulted (auto re-arm).
+    good_streak: u32,
+    /// When the newest command received while faulted arrived (it becomes
+    /// the applied one at an automatic re-arm).
+    fresh_at: Option<Instant>,
+    auto_rearms: u64,
     buf: Box<[u8; MAX_MESSAGE]>,
 }
 
@@ -158,6 +164,9 @@ impl<B: Backend> PlantCore<B> {
             published_ns: [0; PUBLISHED],
             epoch: Instant::now(),
             timing: LoopTiming::default(),
+            good_streak: 0,
+            fresh_at: None,
+            auto_rearms: 0,
             buf: Box::new([0u8; MAX_MESSAGE]),
         })
     }
@@ -184,6 +193,18 @@ impl<B: Backend> PlantCore<B> {
         if self.counters.first_command_step.is_some() {
             self.timing.tick_lateness.record(late);
         }
+    }
+    /// Automatic re-arms ([`PlantConfig::auto_rearm`]; also counted in
+    /// the counters' `rearms`).
+    pub fn auto_rearms(&self) -> u64 {
+        self.auto_rearms
+    }
+    /// Whether the node is faulted and will re-arm itself (a watchdog
+    /// fault with [`PlantConfig::auto_rearm`] set).
+    pub fn rearming(&self) -> bool {
+        self.node == NodeState::Faulted
+            && self.cfg.auto_rearm.is_some()
+            && self.fault.is_some_and(|f| f.kind == FaultKind::Deadline)
     }
     /// Where the loop is.
     pub fn node_state(&self) -> NodeState {
@@ -236,6 +257,9 @@ impl<B: Backend> PlantCore<B> {
         let mut flags = if self.is_final() { FLAG_FINAL } else { 0 };
         if self.node == NodeState::Faulted {
             flags |= FLAG_FAULTED;
+        }
+        if self.rearming() {
+            flags |= FLAG_REARMING;
         }
         let h = Header::new(Kind::State, self.state_seq, self.step, 0, self.t, flags);
         let n = msg::encode_state(&h, &self.y, &self.telemetry, &mut self.buf[..])?;
@@ -318,6 +342,11 @@ impl<B: Backend> PlantCore<B> {
         }
         if self.node == NodeState::Faulted {
             self.counters.ignored_while_faulted += 1;
+            if self.rearming() {
+                // the command an automatic re-arm would apply
+                self.u_cmd.copy_from_slice(&self.u_rx);
+                self.fresh_at = Some(now);
+            }
             return CommandOutcome::Ignored;
         }
         if self.counters.first_command_step.is_some() && age < PUBLISHED as u64 {
@@ -365,6 +394,8 @@ impl<B: Backend> PlantCore<B> {
             since_last_command_ns: since,
         });
         self.counters.faults += 1;
+        self.good_streak = 0;
+        self.fresh_at = None;
     }
 
     /// Logs the latched fault: called once the safe action is applied and
@@ -392,6 +423,7 @@ impl<B: Backend> PlantCore<B> {
         }
         self.node = NodeState::Armed;
         self.last_valid = None;
+        self.good_streak = 0;
         // a new command stream: a restarted controller counts its seq from
         // 1 again (the staleness check still refuses old commands)
         self.last_cmd_seq = None;
@@ -484,11 +516,40 @@ impl<B: Backend> PlantCore<B> {
         if self.state_seq >= 2 && self.answered & 2 == 0 && self.node == NodeState::Running {
             self.counters.late_over_one_period += 1;
         }
+        if self.rearming() {
+            self.count_good_period();
+        }
         self.select_input();
         if !self.backend.simulated() {
             self.backend.hold(self.t, 0.0, &self.u_hold)?;
         }
         Ok(())
+    }
+
+    /// Auto re-arm: one more period answered in time (the state just
+    /// superseded answered before this tick), or the streak broken; at
+    /// [`PlantConfig::auto_rearm`] in a row the node runs again on the
+    /// newest command, its watchdog counting from that command's arrival.
+    fn count_good_period(&mut self) {
+        let answered = self.state_seq >= 1 && self.answered & 1 != 0;
+        self.good_streak = if answered { self.good_streak + 1 } else { 0 };
+        let (Some(m), Some(at)) = (self.cfg.auto_rearm, self.fresh_at) else {
+            return;
+        };
+        if self.good_streak >= m {
+            self.node = NodeState::Running;
+            self.last_valid = Some(at);
+            self.good_streak = 0;
+            self.fresh_at = None;
+            self.counters.rearms += 1;
+            self.auto_rearms += 1;
+            tracing::info!(
+                step = self.step,
+                rearms = self.counters.rearms,
+                auto_rearms = self.auto_rearms,
+                "plant re-armed by itself after {m} consecutive periods answered in time"
+            );
+        }
     }
 
     /// Marks the run finished.

@@ -30,6 +30,8 @@ pub struct PlantReport {
     /// Commands overwritten in the real-time receive ring before the loop
     /// took them (a flood of more than its slots within one period).
     pub inbox_overwritten: u64,
+    /// Automatic re-arms ([`PlantConfig::auto_rearm`](crate::PlantConfig::auto_rearm)).
+    pub auto_rearms: u64,
 }
 
 fn open_for(what: &'static str, cfg: zenoh::Config) -> Result<zenoh::Session, Error> {
@@ -318,9 +320,14 @@ pub fn run_plant<B: Backend>(
             }
             let lateness = Instant::now().saturating_duration_since(next);
             core.record_tick_lateness(lateness);
+            let auto_rearms = core.auto_rearms();
             core.tick(lateness > period)?;
             k += 1;
             publish(&pub_state, core.state_message()?)?;
+            if core.auto_rearms() != auto_rearms {
+                // re-armed by itself (PlantConfig::auto_rearm)
+                publish(&pub_status, core.status_message()?)?;
+            }
             // the one read of /proc, in the period's slack after the state
             note_start(core);
             if core.is_final() {
@@ -373,6 +380,7 @@ pub fn run_plant<B: Backend>(
         timing: *core.timing(),
         process_end: process_start.and_then(|_| ProcessStats::read()),
         process_start,
+        auto_rearms: core.auto_rearms(),
         inbox_overwritten: match &cmds {
             Commands::Inbox { inbox, .. } => inbox.overwritten(),
             Commands::Channel(_) => 0,

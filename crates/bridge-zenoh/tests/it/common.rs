@@ -23,3 +23,7 @@ pub fn pair(tag: &str) -> (zenoh::Session, zenoh::Session, Keys, String) {
     .unwrap();
     (a, b, keys, ep)
 }
+
+/// The tests that time a real-time run take turns (one at a time, so that
+/// they do not load each other's loops).
+pub static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());

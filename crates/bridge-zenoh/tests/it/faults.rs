@@ -19,9 +19,9 @@ use zenoh::Wait;
 const N: usize = 2;
 
 /// One test at a time: they measure wall-clock deadlines.
-static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+use crate::common::SERIAL;
 
-fn controller(period: f64) -> ControllerCore<PidController, Sines> {
+pub(crate) fn controller(period: f64) -> ControllerCore<PidController, Sines> {
     controller_with_telemetry(period, 2 * N)
 }
 
@@ -47,7 +47,7 @@ fn controller_with_telemetry(
     .unwrap()
 }
 
-fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
+pub(crate) fn plant(cfg: PlantConfig) -> PlantCore<Simulated<UnitMasses>> {
     PlantCore::new(
         Simulated::new(
             UnitMasses {

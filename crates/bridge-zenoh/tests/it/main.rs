@@ -13,3 +13,4 @@ mod alloc;
 mod faults;
 mod lockstep;
 mod messages;
+mod rearm;

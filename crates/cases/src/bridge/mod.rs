@@ -54,9 +54,13 @@ pub struct BridgeOptions {
     /// Controller node: on a plant fault, wait for the re-arm (not
     /// commanding, state frozen) instead of stopping with the fault.
     pub wait_rearm: bool,
-    /// The real-time setup of the node's loop thread (`shri plant serve`,
-    /// `shri control`: the calling thread runs the loop).
+    /// The real-time setup of the node's loop thread (`shri plant serve`;
+    /// `shri control`: its thread items on the answering thread).
     pub rt: shri_bridge_zenoh::rt::RtSetup,
+    /// Plant node, real time: re-arm by itself after a watchdog fault once
+    /// this many periods in a row were answered in time
+    /// (`PlantConfig::auto_rearm`); `None`: only `shri plant arm`.
+    pub auto_rearm: Option<u32>,
 }
 
 impl Default for BridgeOptions {
@@ -72,6 +76,7 @@ impl Default for BridgeOptions {
             duration: None,
             wait_rearm: false,
             rt: shri_bridge_zenoh::rt::RtSetup::default(),
+            auto_rearm: None,
         }
     }
 }
@@ -230,6 +235,7 @@ fn plant_core(case: &Case, opts: &BridgeOptions) -> Result<(SimulatedCore, f64, 
     let mut cfg = PlantConfig::new(opts.mode, period, substeps);
     cfg.duration = Some(opts.duration(p.duration)?);
     cfg.deadline = opts.deadline;
+    cfg.auto_rearm = opts.auto_rearm;
     cfg.safe_action = opts.safe.action(p.input_names.len());
     let core = PlantCore::new(
         Simulated::new(p.plant, p.x0, substeps).map_err(bridge_err)?,
@@ -290,6 +296,7 @@ pub fn serve(
     });
     j["process"] = judge::process_json(report.process_start, report.process_end, periods);
     j["inbox_overwritten"] = report.inbox_overwritten.into();
+    j["auto_rearms"] = report.auto_rearms.into();
     j["rt_setup"] = rt.to_string().into();
     // ended by `stop` (SIGINT/SIGTERM in `shri plant serve`) before its end
     j["stopped_early"] = stopped.into();
@@ -430,6 +437,12 @@ pub fn control(
         "controller: {} steps, last {:?}, finished {}",
         r.counters.commands_sent, r.last_step, r.finished
     );
+    if r.counters.plant_faults > 0 {
+        line += &format!(
+            "; plant faults seen {}, re-arms {}, commands to a re-arming plant {}",
+            r.counters.plant_faults, r.counters.plant_rearms, r.counters.probes
+        );
+    }
     let p = judge::process_json(r.process_start, r.process_end, r.counters.commands_sent);
     if !p.is_null() {
         line += &format!(
