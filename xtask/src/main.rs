@@ -37,7 +37,9 @@
 //!                      opt-in: first raw zenoh's and the bridge's round trip
 //!                      between two processes (the reference), then the bridge
 //!                      across two processes for M minutes each idle (late
-//!                      periods judged against the reference), beside a CPU
+//!                      periods judged against the reference), with a
+//!                      two-period deadline re-armed by an operator and by
+//!                      the plant itself (--auto-rearm), beside a CPU
 //!                      hog (re-armed after each fault), and with the
 //!                      controller killed half-way and replaced → DIR/SOAK.md,
 //!                      soak.json, the logs (default out/soak)

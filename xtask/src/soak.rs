@@ -18,10 +18,14 @@
 //!    (`shri plant arm`) whenever it faulted: faults per minute reported;
 //!    the run fails unless every fault was re-armed, seen by the
 //!    controller, and the run completed;
-//! 3. **CPU hog**: busy-looping threads of this process beside the nodes
+//! 3. **auto-rearm**: as two-period, but the plant re-arms itself
+//!    (`--auto-rearm`, after [`AUTO_REARM_MS`] of periods answered in
+//!    time) and no operator acts; fails unless every fault was re-armed by
+//!    the plant, seen by the controller, and the run completed;
+//! 4. **CPU hog**: busy-looping threads of this process beside the nodes
 //!    (one per core, at most 4), started after the first command and
 //!    stopped at the end; re-armed and judged as the two-period run;
-//! 4. **controller killed**: the controller is killed (SIGKILL) half-way;
+//! 5. **controller killed**: the controller is killed (SIGKILL) half-way;
 //!    the plant applies its safe action (measured on its own clock),
 //!    is re-armed, a new controller connects and the run completes.
 //!
@@ -43,7 +47,17 @@ use crate::workspace::Workspace;
 use crate::{Result, shri_release};
 
 /// The runs, in order.
-const PHASES: [&str; 4] = ["idle", "two-period", "cpu-hog", "controller-killed"];
+const PHASES: [&str; 5] = [
+    "idle",
+    "two-period",
+    "auto-rearm",
+    "cpu-hog",
+    "controller-killed",
+];
+
+/// The auto-rearm run's periods answered in time before the plant re-arms
+/// itself, in ms of periods (50 periods at 1 kHz).
+const AUTO_REARM_MS: f64 = 50.0;
 
 /// The plant's log line of a fault (`PlantCore::log_fault`).
 const PLANT_FAULT: &str = "plant faulted:";
@@ -122,8 +136,15 @@ impl Rig {
         format!("tcp/127.0.0.1:{}", self.port)
     }
 
-    /// The plant node; `deadline` (s) instead of the default policy's.
-    fn plant(&self, seconds: f64, deadline: Option<f64>, log: &str) -> Result<Proc> {
+    /// The plant node; `deadline` (s) instead of the default policy's;
+    /// `auto_rearm` periods answered in time to re-arm by itself.
+    fn plant(
+        &self,
+        seconds: f64,
+        deadline: Option<f64>,
+        auto_rearm: Option<u32>,
+        log: &str,
+    ) -> Result<Proc> {
         let (rate, dur, ep) = (self.rate.to_string(), seconds.to_string(), self.ep());
         let sc = self.scenario.to_string_lossy().to_string();
         let mut a = vec![
@@ -143,6 +164,9 @@ impl Rig {
         ];
         if let Some(d) = deadline {
             a.extend(["--deadline".into(), d.to_string()]);
+        }
+        if let Some(m) = auto_rearm {
+            a.extend(["--auto-rearm".into(), m.to_string()]);
         }
         let a: Vec<&str> = a.iter().map(String::as_str).collect();
         self.node(&a, log)
@@ -322,11 +346,13 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         );
         eprintln!("soak {phase}: {minutes} min at {rate} Hz …");
         // the two-period run: the tightest deadline, re-armed after each fault
-        let deadline = (phase == "two-period").then_some(2.0 / rate);
+        let auto = phase == "auto-rearm";
+        let deadline = (phase == "two-period" || auto).then_some(2.0 / rate);
         let operated = phase == "cpu-hog" || phase == "two-period";
-        let mut plant = r.plant(seconds + 1.0, deadline, &plog)?;
+        let auto_rearm = auto.then_some(((AUTO_REARM_MS * 1e-3 * rate).round() as u32).max(1));
+        let mut plant = r.plant(seconds + 1.0, deadline, auto_rearm, &plog)?;
         std::thread::sleep(Duration::from_millis(300));
-        let mut ctl = r.control(operated, &clog)?;
+        let mut ctl = r.control(operated || auto, &clog)?;
         r.wait_first_command(&clog, Duration::from_secs(30))?;
         let t_start = Instant::now();
         let mut rearm_calls = 0u32;
@@ -374,7 +400,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         // fault the (one, living) controller saw (times of the day, mod 24 h)
         let pf = times(&plant_log, PLANT_FAULT);
         let cf = times(&r.log(&clog), CONTROLLER_FAULT);
-        let mut delays: Vec<f64> = if operated {
+        let mut delays: Vec<f64> = if operated || auto {
             pf.iter()
                 .zip(&cf)
                 .map(|(p, c)| (c - p).rem_euclid(86_400.0) * 1e3)
@@ -388,10 +414,28 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         // late periods are counted while running: their share of those
         let pct = |k: &str| 100.0 * g(k) / g("commands_applied");
         let mut problems: Vec<String> = Vec::new();
+        // a fault too close to the end to be re-armed (by the operator's
+        // poll, or by the plant after its periods in a row) ends the run
+        // faulted: the controller then exits non-zero naming it, as it must
+        let window = auto_rearm.map_or(1.0, |m| f64::from(m) / rate + 0.2);
+        let last_fault_t = st["fault"]["t"].as_f64();
+        let ended_faulted = (operated || auto)
+            && g("faults") == g("rearms") + 1.0
+            && last_fault_t.is_some_and(|t| g("final_step") / rate - t <= window)
+            && r.log(&clog).contains("error: plant faulted");
+        let end_note = if ended_faulted {
+            format!(
+                " (the last fault {:.0} ms before the end: ended faulted, the controller exited naming it)",
+                1e3 * (g("final_step") / rate - last_fault_t.unwrap_or(f64::NAN))
+            )
+        } else {
+            String::new()
+        };
+        let unrearmed = f64::from(u8::from(ended_faulted));
         if !ps.success() {
             problems.push(format!("plant exited {ps}"));
         }
-        if !cs.success() {
+        if !cs.success() && !ended_faulted {
             problems.push(format!("controller exited {cs}"));
         }
         if st["state"] != "Finished" {
@@ -400,7 +444,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         if g("rejected_corrupt") != 0.0 {
             problems.push("corrupt frames".into());
         }
-        if rearm_failed > 0 {
+        if rearm_failed > u32::from(ended_faulted && operated) {
             problems.push(format!("{rearm_failed} re-arms failed"));
         }
         // the late-period criterion against the transport measured now
@@ -422,11 +466,25 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         }
         match phase {
             "idle" if g("faults") != 0.0 => problems.push("faults when idle".into()),
-            "cpu-hog" | "two-period" if g("faults") != g("rearms") || cf.len() != pf.len() => {
+            "cpu-hog" | "two-period"
+                if g("faults") != g("rearms") + unrearmed || cf.len() != pf.len() =>
+            {
                 problems.push(format!(
                     "{} faults, {} re-arms, {} seen by the controller",
                     pf.len(),
                     g("rearms"),
+                    cf.len()
+                ))
+            }
+            "auto-rearm"
+                if g("faults") != g("auto_rearms") + unrearmed
+                    || g("auto_rearms") != g("rearms")
+                    || cf.len() != pf.len() =>
+            {
+                problems.push(format!(
+                    "{} faults, {} re-armed by the plant, {} seen by the controller",
+                    pf.len(),
+                    g("auto_rearms"),
                     cf.len()
                 ))
             }
@@ -460,7 +518,7 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
                 .as_f64()
                 .map_or("–".into(), |v| format!("{v:.2} ms")),
             if problems.is_empty() {
-                "ok".to_string()
+                format!("ok{end_note}")
             } else {
                 format!("**FAILED**: {}", problems.join("; "))
             },

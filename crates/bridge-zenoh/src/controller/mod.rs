@@ -43,8 +43,10 @@
 //! median ping-pong (the same law answering on its own thread, woken
 //! through zenoh's FIFO channel) to 0.92–1.06× (six runs of `shri bridge
 //! bench --cross-process` each, interleaved), and the controller process's
-//! wake-ups per period from 3.0 to 1.1. The caller's thread supervises:
-//! it takes the plant's status, watches for a lost plant and the stop flag,
+//! wake-ups per period from 3.0 to 1.1. The plant's status is taken in
+//! zenoh's callback as well, so a fault stops the commands one hop after
+//! the plant published it. The caller's thread supervises: it watches for
+//! a lost plant and the stop flag,
 //! and hands each step to `record`, copied out of the callback through a
 //! pool of [`ROW_POOL`] preallocated rows (nothing allocated per step). The
 //! callback never waits for the caller, so the lock they share is held

@@ -238,7 +238,6 @@ const POLL: Duration = Duration::from_millis(10);
 /// key).
 #[derive(Debug, Clone, Copy)]
 struct FaultSeen {
-    seq: u64,
     step: u64,
     last: bool,
 }
@@ -279,6 +278,9 @@ struct Answering<C: Controller, R: ReferenceSource, S> {
     /// How the callback ended the run.
     done: Option<Result<bool, Error>>,
     fault_seen: Option<FaultSeen>,
+    /// A fault seen on a state whose cause (a status) has not come yet:
+    /// that state's `seq`.
+    awaiting_cause: Option<u64>,
     /// The answering thread's real-time setup, until applied.
     rt: Option<crate::rt::RtSetup>,
     rt_setup: Option<String>,
@@ -319,6 +321,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             ended: false,
             done: None,
             fault_seen: None,
+            awaiting_cause: None,
             rt: Some(opts.rt.thread_part()).filter(|r| *r != crate::rt::RtSetup::default()),
             rt_setup: None,
         };
@@ -419,7 +422,8 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                     // gives the status (the cause) a moment to arrive
                     self.watch
                         .fault_on_state(&mut self.core, seq, self.lockstep);
-                    self.fault_seen = Some(FaultSeen { seq, step, last });
+                    self.fault_seen = Some(FaultSeen { step, last });
+                    self.awaiting_cause = Some(seq);
                     self.wake();
                 } else if last {
                     // the run ended with the plant still faulted
@@ -462,19 +466,33 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
         }
     }
 
-    /// A plant status (in the supervisor's thread). `Some`: the run ends.
-    fn on_status(&mut self, st: &msg::Status) -> Option<Error> {
+    /// A plant status, in zenoh's callback: a fault the states have not
+    /// shown yet stops the commands here (and the run, unless waiting for
+    /// the re-arm); the cause of one they showed is recorded.
+    fn on_status(&mut self, st: &msg::Status) {
+        if self.ended {
+            return;
+        }
         self.beacon.heard_from_plant(Instant::now());
+        if let Some(seq) = self.awaiting_cause
+            && self.watch.cause_from(st, seq)
+        {
+            self.awaiting_cause = None;
+            self.wake();
+        }
+        let finished = self.watch.plant_finished;
         let news = self.watch.on_status(&mut self.core, st, self.lockstep);
         // a fault stops the run unless told to wait; a run that ended
         // faulted always does
-        (news == News::EndedFaulted || (news == News::Fault && !self.wait_rearm)).then(|| {
+        if news == News::EndedFaulted || (news == News::Fault && !self.wait_rearm) {
             let last_step = self.core.last_step().map_or(0, |(k, _)| k);
-            Error::PlantFaulted {
+            self.end(Err(Error::PlantFaulted {
                 step: st.fault.map_or(last_step, |f| f.step),
                 fault: self.watch.last,
-            }
-        })
+            }));
+        } else if self.watch.plant_finished && !finished {
+            self.wake();
+        }
     }
 
     /// Hands the step in `scratch` to the supervisor, swapped with a free
@@ -604,8 +622,18 @@ where
         })
         .wait()
         .map_err(zerr("declare state subscriber"))?;
-    let sub_status = session
+    // the status in zenoh's callback too: a fault stops the commands one
+    // hop after the plant published it, not at the supervisor's next poll
+    let answering = shared.clone();
+    let _sub_status = session
         .declare_subscriber(keys.status())
+        .callback(move |sample| {
+            if let Ok((_, st)) = msg::decode_status(&sample.payload().to_bytes())
+                && let Some(a) = lock(&answering).as_mut()
+            {
+                a.on_status(&st);
+            }
+        })
         .wait()
         .map_err(zerr("declare status subscriber"))?;
     let _token = session
@@ -654,20 +682,6 @@ where
             beacon.heard(now);
         }
         last_turn = now;
-        // the plant's status first: a fault stops the commands at once
-        while let Ok(Some(smp)) = sub_status.try_recv() {
-            let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes()) else {
-                continue;
-            };
-            let mut end = None;
-            with(&mut |a| {
-                end = a.on_status(&st);
-                finished = a.watch.plant_finished;
-            });
-            if let Some(e) = end {
-                return finish(Err(e), record);
-            }
-        }
         // woken by a fault or the end, else every POLL (the wake-up's
         // sender lives as long as `shared`: never disconnected here)
         let _ = ch.wake.recv_timeout(POLL);
@@ -680,13 +694,14 @@ where
             with(&mut |a| {
                 done = a.done.take();
                 seen = a.fault_seen.take();
+                finished = a.watch.plant_finished;
             });
         }
         if let Some(result) = done {
             return finish(result, record);
         }
         if let Some(f) = seen {
-            let cause = wait_for_cause(&sub_status, shared, f.seq);
+            let cause = wait_for_cause(shared, &beacon, &ch.wake);
             match cause {
                 Some(c) => tracing::warn!("plant fault cause: {c}"),
                 None => tracing::warn!("plant fault cause: its status did not arrive"),
@@ -710,7 +725,7 @@ where
                 return finish(Ok(true), record);
             }
         }
-        if beacon.silence(waiting_since) >= opts.plant_timeout && sub_status.is_empty() {
+        if beacon.silence(waiting_since) >= opts.plant_timeout {
             let mut last_step = None;
             with(&mut |a| last_step = a.core.last_step().map(|(k, _)| k));
             tracing::error!(
@@ -730,28 +745,32 @@ where
 }
 
 /// Up to 100 ms for the status carrying the cause of the fault first seen
-/// on state `seq`.
+/// on a state (the status callback records it and wakes the supervisor).
 fn wait_for_cause<C, R>(
-    sub_status: &zenoh::pubsub::Subscriber<
-        zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>,
-    >,
     shared: &Shared<C, R>,
-    seq: u64,
+    beacon: &Beacon,
+    wake: &Receiver<()>,
 ) -> Option<FaultInfo>
 where
     C: Controller,
     R: ReferenceSource,
 {
     let until = Instant::now() + Duration::from_millis(100);
-    while let Ok(Some(smp)) = sub_status.recv_deadline(until) {
-        if let Ok((_, st)) = msg::decode_status(&smp.payload().to_bytes())
-            && let Some(a) = lock(shared).as_mut()
-            && a.watch.cause_from(&st, seq)
-        {
-            return a.watch.last;
+    loop {
+        let mut cause = None;
+        let mut waiting = false;
+        if let Some(a) = lock(shared).as_ref() {
+            cause = a.watch.last;
+            waiting = a.awaiting_cause.is_some();
         }
+        let left = until.saturating_duration_since(Instant::now());
+        if !waiting || left.is_zero() {
+            return cause;
+        }
+        let _ = wake.recv_timeout(left);
+        // whatever else woke the supervisor is looked at after this
+        beacon.attention.store(true, Ordering::Release);
     }
-    lock(shared).as_ref().and_then(|a| a.watch.last)
 }
 
 /// Sends a re-arm request to the plant of `keys`.
