@@ -403,7 +403,10 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         let mut delays: Vec<f64> = if operated || auto {
             pf.iter()
                 .zip(&cf)
-                .map(|(p, c)| (c - p).rem_euclid(86_400.0) * 1e3)
+                // across midnight the difference wraps; a negative one is
+                // real: the controller saw the status before the plant's
+                // log line (written after its status is published)
+                .map(|(p, c)| ((c - p + 43_200.0).rem_euclid(86_400.0) - 43_200.0) * 1e3)
                 .collect()
         } else {
             Vec::new()

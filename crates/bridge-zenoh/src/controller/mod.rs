@@ -375,26 +375,7 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         }
         self.last_state_seq = Some(h.seq);
         let t = h.t;
-        self.reference.eval(t, &mut self.r);
-        if let Err(source) = self
-            .controller
-            .output(t, &self.xi, &self.y, &self.r, &mut self.u)
-        {
-            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
-            return Err(Error::Control { t, source });
-        }
-        if let Some(i) = self.u.iter().position(|v| !v.is_finite()) {
-            self.encode(h.seq, h.step, t, FLAG_REFUSE)?;
-            return Err(Error::Control {
-                t,
-                source: shri_core::ControlError::NonFiniteOutput {
-                    channel: i,
-                    value: self.u[i],
-                    t,
-                },
-            });
-        }
-        let len = self.encode(h.seq, h.step, t, 0)?;
+        let len = self.command(&h)?;
         record(&Row {
             t,
             step: h.step,
@@ -442,6 +423,18 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         }
         self.last_state_seq = Some(h.seq);
         self.pending = None;
+        let len = self.command(&h)?;
+        self.counters.probes += 1;
+        Ok(Some(len))
+    }
+
+    /// `u = g(t, ξ, y, r(t))` for the state of `h` (already decoded),
+    /// encoded as the command answering it; the length.
+    ///
+    /// # Errors
+    /// [`Error::Control`] when the law refuses or its output is not
+    /// finite; a refusal command is then in the buffer.
+    fn command(&mut self, h: &Header) -> Result<usize, Error> {
         let t = h.t;
         self.reference.eval(t, &mut self.r);
         if let Err(source) = self
@@ -462,9 +455,7 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
                 },
             });
         }
-        let len = self.encode(h.seq, h.step, t, 0)?;
-        self.counters.probes += 1;
-        Ok(Some(len))
+        self.encode(h.seq, h.step, t, 0)
     }
 
     /// Applies the pending controller-state update now, as if the next

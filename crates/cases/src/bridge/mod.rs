@@ -351,8 +351,17 @@ fn control_run(
     };
     let mut row = vec![0.0; trace.n_columns()];
     let mut rng = shri_core::rng::SplitMix64::new(seed);
-    let drop_hook: Option<shri_bridge_zenoh::DropHook> = (drop_rate > 0.0)
-        .then(|| Box::new(move |_| rng.uniform() < drop_rate) as shri_bridge_zenoh::DropHook);
+    // counted here, not from the report: a run that stopped (a refusal,
+    // a fault) dropped commands too
+    let dropped = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let counter = dropped.clone();
+    let drop_hook: Option<shri_bridge_zenoh::DropHook> = (drop_rate > 0.0).then(|| {
+        Box::new(move |_| {
+            let d = rng.uniform() < drop_rate;
+            counter.fetch_add(u64::from(d), std::sync::atomic::Ordering::Relaxed);
+            d
+        }) as shri_bridge_zenoh::DropHook
+    });
     let (_, report) = run_controller(
         session,
         &keys,
@@ -374,7 +383,7 @@ fn control_run(
         },
         drop_hook,
     );
-    let dropped = report.as_ref().map_or(0, |r| r.dropped);
+    let dropped = dropped.load(std::sync::atomic::Ordering::Relaxed);
     Ok(ControlRun {
         trace,
         dropped,
