@@ -239,9 +239,11 @@ mod tests {
 /// [`thread_part`](Self::thread_part) through
 /// [`ControllerOptions::rt`](crate::ControllerOptions::rt)): each item is tried, and
 /// refused without failing the run where the OS does not permit it
-/// ([`RtSetup::apply`] says which). zenoh's own threads are left as they
-/// are: SCHED_FIFO on a whole zenoh process made a raw ping-pong's tail
-/// worse on a 2-core machine (p99.9 2.8 → 7.3 ms at 1 kHz).
+/// ([`RtSetup::apply`] says which). zenoh's other threads are left as
+/// they are (the controller's answering thread is one of zenoh's:
+/// the one that delivers its first state): SCHED_FIFO on a whole zenoh
+/// process made a raw ping-pong's tail worse on a 2-core machine (p99.9
+/// 2.8 → 7.3 ms at 1 kHz).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct RtSetup {
     /// SCHED_FIFO at this priority (1–99; Linux needs `CAP_SYS_NICE` or an

@@ -23,7 +23,9 @@
 //! own counts (its fault and re-arm counters, and how many states it had
 //! published at each status), so a state published before a fault or a
 //! re-arm is never taken for what follows it. The controller
-//! then stops commanding and **freezes** `ξ`: the update pending from the
+//! then stops commanding (except, while waiting for the re-arm, to a plant
+//! that re-arms itself on periods answered in time: it answers those
+//! states from the frozen `ξ`, [`ControllerCore::probe`]) and **freezes** `ξ`: the update pending from the
 //! last healthy step is dropped and no state of a faulted plant is
 //! integrated — the plant is applying its safe action, not `u`, so the
 //! errors it measures are not the closed loop the adaptation laws assume,
@@ -64,6 +66,7 @@
 //!
 //! [`STATUS_PERIOD`]: crate::plant::STATUS_PERIOD
 
+mod handoff;
 mod serve;
 
 use shri_core::{Controller, Reference, ReferenceSource};
@@ -102,7 +105,8 @@ pub struct Row<'a> {
 pub struct ControllerCounters {
     /// States received.
     pub states_received: u64,
-    /// Commands sent (repeats included).
+    /// Commands sent (repeats, refusals and [`probes`](Self::probes)
+    /// included).
     pub commands_sent: u64,
     /// Repeated commands for a step already answered.
     pub repeats: u64,
@@ -110,9 +114,9 @@ pub struct ControllerCounters {
     pub rejected: u64,
     /// States with a `seq` not above the last one (out of order).
     pub out_of_order: u64,
-    /// States skipped: a newer one was already queued, or (after a fault
-    /// or re-arm) it was published before what the controller already
-    /// knew.
+    /// States skipped: (after a fault or re-arm) published before what
+    /// the controller already knew; or, by [`ControllerCore::count_skipped`],
+    /// for a newer one.
     pub skipped: u64,
     /// Faults of the plant seen (status or [`FLAG_FAULTED`]).
     pub plant_faults: u64,

@@ -1,20 +1,21 @@
 //! Serving a [`ControllerCore`] over zenoh: [`run_controller`] (see the
 //! [module docs](super)).
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::Ordering;
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
-use shri_core::{Controller, Reference, ReferenceSource};
+use shri_core::{Controller, ReferenceSource};
 use zenoh::Wait;
 use zenoh::qos::{CongestionControl, Priority};
 
+use super::handoff::{Beacon, Channels, RowBuf};
 use super::{ControllerCore, Row, StateOutcome, peek_state};
 use crate::config::Keys;
 use crate::error::{Error, zerr};
 use crate::fault_watch::{FaultWatch, News};
-use crate::msg::{self, FLAG_FAULTED, FLAG_REARMING, FaultInfo, Header, Kind};
+use crate::msg::{self, FLAG_FAULTED, FLAG_FINAL, FLAG_REARMING, FaultInfo, Header, Kind};
 use crate::rt::{Histogram, ProcessStats};
 
 /// Rows preallocated between the answering callback and the caller's
@@ -111,10 +112,13 @@ pub struct ControllerOptions {
     /// faulted plant publishes its status every
     /// [`STATUS_PERIOD`](crate::plant::STATUS_PERIOD).
     pub wait_rearm: bool,
-    /// The real-time setup of the thread that answers the states (zenoh's
-    /// callback thread; its [`RtSetup::thread_part`](crate::rt::RtSetup::thread_part)),
-    /// applied at the first state and reported in
-    /// [`ControllerReport::rt_setup`].
+    /// The real-time setup of the thread that answers the states: its
+    /// [`RtSetup::thread_part`](crate::rt::RtSetup::thread_part) is applied
+    /// to the zenoh thread that delivers the first state (with the `shri`
+    /// binary's one-worker runtime, zenoh's only worker, which then
+    /// answers every state) and left on it; reported in
+    /// [`ControllerReport::rt_setup`]. With a runtime of several workers
+    /// zenoh may deliver later states on another one.
     pub rt: crate::rt::RtSetup,
 }
 
@@ -127,106 +131,6 @@ impl Default for ControllerOptions {
             wait_rearm: false,
             rt: crate::rt::RtSetup::default(),
         }
-    }
-}
-
-/// One step copied out of the callback for `record`.
-#[derive(Debug)]
-struct RowBuf {
-    t: f64,
-    step: u64,
-    telemetry: Vec<f64>,
-    y: Vec<f64>,
-    xi: Vec<f64>,
-    u: Vec<f64>,
-    r: Reference,
-}
-
-impl RowBuf {
-    fn like<C: Controller, R: ReferenceSource>(core: &ControllerCore<C, R>) -> Self {
-        Self {
-            t: 0.0,
-            step: 0,
-            telemetry: vec![0.0; core.telemetry.len()],
-            y: vec![0.0; core.y.len()],
-            xi: vec![0.0; core.xi.len()],
-            u: vec![0.0; core.u.len()],
-            r: core.r.clone(),
-        }
-    }
-
-    fn fill(&mut self, row: &Row<'_>) {
-        self.t = row.t;
-        self.step = row.step;
-        self.telemetry.copy_from_slice(row.telemetry);
-        self.y.copy_from_slice(row.y);
-        self.xi.copy_from_slice(row.xi);
-        self.u.copy_from_slice(row.u);
-        self.r.t = row.r.t;
-        self.r.pos.copy_from_slice(&row.r.pos);
-        self.r.vel.copy_from_slice(&row.r.vel);
-        self.r.acc.copy_from_slice(&row.r.acc);
-        self.r.jerk.copy_from_slice(&row.r.jerk);
-    }
-
-    fn row(&self) -> Row<'_> {
-        Row {
-            t: self.t,
-            step: self.step,
-            telemetry: &self.telemetry,
-            y: &self.y,
-            xi: &self.xi,
-            u: &self.u,
-            r: &self.r,
-        }
-    }
-}
-
-/// The supervisor's ends of the channels from and to the callback.
-struct Channels {
-    /// Steps for `record` (polled: a step does not wake the supervisor).
-    rows: Receiver<RowBuf>,
-    /// Rows recorded, back to the pool.
-    free: SyncSender<RowBuf>,
-    /// Look at the shared state: a fault seen, or the end.
-    wake: Receiver<()>,
-}
-
-/// What the supervisor reads without taking the lock (so that its polls
-/// never make the callback wait).
-#[derive(Debug)]
-struct Beacon {
-    base: Instant,
-    /// The last message from the plant, in ns since `base`.
-    last_rx_ns: AtomicU64,
-    /// The callback has news: a fault seen, or the end.
-    attention: AtomicBool,
-    /// A state or a status came from the plant.
-    heard_plant: AtomicBool,
-}
-
-impl Beacon {
-    fn new() -> Self {
-        Self {
-            base: Instant::now(),
-            last_rx_ns: AtomicU64::new(0),
-            attention: AtomicBool::new(false),
-            heard_plant: AtomicBool::new(false),
-        }
-    }
-    /// A message from the plant at `at`.
-    fn heard_from_plant(&self, at: Instant) {
-        self.heard_plant.store(true, Ordering::Relaxed);
-        self.heard(at);
-    }
-    fn heard(&self, at: Instant) {
-        let ns = at.saturating_duration_since(self.base).as_nanos() as u64;
-        self.last_rx_ns.fetch_max(ns, Ordering::Relaxed);
-    }
-    /// Since the last message from the plant, or `since`, whichever is later.
-    fn silence(&self, since: Instant) -> Duration {
-        let last = self.base + Duration::from_nanos(self.last_rx_ns.load(Ordering::Relaxed));
-        last.max(since).elapsed()
     }
 }
 
@@ -281,6 +185,9 @@ struct Answering<C: Controller, R: ReferenceSource, S> {
     /// A fault seen on a state whose cause (a status) has not come yet:
     /// that state's `seq`.
     awaiting_cause: Option<u64>,
+    /// The run is ending on a fault seen on a state (not waiting for a
+    /// re-arm): no state is answered any more; statuses still are read.
+    halted: bool,
     /// The answering thread's real-time setup, until applied.
     rt: Option<crate::rt::RtSetup>,
     rt_setup: Option<String>,
@@ -322,6 +229,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             done: None,
             fault_seen: None,
             awaiting_cause: None,
+            halted: false,
             rt: Some(opts.rt.thread_part()).filter(|r| *r != crate::rt::RtSetup::default()),
             rt_setup: None,
         };
@@ -337,7 +245,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
 
     /// One state, answered in zenoh's callback.
     fn on_state(&mut self, bytes: &[u8], received: Instant) {
-        if self.ended {
+        if self.ended || self.halted {
             return;
         }
         if let Some(rt) = self.rt.take() {
@@ -369,6 +277,14 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             && h.flags & FLAG_FAULTED != 0
             && h.flags & FLAG_REARMING != 0
         {
+            if h.flags & FLAG_FINAL != 0 {
+                // the run ended with the plant still faulted
+                self.end(Err(Error::PlantFaulted {
+                    step: h.step,
+                    fault: self.watch.last,
+                }));
+                return;
+            }
             // the plant re-arms itself on periods answered in time: answer
             // from the frozen state, integrate and record nothing
             self.answer_probe(bytes);
@@ -424,6 +340,9 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                         .fault_on_state(&mut self.core, seq, self.lockstep);
                     self.fault_seen = Some(FaultSeen { step, last });
                     self.awaiting_cause = Some(seq);
+                    // not waiting for a re-arm: no state is answered while
+                    // the supervisor gives the cause its moment to come
+                    self.halted = !self.wait_rearm;
                     self.wake();
                 } else if last {
                     // the run ended with the plant still faulted
@@ -457,12 +376,13 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                 }
             }
             Ok(None) => {}
-            Err(e) => {
+            Err(e @ Error::Control { .. }) => {
                 let len = self.core.refusal();
                 let _ = self.pub_cmd.put(self.core.command_bytes(len));
                 tracing::error!("controller refused, the plant told: {e}");
                 self.end(Err(e));
             }
+            Err(e) => self.end(Err(e)),
         }
     }
 
@@ -537,7 +457,8 @@ fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
 /// lost or faults (see the [module docs](super)), the law refuses, or
 /// `stop` is set; hands the core back with the result. Each state is
 /// answered in zenoh's callback (see the [module docs](super));
-/// `record` sees every step, in order, in the caller's thread.
+/// `record` sees every step, in order, in the caller's thread (unless it
+/// fell [`ROW_POOL`] steps behind: [`ControllerReport::rows_lost`]).
 /// `drop_command` (tests, fault injection) is asked before each send
 /// whether to drop that command instead.
 ///
@@ -658,7 +579,14 @@ where
     // ends the run: no callback acts after this; the rows it produced are
     // all queued, and recorded
     let finish = |result: Result<bool, Error>, record: &mut dyn FnMut(&Row<'_>)| {
-        with(&mut |a| a.ended = true);
+        // how the callback ended the run, if it did first, wins (a refusal
+        // is not a clean stop)
+        let mut done = None;
+        with(&mut |a| {
+            a.ended = true;
+            done = a.done.take();
+        });
+        let result = done.unwrap_or(result);
         for r in ch.rows.try_iter() {
             record(&r.row());
         }

@@ -20,7 +20,9 @@ pub enum CommandOutcome {
     Applied,
     /// Valid, but the node is faulted: ignored until re-armed.
     Ignored,
-    /// The controller refused; the node faulted and applies the safe action.
+    /// The controller refused; the node faulted and applies the safe action
+    /// (a refusal to a node already faulted is [`Ignored`](Self::Ignored),
+    /// counted in the refusals).
     Refused,
     /// Rejected (counted).
     Rejected(Rejection),
@@ -337,8 +339,26 @@ impl<B: Backend> PlantCore<B> {
             self.counters.refusals += 1;
             if self.node != NodeState::Faulted {
                 self.trip(FaultKind::ControllerRefused, now);
+                return CommandOutcome::Refused;
             }
-            return CommandOutcome::Refused;
+            // already faulted: the safe action goes on as it was; a plant
+            // that was re-arming itself no longer does (a refusal needs an
+            // explicit re-arm); its states stop carrying FLAG_REARMING at
+            // once, its status says so at the next one
+            if self.rearming()
+                && let Some(f) = &mut self.fault
+            {
+                f.kind = FaultKind::ControllerRefused;
+                self.good_streak = 0;
+                self.fresh_at = None;
+                tracing::warn!(
+                    step = self.step,
+                    "plant: the controller refused while the plant re-armed itself; \
+                     an explicit re-arm is needed"
+                );
+            }
+            self.counters.ignored_while_faulted += 1;
+            return CommandOutcome::Ignored;
         }
         if self.node == NodeState::Faulted {
             self.counters.ignored_while_faulted += 1;
@@ -543,12 +563,6 @@ impl<B: Backend> PlantCore<B> {
             self.fresh_at = None;
             self.counters.rearms += 1;
             self.auto_rearms += 1;
-            tracing::info!(
-                step = self.step,
-                rearms = self.counters.rearms,
-                auto_rearms = self.auto_rearms,
-                "plant re-armed by itself after {m} consecutive periods answered in time"
-            );
         }
     }
 

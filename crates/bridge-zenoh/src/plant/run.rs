@@ -325,8 +325,16 @@ pub fn run_plant<B: Backend>(
             k += 1;
             publish(&pub_state, core.state_message()?)?;
             if core.auto_rearms() != auto_rearms {
-                // re-armed by itself (PlantConfig::auto_rearm)
+                // re-armed by itself (PlantConfig::auto_rearm): said on the
+                // status key, then logged (a log write must not delay either)
                 publish(&pub_status, core.status_message()?)?;
+                tracing::info!(
+                    step = core.step,
+                    rearms = core.counters.rearms,
+                    auto_rearms = core.auto_rearms(),
+                    "plant re-armed by itself after {} consecutive periods answered in time",
+                    core.cfg.auto_rearm.unwrap_or(0)
+                );
             }
             // the one read of /proc, in the period's slack after the state
             note_start(core);

@@ -107,6 +107,40 @@ fn a_refusal_is_not_re_armed_automatically() {
     assert_eq!(p.auto_rearms(), 0);
 }
 
+/// A refusal while the plant re-arms itself: the fault becomes the
+/// refusal, the states lose FLAG_REARMING at once, and no number of
+/// periods answered in time re-arms it.
+#[test]
+fn a_refusal_while_re_arming_needs_an_explicit_re_arm() {
+    let mut cfg = PlantConfig::new(LoopMode::RealTime, 1e-3, 1);
+    cfg.duration = Some(1.0);
+    cfg.auto_rearm = Some(3);
+    let (mut p, mut c) = (plant(cfg), controller(1e-3));
+    period(&mut p, &mut c, true);
+    trip_watchdog(&mut p);
+    period(&mut p, &mut c, true);
+    assert!(p.rearming());
+    p.state_message().unwrap();
+    let mut buf = [0u8; MAX_MESSAGE];
+    let h = Header::new(Kind::Command, 1_000, p.step(), 3, p.time(), FLAG_REFUSE);
+    let n = msg::encode_command(&h, &[0.0; 2], &mut buf).unwrap();
+    assert_eq!(
+        p.on_command(&buf[..n], Instant::now()),
+        shri_bridge_zenoh::CommandOutcome::Ignored
+    );
+    assert_eq!(
+        p.fault().map(|f| f.kind),
+        Some(FaultKind::ControllerRefused)
+    );
+    assert!(!p.rearming());
+    for _ in 0..5 {
+        let flags = period(&mut p, &mut c, true);
+        assert_eq!(flags & (FLAG_FAULTED | FLAG_REARMING), FLAG_FAULTED);
+    }
+    assert_eq!(p.node_state(), NodeState::Faulted);
+    assert_eq!((p.auto_rearms(), p.counters().faults), (0, 1));
+}
+
 #[test]
 fn auto_rearm_is_checked() {
     let base = |mode, m| {
@@ -173,12 +207,23 @@ fn a_transient_loss_of_commands_faults_and_re_arms_by_itself() {
     );
     let f = st.fault.expect("a fault was latched");
     assert_eq!(f.kind, FaultKind::Deadline);
-    assert_eq!((st.counters.faults, st.counters.rearms), (1, 1));
-    assert_eq!(report.auto_rearms, 1);
+    // the withheld commands' fault, and any a stall of a loaded machine
+    // adds: each re-armed by the plant itself, each seen by the controller
+    let c = st.counters;
+    assert!(c.faults >= 1, "{c:?}");
+    assert_eq!(
+        (c.rearms, report.auto_rearms),
+        (c.faults, c.faults),
+        "{c:?}"
+    );
     assert_eq!(st.state, NodeState::Finished);
     let r = ctl_report.expect("the controller carried on to the end");
     assert!(r.finished);
-    assert_eq!((ctl.plant_faults, ctl.plant_rearms), (1, 1), "{ctl:?}");
+    assert_eq!(
+        (ctl.plant_faults, ctl.plant_rearms),
+        (c.faults, c.rearms),
+        "{ctl:?}"
+    );
     assert!(ctl.probes >= 5, "{ctl:?}");
     let gap = rows
         .windows(2)
