@@ -298,11 +298,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
         });
         match outcome {
             Ok(StateOutcome::Command { len, last, .. }) => {
-                let seq = self.core.seq;
-                let drop = self.drop_command.as_mut().is_some_and(|d| d(seq));
-                self.dropped += u64::from(drop);
-                if !drop && let Err(e) = self.pub_cmd.put(self.core.command_bytes(len)) {
-                    self.end(Err(e));
+                if !self.send(len) {
                     return;
                 }
                 if self.process_start.is_some() {
@@ -353,14 +349,32 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                 }
             }
             Ok(StateOutcome::Rejected) => {}
-            Err(e @ Error::Control { .. }) => {
-                let len = self.core.refusal();
-                let _ = self.pub_cmd.put(self.core.command_bytes(len));
-                tracing::error!("controller refused, the plant told: {e}");
-                self.end(Err(e));
-            }
-            Err(e) => self.end(Err(e)),
+            Err(e) => self.refuse(e),
         }
+    }
+
+    /// Puts the command of `len` bytes, unless the drop hook drops it;
+    /// `false`: the put failed and the run ended.
+    fn send(&mut self, len: usize) -> bool {
+        let seq = self.core.seq;
+        let drop = self.drop_command.as_mut().is_some_and(|d| d(seq));
+        self.dropped += u64::from(drop);
+        if !drop && let Err(e) = self.pub_cmd.put(self.core.command_bytes(len)) {
+            self.end(Err(e));
+            return false;
+        }
+        true
+    }
+
+    /// Ends the run on `e`; a refusal of the law is told to the plant
+    /// first (the refusal command is in the core's buffer).
+    fn refuse(&mut self, e: Error) {
+        if matches!(e, Error::Control { .. }) {
+            let len = self.core.refusal();
+            let _ = self.pub_cmd.put(self.core.command_bytes(len));
+            tracing::error!("controller refused, the plant told: {e}");
+        }
+        self.end(Err(e));
     }
 
     /// A state of a faulted plant that re-arms itself: answered from the
@@ -368,21 +382,10 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
     fn answer_probe(&mut self, bytes: &[u8]) {
         match self.core.probe(bytes) {
             Ok(Some(len)) => {
-                let seq = self.core.seq;
-                let drop = self.drop_command.as_mut().is_some_and(|d| d(seq));
-                self.dropped += u64::from(drop);
-                if !drop && let Err(e) = self.pub_cmd.put(self.core.command_bytes(len)) {
-                    self.end(Err(e));
-                }
+                self.send(len);
             }
             Ok(None) => {}
-            Err(e @ Error::Control { .. }) => {
-                let len = self.core.refusal();
-                let _ = self.pub_cmd.put(self.core.command_bytes(len));
-                tracing::error!("controller refused, the plant told: {e}");
-                self.end(Err(e));
-            }
-            Err(e) => self.end(Err(e)),
+            Err(e) => self.refuse(e),
         }
     }
 

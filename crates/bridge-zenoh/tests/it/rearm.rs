@@ -45,6 +45,36 @@ fn period(p: &mut Plant, c: &mut Ctl, answer: bool) -> u8 {
     flags
 }
 
+/// A new state, answered by a refusal (the controller's seq far ahead).
+fn refuse(p: &mut Plant) -> shri_bridge_zenoh::CommandOutcome {
+    let answers = msg::peek_header(p.state_message().unwrap()).unwrap().seq;
+    let mut buf = [0u8; MAX_MESSAGE];
+    let h = Header::new(
+        Kind::Command,
+        1_000,
+        p.step(),
+        answers,
+        p.time(),
+        FLAG_REFUSE,
+    );
+    let n = msg::encode_command(&h, &[0.0; 2], &mut buf).unwrap();
+    p.on_command(&buf[..n], Instant::now())
+}
+
+/// Faulted by the refusal, and no periods answered in time re-arm it.
+fn stays_refused(p: &mut Plant, c: &mut Ctl) {
+    assert_eq!(
+        p.fault().map(|f| f.kind),
+        Some(FaultKind::ControllerRefused)
+    );
+    assert!(!p.rearming());
+    for _ in 0..5 {
+        let flags = period(p, c, true);
+        assert_eq!(flags & (FLAG_FAULTED | FLAG_REARMING), FLAG_FAULTED);
+    }
+    assert_eq!(p.node_state(), NodeState::Faulted);
+}
+
 fn trip_watchdog(p: &mut Plant) {
     assert!(p.check_watchdog(Instant::now() + Duration::from_secs(1)));
     let t = p.time();
@@ -89,21 +119,8 @@ fn a_refusal_is_not_re_armed_automatically() {
     cfg.auto_rearm = Some(1);
     let (mut p, mut c) = (plant(cfg), controller(1e-3));
     period(&mut p, &mut c, true);
-    p.state_message().unwrap();
-    let mut buf = [0u8; MAX_MESSAGE];
-    let h = Header::new(Kind::Command, 1_000, p.step(), 2, p.time(), FLAG_REFUSE);
-    let n = msg::encode_command(&h, &[0.0; 2], &mut buf).unwrap();
-    p.on_command(&buf[..n], Instant::now());
-    assert_eq!(
-        p.fault().map(|f| f.kind),
-        Some(FaultKind::ControllerRefused)
-    );
-    assert!(!p.rearming());
-    for _ in 0..5 {
-        let flags = period(&mut p, &mut c, true);
-        assert_eq!(flags & (FLAG_FAULTED | FLAG_REARMING), FLAG_FAULTED);
-    }
-    assert_eq!(p.node_state(), NodeState::Faulted);
+    refuse(&mut p);
+    stays_refused(&mut p, &mut c);
     assert_eq!(p.auto_rearms(), 0);
 }
 
@@ -120,24 +137,8 @@ fn a_refusal_while_re_arming_needs_an_explicit_re_arm() {
     trip_watchdog(&mut p);
     period(&mut p, &mut c, true);
     assert!(p.rearming());
-    p.state_message().unwrap();
-    let mut buf = [0u8; MAX_MESSAGE];
-    let h = Header::new(Kind::Command, 1_000, p.step(), 3, p.time(), FLAG_REFUSE);
-    let n = msg::encode_command(&h, &[0.0; 2], &mut buf).unwrap();
-    assert_eq!(
-        p.on_command(&buf[..n], Instant::now()),
-        shri_bridge_zenoh::CommandOutcome::Ignored
-    );
-    assert_eq!(
-        p.fault().map(|f| f.kind),
-        Some(FaultKind::ControllerRefused)
-    );
-    assert!(!p.rearming());
-    for _ in 0..5 {
-        let flags = period(&mut p, &mut c, true);
-        assert_eq!(flags & (FLAG_FAULTED | FLAG_REARMING), FLAG_FAULTED);
-    }
-    assert_eq!(p.node_state(), NodeState::Faulted);
+    assert_eq!(refuse(&mut p), shri_bridge_zenoh::CommandOutcome::Ignored);
+    stays_refused(&mut p, &mut c);
     assert_eq!((p.auto_rearms(), p.counters().faults), (0, 1));
 }
 
