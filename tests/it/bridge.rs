@@ -597,6 +597,12 @@ fn bridge_bench_reports_both_round_trips_and_the_real_time_run() {
     assert!((ratio - expect).abs() < 1e-9, "{ratio} {expect}");
     assert!(rt["state_bytes"].as_u64().unwrap() > rt["command_bytes"].as_u64().unwrap());
     assert_eq!(rt["rejected"], 0);
+    // raw zenoh streamed, a ping every period: a fraction, and its pongs
+    // matched to their pings (a broken sequence number loses them all)
+    let streamed = rt["raw_streamed_over_one_period"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&streamed), "{streamed}");
+    assert!(rt["raw_streamed_lost"].as_u64().unwrap() < 500);
+    assert!(j["in_process"]["round_trip"]["raw_streamed_over_one_period"].is_null());
     let r = &j["real_time"];
     assert_eq!(r["periods"], 500);
     assert_eq!(r["rate_hz"], 1000.0);

@@ -10,8 +10,11 @@
 //! controller `shri control` on loopback with the default watchdog policy:
 //!
 //! 1. **idle**: nothing else running; fails on a fault, or on late periods
-//!    above max(0.1 %, 2 × the reference's raw fraction of round trips
-//!    over one period);
+//!    above max(0.1 %, 2 × raw zenoh's fraction over one period, streamed
+//!    a ping every period as the plant streams its states, the mean of the
+//!    reference and of a second one taken right after this run); the bound
+//!    from the stop-and-wait ping-pong (a stall of several periods counts
+//!    once there) is reported beside it;
 //! 2. **two-period**: idle, with the tightest watchdog deadline (two
 //!    periods) instead of the default policy's; the controller waits for
 //!    re-arms (`--wait-rearm`) and an operator loop re-arms the plant
@@ -332,12 +335,13 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
     } else {
         None
     };
-    let raw_over = reference
-        .as_ref()
-        .and_then(|r| r["round_trip"]["raw_over_one_period"].as_f64());
     if let Some(r) = &reference {
         json.insert("reference".into(), r.clone());
     }
+    // measured again right after the idle run: the bound is judged on the
+    // mean of the two (this machine's tail drifts from minute to minute)
+    let mut reference_after = None;
+    let mut idle_late = None;
     for phase in phases.iter().map(String::as_str) {
         let r = rig(phase)?;
         let (plog, clog) = (
@@ -451,15 +455,24 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
             problems.push(format!("{rearm_failed} re-arms failed"));
         }
         // the late-period criterion against the transport measured now
-        let late_bound = raw_over.map(|r| (2.0 * 100.0 * r).max(0.1));
+        if phase == "idle" && reference_samples > 0 {
+            eprintln!("soak reference, again after the idle run …");
+            let after = reference_bench(&shri, rate, reference_samples)?;
+            json.insert("reference_after_idle".into(), after.clone());
+            reference_after = Some(after);
+        }
+        if phase == "idle" {
+            idle_late = Some(pct("late_periods"));
+        }
+        let bounds = Bounds::of(&[reference.as_ref(), reference_after.as_ref()]);
+        let late_bound = bounds.streamed;
         if phase == "idle"
             && let Some(b) = late_bound
             && (pct("late_periods").is_nan() || pct("late_periods") > b)
         {
             problems.push(format!(
-                "late periods {:.3} % above max(0.1 %, 2 × raw zenoh's {:.3} % over one period) = {b:.3} %",
+                "late periods {:.3} % above max(0.1 %, 2 × raw zenoh streamed's mean over one period) = {b:.3} %",
                 pct("late_periods"),
-                100.0 * raw_over.unwrap_or(f64::NAN)
             ));
         }
         let ctl_process = controller_process(&r.log(&clog));
@@ -555,9 +568,14 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
          |---|---|---|---|---|\n{}\n\n{}{}",
         rows.join("\n"),
         timing_rows.join("\n"),
-        reference
-            .as_ref()
-            .map_or(String::new(), |r| reference_text(r, raw_over)),
+        [
+            ("before the runs", &reference),
+            ("after the idle run", &reference_after)
+        ]
+        .iter()
+        .filter_map(|(when, r)| r.as_ref().map(|r| reference_text(when, r)))
+        .collect::<String>()
+            + &Bounds::of(&[reference.as_ref(), reference_after.as_ref()]).text(idle_late),
         histograms,
     );
     std::fs::write(out.join("SOAK.md"), &md).map_err(|e| e.to_string())?;
@@ -603,8 +621,54 @@ fn reference_bench(shri: &PathBuf, rate: f64, samples: u64) -> Result<serde_json
     serde_json::from_slice(&out.stdout).map_err(|e| format!("bridge bench: {e}"))
 }
 
+/// The idle run's late-period bounds from the references: max(0.1 %,
+/// 2 × the mean over the references of raw zenoh's fraction over one
+/// period), streamed (judged: a ping every period, as the plant streams
+/// its states) and stop-and-wait (reported: the next ping waits for the
+/// pong, so a stall of several periods counts once), in %.
+struct Bounds {
+    streamed: Option<f64>,
+    stop_and_wait: Option<f64>,
+}
+
+impl Bounds {
+    fn of(refs: &[Option<&serde_json::Value>]) -> Self {
+        let bound = |key: &str| {
+            let v: Vec<f64> = refs
+                .iter()
+                .flatten()
+                .filter_map(|r| r["round_trip"][key].as_f64())
+                .collect();
+            (!v.is_empty()).then(|| (200.0 * v.iter().sum::<f64>() / v.len() as f64).max(0.1))
+        };
+        Self {
+            streamed: bound("raw_streamed_over_one_period"),
+            stop_and_wait: bound("raw_over_one_period"),
+        }
+    }
+
+    fn text(&self, idle_late: Option<f64>) -> String {
+        let (Some(s), Some(w)) = (self.streamed, self.stop_and_wait) else {
+            return String::new();
+        };
+        let held = |b: f64| match idle_late {
+            Some(l) if l <= b => format!("held ({l:.3} %)"),
+            Some(l) => format!("**not held** ({l:.3} %)"),
+            None => "no idle run".into(),
+        };
+        format!(
+            "Idle run's late periods: bound max(0.1 %, 2 × the references' mean over one \
+             period) against raw zenoh **streamed** (judged) = {s:.3} %: {}; against raw \
+             zenoh stop-and-wait (reported, not judged: a stall of several periods counts \
+             once there, k times in a loop) = {w:.3} %: {}.\n\n",
+            held(s),
+            held(w)
+        )
+    }
+}
+
 /// The reference's lines for SOAK.md.
-fn reference_text(r: &serde_json::Value, raw_over: Option<f64>) -> String {
+fn reference_text(when: &str, r: &serde_json::Value) -> String {
     let rt = &r["round_trip"];
     let q = |k: &str, f: &str| rt[k][f].as_f64().unwrap_or(f64::NAN);
     let row = |k: &str| {
@@ -621,14 +685,17 @@ fn reference_text(r: &serde_json::Value, raw_over: Option<f64>) -> String {
         )
     };
     format!(
-        "## Reference, measured in this run\n\n`shri bridge bench --cross-process`: {} round trips \
-         of each kind between two processes, paced at {} Hz (µs). The idle run's late periods must \
-         stay within max(0.1 %, 2 × raw's over one period) = {:.3} %.\n\n\
+        "## Reference, measured {when}\n\n`shri bridge bench --cross-process`: {} round trips \
+         of each kind between two processes, paced at {} Hz (µs); then raw zenoh streamed, a ping \
+         every period: {:.3} % of its pings answered after the next period or never.\n\n\
          | kind | median | p99 | p99.9 | max | over one period |\n|---|---|---|---|---|---|\n{}\n{}\n\n\
          bridge / raw median: {:.3}\n\n",
         q("raw", "samples"),
         r["paced_hz"],
-        raw_over.map_or(f64::NAN, |v| (200.0 * v).max(0.1)),
+        100.0
+            * rt["raw_streamed_over_one_period"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
         row("raw"),
         row("bridge"),
         rt["median_ratio"].as_f64().unwrap_or(f64::NAN)

@@ -13,6 +13,7 @@
 //! Also the small systems they run: [`UnitMasses`] (a plant) and
 //! [`PidController`] (a controller with an integral state).
 
+use std::io::Read;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -192,8 +193,19 @@ pub struct RoundTrip {
     /// back.
     pub bridge_over_one_period: Option<f64>,
     /// Paced runs: the same for the raw ping-pong — what the transport
-    /// itself gives a loop at that rate.
+    /// itself gives a loop at that rate, stop-and-wait: the next ping waits
+    /// for the pong, so a stall of several periods counts once.
     pub raw_over_one_period: Option<f64>,
+    /// Paced runs: raw zenoh **streamed** as a loop streams its states — a
+    /// ping at every period's deadline whether or not the last pong came —
+    /// the fraction of pings whose pong did not arrive before the next
+    /// deadline (lost pongs included). A stall of `k` periods counts `k`
+    /// times here, as it makes `k` late periods in a real-time run: this is
+    /// the transport's own figure for a plant's late periods.
+    pub raw_streamed_over_one_period: Option<f64>,
+    /// Paced runs: streamed pings whose pong never came (within 100 ms of
+    /// the last ping).
+    pub raw_streamed_lost: Option<u64>,
 }
 
 /// The 1, 5 and 15 minute load averages (NaN where unknown).
@@ -285,7 +297,8 @@ pub fn echo_side(
     stop: crate::StopFlag,
 ) -> Result<(), Error> {
     let (_, command_bytes) = message_sizes(n)?;
-    let pong_payload = vec![0x5Au8; command_bytes];
+    // the pong carries the ping's first 8 bytes (its sequence number)
+    let pong_payload = std::sync::Mutex::new(vec![0x5Au8; command_bytes.max(8)]);
     let (ping_k, pong_k) = raw_keys(keys);
     let pub_pong = session
         .declare_publisher(pong_k)
@@ -296,8 +309,14 @@ pub fn echo_side(
         .map_err(zerr("declare publisher"))?;
     let _sub_ping = session
         .declare_subscriber(ping_k)
-        .callback(move |_ping| {
-            let _ = pub_pong.put(&pong_payload[..]).wait();
+        .callback(move |ping| {
+            let Ok(mut pong) = pong_payload.lock() else {
+                return;
+            };
+            let mut seq = [0u8; 8];
+            let n = ping.payload().reader().read(&mut seq).unwrap_or(0);
+            pong[..n].copy_from_slice(&seq[..n]);
+            let _ = pub_pong.put(&pong[..]).wait();
         })
         .wait()
         .map_err(zerr("declare subscriber"))?;
@@ -346,11 +365,11 @@ pub fn measure(
         .map_err(zerr("declare subscriber"))?;
     let pub_ping = fast_publisher(session, raw_ping)?;
     let sub_pong = session
-        .declare_subscriber(raw_pong)
+        .declare_subscriber(raw_pong.clone())
         .wait()
         .map_err(zerr("declare subscriber"))?;
     let (state_bytes, command_bytes) = message_sizes(n)?;
-    let ping_payload = vec![0xA5u8; state_bytes];
+    let mut ping_payload = vec![0xA5u8; state_bytes.max(8)];
     // the controller node waits for a plant's token
     let _token = session
         .liveliness()
@@ -448,6 +467,19 @@ pub fn measure(
         })
     };
     let (bridge_over_one_period, raw_over_one_period) = (over(&bridge_ns), over(&raw_ns));
+    drop(sub_pong);
+    let streamed = match pace {
+        Some(p) => Some(raw_streamed(
+            session,
+            &pub_ping,
+            &raw_pong,
+            samples,
+            warmup,
+            p,
+            &mut ping_payload,
+        )?),
+        None => None,
+    };
     let bridge = LatencyStats::of(&mut bridge_ns);
     let raw = LatencyStats::of(&mut raw_ns);
     Ok(RoundTrip {
@@ -461,7 +493,66 @@ pub fn measure(
         load_after: load_average(),
         bridge_over_one_period,
         raw_over_one_period,
+        raw_streamed_over_one_period: streamed.map(|s| s.0),
+        raw_streamed_lost: streamed.map(|s| s.1),
     })
+}
+
+/// Raw zenoh streamed at period `p`: `warmup + samples` pings, each at its
+/// period's absolute deadline (late ones sent at once, as a loop catching
+/// up ticks), answered by [`echo_side`]'s pong carrying the sequence
+/// number; an arrival stamped in zenoh's callback. Returns the fraction of
+/// the `samples` counted pings whose pong came after the next deadline or
+/// never, and the number that never came.
+fn raw_streamed(
+    session: &zenoh::Session,
+    pub_ping: &zenoh::pubsub::Publisher<'_>,
+    pong_key: &str,
+    samples: usize,
+    warmup: usize,
+    p: Duration,
+    payload: &mut [u8],
+) -> Result<(f64, u64), Error> {
+    use std::sync::atomic::AtomicU64;
+    let total = samples + warmup;
+    let arrivals: Arc<Vec<AtomicU64>> =
+        Arc::new((0..total).map(|_| AtomicU64::new(u64::MAX)).collect());
+    let epoch = Instant::now();
+    let stamps = arrivals.clone();
+    let sub = session
+        .declare_subscriber(pong_key.to_owned())
+        .callback(move |pong| {
+            let at = epoch.elapsed().as_nanos() as u64;
+            let mut seq = [0u8; 8];
+            if pong.payload().reader().read(&mut seq).unwrap_or(0) == 8
+                && let Some(a) = stamps.get(u64::from_le_bytes(seq) as usize)
+            {
+                a.store(at, Ordering::Relaxed);
+            }
+        })
+        .wait()
+        .map_err(zerr("declare subscriber"))?;
+    let start = Instant::now() + p;
+    for i in 0..total {
+        sleep_until(start + p * i as u32);
+        payload[..8].copy_from_slice(&(i as u64).to_le_bytes());
+        pub_ping.put(&payload[..]).wait().map_err(zerr("put"))?;
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    drop(sub);
+    let (mut late, mut lost) = (0u64, 0u64);
+    for (i, a) in arrivals.iter().enumerate().skip(warmup) {
+        let at = a.load(Ordering::Relaxed);
+        // the deadline: the next ping's
+        let due = (start + p * (i as u32 + 1)).saturating_duration_since(epoch);
+        if at == u64::MAX {
+            lost += 1;
+            late += 1;
+        } else if u128::from(at) > due.as_nanos() {
+            late += 1;
+        }
+    }
+    Ok((late as f64 / samples.max(1) as f64, lost))
 }
 
 /// `samples` bridge round trips and `samples` raw ping-pongs of the same

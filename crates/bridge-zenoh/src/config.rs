@@ -218,6 +218,15 @@ impl SessionConfig {
         set("scouting/gossip/enabled", "false".into())?;
         set("listen/endpoints", json_list(&self.listen))?;
         set("connect/endpoints", json_list(&self.connect))?;
+        // states and commands (RealTime priority, express: one batch
+        // each) queue behind a stalled transmit task instead of waiting
+        // 1 ms in `put` and then being dropped: zenoh's default of 2
+        // batches lost 0.06-0.14 % of the states and commands of a 60 s
+        // two-process run at 1 kHz here, 16 (zenoh's maximum) none
+        set(
+            "transport/link/tx/queue/size/real_time",
+            REAL_TIME_QUEUE_BATCHES.to_string(),
+        )?;
         if let Some(cr) = &self.credentials {
             set("transport/auth/usrpwd/user", json_str(&cr.user))?;
             set("transport/auth/usrpwd/password", json_str(&cr.password))?;
@@ -234,6 +243,11 @@ impl SessionConfig {
         Ok(c)
     }
 }
+
+/// Batches in the transmit queue of the RealTime priority (zenoh's
+/// `transport/link/tx/queue/size/real_time`, 1–16, default 2; allocated
+/// lazily, one batch per queued express message).
+pub const REAL_TIME_QUEUE_BATCHES: usize = 16;
 
 /// Default deny; everyone may do everything except put/delete on the
 /// command and arm keys, which only `users` may (zenoh: a subject's deny
@@ -538,8 +552,15 @@ mod tests {
             user: "plant".into(),
             password: "pw".into(),
         });
-        s.to_zenoh(&keys)
+        let c = s
+            .to_zenoh(&keys)
             .expect("zenoh accepts the ACL and auth keys");
+        // the real-time queue zenoh would otherwise drop states from
+        assert_eq!(
+            c.get_json("transport/link/tx/queue/size/real_time")
+                .unwrap(),
+            REAL_TIME_QUEUE_BATCHES.to_string()
+        );
         let bad = SessionConfig::listen_on("not-an-endpoint");
         assert!(matches!(bad.to_zenoh(&keys), Err(Error::Config(_))));
     }

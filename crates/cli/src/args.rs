@@ -250,9 +250,15 @@ pub fn bench(
         println!("median ratio bridge/raw {:.3}", r.median_ratio);
         if let (Some(b), Some(w)) = (r.bridge_over_one_period, r.raw_over_one_period) {
             println!(
-                "over one period: bridge {:.4} %, raw zenoh {:.4} %",
+                "over one period: bridge {:.4} %, raw zenoh {:.4} % (stop-and-wait)",
                 100.0 * b,
                 100.0 * w
+            );
+        }
+        if let (Some(s), Some(l)) = (r.raw_streamed_over_one_period, r.raw_streamed_lost) {
+            println!(
+                "raw zenoh streamed (a ping every period): {:.4} % answered after the next period or never ({l} never)",
+                100.0 * s
             );
         }
     };
