@@ -16,7 +16,7 @@ fn out_dir(tag: &str) -> PathBuf {
     d
 }
 
-fn free_port() -> u16 {
+pub(crate) fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
@@ -25,7 +25,7 @@ fn free_port() -> u16 {
 }
 
 /// Kills the child when dropped (so a failing test leaves nothing running).
-struct Guard(Child);
+pub(crate) struct Guard(pub(crate) Child);
 
 impl Drop for Guard {
     fn drop(&mut self) {
@@ -39,7 +39,7 @@ impl Drop for Guard {
 
 impl Guard {
     /// Waits for exit within `limit`; output on stdout and stderr.
-    fn wait(&mut self, limit: Duration) -> (bool, String, String) {
+    pub(crate) fn wait(&mut self, limit: Duration) -> (bool, String, String) {
         let start = Instant::now();
         loop {
             if let Ok(Some(status)) = self.0.try_wait() {
@@ -59,7 +59,7 @@ impl Guard {
             std::thread::sleep(Duration::from_millis(20));
         }
     }
-    fn signal(&self, sig: &str) {
+    pub(crate) fn signal(&self, sig: &str) {
         let ok = Command::new("kill")
             .args([sig, &self.0.id().to_string()])
             .status()
@@ -69,7 +69,7 @@ impl Guard {
     }
 }
 
-fn spawn(cmd: &mut Command) -> Guard {
+pub(crate) fn spawn(cmd: &mut Command) -> Guard {
     Guard(
         cmd.stdout(Stdio::piped())
             .stderr(Stdio::piped())

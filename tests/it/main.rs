@@ -17,6 +17,7 @@ mod ch5;
 mod ch6;
 mod cli;
 mod riccati;
+mod ros2;
 mod safety;
 mod safety_ch2;
 mod workspace;

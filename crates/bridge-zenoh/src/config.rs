@@ -125,6 +125,11 @@ pub struct SessionConfig {
     /// authentication).
     #[serde(default)]
     pub authorised_users: Option<Vec<String>>,
+    /// A zenoh **client** of the router at `connect` instead of a peer
+    /// (how a process outside ROS attaches to `rmw_zenohd`, which relays
+    /// to and from clients but not between foreign peers); no `listen`.
+    #[serde(default)]
+    pub client: bool,
 }
 
 fn json_str(s: &str) -> String {
@@ -164,12 +169,29 @@ impl SessionConfig {
         }
     }
 
+    /// A client of the zenoh router at `endpoint` (e.g. `rmw_zenohd` on
+    /// a ROS 2 host, `tcp/127.0.0.1:7447`).
+    pub fn client_of(endpoint: impl Into<String>) -> Self {
+        Self {
+            connect: vec![endpoint.into()],
+            client: true,
+            ..Self::default()
+        }
+    }
+
     /// Checks the fields.
     ///
     /// # Errors
     /// [`Error::Config`]: no endpoint at all, an empty user or password,
-    /// `authorised_users` without `dictionary_file` or empty.
+    /// `authorised_users` without `dictionary_file` or empty, a client
+    /// with no router or with listen endpoints.
     pub fn validate(&self) -> Result<(), Error> {
+        if self.client && (self.connect.is_empty() || !self.listen.is_empty()) {
+            return Err(config_err(
+                "client",
+                "a client connects to a router (connect) and listens on nothing",
+            ));
+        }
         if self.listen.is_empty() && self.connect.is_empty() {
             return Err(config_err(
                 "listen/connect",
@@ -213,7 +235,10 @@ impl SessionConfig {
             c.insert_json5(key, &value)
                 .map_err(|e| config_err(key, format!("{value}: {e}")))
         };
-        set("mode", json_str("peer"))?;
+        set(
+            "mode",
+            json_str(if self.client { "client" } else { "peer" }),
+        )?;
         set("scouting/multicast/enabled", "false".into())?;
         set("scouting/gossip/enabled", "false".into())?;
         set("listen/endpoints", json_list(&self.listen))?;

@@ -33,6 +33,8 @@ mod error;
 mod fault_watch;
 pub mod msg;
 pub mod plant;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 pub mod rt;
 pub mod secret;
 

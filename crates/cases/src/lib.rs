@@ -51,6 +51,8 @@ pub mod dynamics;
 pub mod expr;
 pub mod feasibility;
 mod figures;
+#[cfg(feature = "mcap")]
+pub mod mcap;
 pub mod repro;
 pub mod run;
 pub mod safety;

@@ -13,9 +13,9 @@ pub struct BridgeArgs {
     /// Key prefix.
     #[arg(long, default_value = "shri")]
     pub prefix: String,
-    /// lockstep or real-time.
-    #[arg(long, default_value = "lockstep")]
-    pub mode: String,
+    /// lockstep or real-time (default lockstep; with --ros2 real-time, the only one it runs).
+    #[arg(long)]
+    pub mode: Option<String>,
     /// Controller rate (Hz); default: the file's sampled period.
     #[arg(long)]
     pub rate: Option<f64>,
@@ -66,10 +66,10 @@ impl RtArgs {
 impl BridgeArgs {
     /// The options as shri-cases takes them.
     pub fn options(&self) -> Result<BridgeOptions, String> {
-        let mode = match self.mode.as_str() {
-            "lockstep" => LoopMode::Lockstep,
-            "real-time" | "realtime" => LoopMode::RealTime,
-            m => return Err(format!("--mode '{m}': expected lockstep or real-time")),
+        let mode = match self.mode.as_deref() {
+            None | Some("lockstep") => LoopMode::Lockstep,
+            Some("real-time" | "realtime") => LoopMode::RealTime,
+            Some(m) => return Err(format!("--mode '{m}': expected lockstep or real-time")),
         };
         Ok(BridgeOptions {
             rig: self.rig.clone(),
@@ -83,8 +83,54 @@ impl BridgeArgs {
             wait_rearm: false,
             rt: Default::default(),
             auto_rearm: None,
+            ros2: None,
         })
     }
+
+    /// The options of a node, on the ROS 2 wire when `ros2.ros2`, as a
+    /// client of `router` if given.
+    pub fn options_with(
+        &self,
+        ros2: &Ros2Args,
+        router: Option<String>,
+    ) -> Result<BridgeOptions, String> {
+        let mut o = self.options()?;
+        if ros2.ros2 {
+            match self.mode.as_deref() {
+                None => o.mode = LoopMode::RealTime,
+                Some("lockstep") => {
+                    return Err(
+                        "--ros2 runs in real time (ROS 2 messages carry no step to lock to)".into(),
+                    );
+                }
+                Some(_) => {}
+            }
+            o.ros2 = Some(shri_cases::bridge::Ros2Options {
+                domain: ros2.domain,
+                namespace: ros2.namespace.clone(),
+                controller: ros2.controller.clone(),
+                router,
+            });
+        }
+        Ok(o)
+    }
+}
+
+/// The ROS 2 wire of a node (plant serve, control).
+#[derive(clap::Args, Debug, Clone)]
+pub struct Ros2Args {
+    /// Speak ROS 2 over zenoh as rmw_zenoh does: joint_states and a forward-command controller's commands (ros2_control's topics), real time; a client of the zenoh router (--router) unless a peer endpoint is given.
+    #[arg(long)]
+    pub ros2: bool,
+    /// ROS_DOMAIN_ID (with --ros2).
+    #[arg(long, default_value_t = 0, requires = "ros2")]
+    pub domain: u32,
+    /// ROS namespace, e.g. /robot1 (with --ros2; default: the root).
+    #[arg(long, default_value = "", requires = "ros2")]
+    pub namespace: String,
+    /// The forward-command controller: commands on <namespace>/<controller>/commands (with --ros2).
+    #[arg(long, default_value = "effort_controller", requires = "ros2")]
+    pub controller: String,
 }
 
 /// The controller node's credentials: `--user` with its password from

@@ -35,6 +35,9 @@ pub(crate) enum Command {
         /// sampled scenario).
         #[arg(long)]
         rate: Option<f64>,
+        /// Also write trace.mcap (ROS 2 topics in MCAP, for Foxglove, ros2 bag, Rerun).
+        #[arg(long, conflicts_with = "monte_carlo")]
+        mcap: bool,
     },
     /// The thesis's case studies: `--all` runs every one (in parallel) and
     /// writes DIR/REPORT.md with the claims against the measured values;
@@ -56,6 +59,9 @@ pub(crate) enum Command {
         /// Worker threads for --all (default: one per core).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Also write each case's trace.mcap (ROS 2 topics in MCAP).
+        #[arg(long)]
+        mcap: bool,
     },
     /// The §3.4 design feasibility check on a scenario's [feasibility]
     /// table: the optimal design and every constraint's margin.
@@ -102,9 +108,16 @@ pub(crate) enum Command {
     Control {
         /// The case file (TOML).
         scenario: PathBuf,
-        /// The plant's endpoint.
-        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
-        connect: String,
+        /// The plant's endpoint (default tcp/127.0.0.1:7447; with --ros2, a
+        /// peer endpoint instead of the router).
+        #[arg(long)]
+        connect: Option<String>,
+        /// With --ros2: the zenoh router to be a client of (rmw_zenohd;
+        /// default tcp/127.0.0.1:7447).
+        #[arg(long, requires = "ros2", conflicts_with = "connect")]
+        router: Option<String>,
+        #[command(flatten)]
+        ros2: crate::args::Ros2Args,
         /// User name for zenoh's user/password authentication.
         #[arg(long)]
         user: Option<String>,
@@ -151,9 +164,16 @@ pub(crate) enum PlantCommand {
     Serve {
         /// The case file (TOML).
         scenario: PathBuf,
-        /// Endpoint to listen on.
-        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
-        listen: String,
+        /// Endpoint to listen on (default tcp/127.0.0.1:7447; with --ros2, a
+        /// peer on it instead of a client of the router).
+        #[arg(long)]
+        listen: Option<String>,
+        /// With --ros2: the zenoh router to be a client of (rmw_zenohd;
+        /// default tcp/127.0.0.1:7447).
+        #[arg(long, requires = "ros2", conflicts_with = "listen")]
+        router: Option<String>,
+        #[command(flatten)]
+        ros2: crate::args::Ros2Args,
         /// `user:password` lines: the peers allowed to connect.
         #[arg(long)]
         dictionary: Option<PathBuf>,

@@ -3,15 +3,17 @@
 //! dynamics tools and the bridge nodes are all in `shri-cases`).
 //!
 //! ```text
-//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S] [--rate HZ]
-//! shri repro --all [--out DIR] [--jobs N] [--scenarios DIR]
-//! shri repro --case NAME [--out DIR] [--scenarios DIR]
+//! shri sim SCENARIO.toml --out DIR [--monte-carlo N --seed S] [--rate HZ] [--mcap]
+//! shri repro --all [--out DIR] [--jobs N] [--scenarios DIR] [--mcap]
+//! shri repro --case NAME [--out DIR] [--scenarios DIR] [--mcap]
 //! shri feasibility SCENARIO.toml [--solver slsqp|cobyla] [--check A,B,C1,KC] [--out JSON]
 //! shri aan-sweep SCENARIO.toml [--iota inf,100,1,0.1] [--out TABLE.md]
 //! shri riccati solve --problem PROBLEM.json --out SOLUTION.json
 //! shri plant serve SCENARIO.toml [--listen EP] [--mode lockstep|real-time] [--rate HZ] [--auto-rearm M] [--rt-priority N] [--cpu N] [--lock-memory] [--idle-latency-us N]
+//!                  [--ros2 [--domain N] [--namespace NS] [--controller NAME] [--router EP | --listen EP]]
 //! shri plant arm [--connect EP] [--rig R] [--user U [--password-file F]]
 //! shri control SCENARIO.toml [--connect EP] [--user U [--password-file F]] [--wait-rearm] [--out DIR]
+//!              [--ros2 [--domain N] [--namespace NS] [--controller NAME] [--router EP | --connect EP]]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
 //! shri bridge bench [--samples N] [--realtime-seconds S] [--rate HZ] [--cross-process] [--json]
 //! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
@@ -71,6 +73,13 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// `trace.mcap` beside every `trace.csv` in `dir` and below.
+fn write_mcap(dir: &std::path::Path) -> Result<(), String> {
+    let files = shri_cases::mcap::write_beside(dir).map_err(|e| e.0)?;
+    eprintln!("{} trace.mcap file(s) under {}", files.len(), dir.display());
+    Ok(())
+}
+
 fn read(path: &std::path::Path) -> Result<String, String> {
     std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
 }
@@ -83,17 +92,24 @@ fn run(cli: Cli) -> Result<(), String> {
             out,
             monte_carlo: None,
             rate,
+            mcap,
             ..
-        } => println!(
-            "{}",
-            shri_cases::repro::sim_at(&scenario, &out, rate).map_err(c)?
-        ),
+        } => {
+            // a run that stopped early exits 1, but its trace is written:
+            // its MCAP too
+            let r = shri_cases::repro::sim_at(&scenario, &out, rate);
+            if mcap {
+                write_mcap(&out)?;
+            }
+            println!("{}", r.map_err(c)?);
+        }
         Command::Sim {
             scenario,
             out,
             monte_carlo: Some(n),
             seed,
             rate,
+            ..
         } => {
             let (sc, model) = shri_cases::load(&scenario).map_err(c)?;
             let sc = match rate {
@@ -113,21 +129,30 @@ fn run(cli: Cli) -> Result<(), String> {
             case: Some(case),
             out,
             scenarios,
+            mcap,
             ..
         } => {
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case));
             shri_cases::repro::run_one(&case, scenarios.as_deref(), &out).map_err(c)?;
+            if mcap {
+                write_mcap(&out)?;
+            }
         }
         Command::Repro {
             case: None,
             out,
             scenarios,
             jobs,
+            mcap,
             ..
         } => {
             let out = out.unwrap_or_else(|| PathBuf::from("out/repro"));
             let bar = args::Bar::new();
-            shri_cases::repro::run_all(scenarios.as_deref(), &out, jobs, &bar).map_err(c)?;
+            let r = shri_cases::repro::run_all(scenarios.as_deref(), &out, jobs, &bar);
+            if mcap {
+                write_mcap(&out)?;
+            }
+            r.map_err(c)?;
         }
         Command::Feasibility {
             file,
@@ -166,6 +191,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 PlantCommand::Serve {
                     scenario,
                     listen,
+                    router,
+                    ros2,
                     dictionary,
                     allow,
                     auto_rearm,
@@ -173,7 +200,7 @@ fn run(cli: Cli) -> Result<(), String> {
                     bridge,
                 },
         } => {
-            let mut opts = bridge.options()?;
+            let mut opts = bridge.options_with(&ros2, router)?;
             opts.rt = rt.setup();
             opts.auto_rearm = auto_rearm;
             // SIGINT or SIGTERM: the run ends at the next period, with the
@@ -183,9 +210,15 @@ fn run(cli: Cli) -> Result<(), String> {
                 signal_hook::flag::register(sig, stop.clone())
                     .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
             }
-            let status =
-                shri_cases::bridge::serve(&scenario, &opts, &listen, dictionary, allow, Some(stop))
-                    .map_err(c)?;
+            let status = shri_cases::bridge::serve(
+                &scenario,
+                &opts,
+                listen.as_deref(),
+                dictionary,
+                allow,
+                Some(stop),
+            )
+            .map_err(c)?;
             println!("{status}");
         }
         Command::Plant {
@@ -205,6 +238,8 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Control {
             scenario,
             connect,
+            router,
+            ros2,
             user,
             password_file,
             password,
@@ -215,13 +250,13 @@ fn run(cli: Cli) -> Result<(), String> {
             bridge,
         } => {
             let credentials = args::credentials(user, password_file, password)?;
-            let mut opts = bridge.options()?;
+            let mut opts = bridge.options_with(&ros2, router)?;
             opts.wait_rearm = wait_rearm;
             opts.rt = rt.setup();
             let line = shri_cases::bridge::control(
                 &scenario,
                 &opts,
-                &connect,
+                connect.as_deref(),
                 credentials,
                 out.as_deref(),
                 drop_rate,

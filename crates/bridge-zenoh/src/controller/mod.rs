@@ -67,7 +67,8 @@
 //! [`STATUS_PERIOD`]: crate::plant::STATUS_PERIOD
 
 mod handoff;
-mod serve;
+pub(crate) mod serve;
+mod wire;
 
 use shri_core::{Controller, Reference, ReferenceSource};
 
@@ -245,6 +246,10 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         })
     }
 
+    /// The sampling period (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
     /// The controller.
     pub fn controller(&self) -> &C {
         &self.controller

@@ -8,9 +8,9 @@ use std::time::{Duration, Instant};
 
 use shri_core::{Controller, ReferenceSource};
 use zenoh::Wait;
-use zenoh::qos::{CongestionControl, Priority};
 
 use super::handoff::{Beacon, Channels, RowBuf};
+pub(crate) use super::wire::{CommandSink, StateIn, Wire, command_publisher};
 use super::{ControllerCore, Row, StateOutcome, peek_state};
 use crate::config::Keys;
 use crate::error::{Error, zerr};
@@ -146,20 +146,6 @@ struct FaultSeen {
     last: bool,
 }
 
-/// Where the answering callback puts its commands (zenoh's publisher; a
-/// buffer in the tests).
-trait CommandSink: Send {
-    fn put(&mut self, bytes: &[u8]) -> Result<(), Error>;
-}
-
-impl CommandSink for zenoh::pubsub::Publisher<'static> {
-    fn put(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        zenoh::pubsub::Publisher::put(self, bytes)
-            .wait()
-            .map_err(zerr("put command"))
-    }
-}
-
 /// What the callback shares with the supervising thread (under one lock).
 struct Answering<C: Controller, R: ReferenceSource, S> {
     core: ControllerCore<C, R>,
@@ -191,6 +177,8 @@ struct Answering<C: Controller, R: ReferenceSource, S> {
     /// The answering thread's real-time setup, until applied.
     rt: Option<crate::rt::RtSetup>,
     rt_setup: Option<String>,
+    /// The states' translation of another wire.
+    state_in: Option<Box<dyn StateIn>>,
 }
 
 impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
@@ -232,6 +220,7 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             halted: false,
             rt: Some(opts.rt.thread_part()).filter(|r| *r != crate::rt::RtSetup::default()),
             rt_setup: None,
+            state_in: None,
         };
         (
             a,
@@ -241,6 +230,20 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
                 wake: wake_rx,
             },
         )
+    }
+
+    /// One sample of the state key, in zenoh's callback: translated
+    /// first on another wire.
+    fn on_sample(&mut self, sample: &zenoh::sample::Sample, received: Instant) {
+        match self.state_in.take() {
+            None => self.on_state(&sample.payload().to_bytes(), received),
+            Some(mut t) => {
+                if let Some(bytes) = t.translate(sample) {
+                    self.on_state(bytes, received);
+                }
+                self.state_in = Some(t);
+            }
+        }
     }
 
     /// One state, answered in zenoh's callback.
@@ -483,23 +486,48 @@ where
     C: Controller + Send + 'static,
     R: ReferenceSource + Send + 'static,
 {
-    let pub_cmd = match session
-        .declare_publisher(keys.command())
-        .congestion_control(if opts.lockstep {
-            CongestionControl::Block
-        } else {
-            CongestionControl::Drop
-        })
-        .priority(Priority::RealTime)
-        .express(true)
-        .wait()
-    {
+    let pub_cmd = match command_publisher(session, keys.command(), opts.lockstep) {
         Ok(p) => p,
-        Err(e) => return (core, Err(zerr("declare command publisher")(e))),
+        Err(e) => return (core, Err(e)),
     };
-    let (answering, channels) = Answering::new(core, &opts, pub_cmd, drop_command);
+    let wire = Wire {
+        state_key: keys.state(),
+        sink: pub_cmd,
+        state_in: None,
+    };
+    run_controller_on(session, keys, core, opts, stop, record, drop_command, wire)
+}
+
+/// [`run_controller`] on `wire`'s state key and command sink.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn run_controller_on<C, R, S>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: ControllerCore<C, R>,
+    opts: ControllerOptions,
+    stop: Option<crate::StopFlag>,
+    record: &mut dyn FnMut(&Row<'_>),
+    drop_command: Option<DropHook>,
+    wire: Wire<S>,
+) -> (ControllerCore<C, R>, Result<ControllerReport, Error>)
+where
+    C: Controller + Send + 'static,
+    R: ReferenceSource + Send + 'static,
+    S: CommandSink + 'static,
+{
+    let (mut answering, channels) = Answering::new(core, &opts, wire.sink, drop_command);
+    answering.state_in = wire.state_in;
     let shared = Arc::new(Mutex::new(Some(answering)));
-    let result = supervise(session, keys, &shared, opts, stop, record, &channels);
+    let result = supervise(
+        session,
+        keys,
+        &wire.state_key,
+        &shared,
+        opts,
+        stop,
+        record,
+        &channels,
+    );
     // the callback is gone (or does nothing once `ended`): the core is back
     let a = lock(&shared)
         .take()
@@ -518,14 +546,16 @@ where
     (a.core, result)
 }
 
-type Shared<C, R> = Arc<Mutex<Option<Answering<C, R, zenoh::pubsub::Publisher<'static>>>>>;
+type Shared<C, R, S> = Arc<Mutex<Option<Answering<C, R, S>>>>;
 
 /// The caller's side of [`run_controller`]: subscribes, waits for the
 /// plant, then supervises until the run ends; `Ok(finished)`.
-fn supervise<C, R>(
+#[allow(clippy::too_many_arguments)]
+fn supervise<C, R, S>(
     session: &zenoh::Session,
     keys: &Keys,
-    shared: &Shared<C, R>,
+    state_key: &str,
+    shared: &Shared<C, R, S>,
     opts: ControllerOptions,
     stop: Option<crate::StopFlag>,
     record: &mut dyn FnMut(&Row<'_>),
@@ -534,14 +564,15 @@ fn supervise<C, R>(
 where
     C: Controller + Send + 'static,
     R: ReferenceSource + Send + 'static,
+    S: CommandSink + 'static,
 {
     let answering = shared.clone();
     let _sub_state = session
-        .declare_subscriber(keys.state())
+        .declare_subscriber(state_key.to_owned())
         .callback(move |sample| {
             let received = Instant::now();
             if let Some(a) = lock(&answering).as_mut() {
-                a.on_state(&sample.payload().to_bytes(), received);
+                a.on_sample(&sample, received);
             }
         })
         .wait()
@@ -677,8 +708,8 @@ where
 
 /// Up to 100 ms for the status carrying the cause of the fault first seen
 /// on a state (the status callback records it and wakes the supervisor).
-fn wait_for_cause<C, R>(
-    shared: &Shared<C, R>,
+fn wait_for_cause<C, R, S>(
+    shared: &Shared<C, R, S>,
     beacon: &Beacon,
     wake: &Receiver<()>,
 ) -> Option<FaultInfo>

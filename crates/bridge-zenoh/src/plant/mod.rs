@@ -30,7 +30,7 @@
 mod backend;
 mod inbox;
 mod node;
-mod run;
+pub(crate) mod run;
 
 pub use backend::{Backend, Hardware, Real, Simulated};
 pub use node::{CommandOutcome, LoopTiming, PlantCore, Rejection};

@@ -311,6 +311,53 @@ impl<B: Backend> PlantCore<B> {
                 return CommandOutcome::Rejected(Rejection::Message(e));
             }
         };
+        self.accept(&h, now)
+    }
+
+    /// A command without a header, as a wire that has none carries it
+    /// (ROS 2's `Float64MultiArray`: no sequence number, no state it
+    /// answers): `u`, received at `now`, validated (length, finite) and
+    /// taken as answering the newest state, so it is never stale and the
+    /// late-period counts do not apply; the watchdog, the fault and the
+    /// safe action do, as for [`on_command`](Self::on_command).
+    pub fn on_input(&mut self, u: &[f64], now: Instant) -> CommandOutcome {
+        self.counters.commands_received += 1;
+        if u.len() != self.u_rx.len() {
+            self.counters.rejected_size += 1;
+            return CommandOutcome::Rejected(Rejection::Message(MsgError::Size {
+                field: "u",
+                expected: self.u_rx.len(),
+                found: u.len(),
+            }));
+        }
+        if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+            self.counters.rejected_non_finite += 1;
+            return CommandOutcome::Rejected(Rejection::Message(MsgError::NonFinite {
+                field: "u",
+                index: i,
+                value: u[i],
+            }));
+        }
+        self.u_rx.copy_from_slice(u);
+        let seq = self.last_cmd_seq.map_or(1, |s| s + 1);
+        let h = Header::new(Kind::Command, seq, self.step, self.state_seq, self.t, 0);
+        self.accept(&h, now)
+    }
+
+    /// A counted rejection of a command that did not decode on a wire of
+    /// its own (`size`: of the wrong length, else corrupt).
+    pub fn reject_undecodable(&mut self, size: bool) {
+        self.counters.commands_received += 1;
+        if size {
+            self.counters.rejected_size += 1;
+        } else {
+            self.counters.rejected_corrupt += 1;
+        }
+    }
+
+    /// A decoded command (`u` in `u_rx`): ordering, staleness, refusal,
+    /// the faulted node, then latched.
+    fn accept(&mut self, h: &Header, now: Instant) -> CommandOutcome {
         if let Some(last) = self.last_cmd_seq
             && h.seq <= last
         {

@@ -100,6 +100,83 @@ pub fn run_plant<B: Backend>(
     core: &mut PlantCore<B>,
     stop: Option<StopFlag>,
 ) -> Result<PlantReport, Error> {
+    run_plant_on(session, keys, core, stop, Native)
+}
+
+/// How a plant node's states go out and its commands come in: shri's own
+/// messages on the rig's keys ([`Native`]), or another wire's (ROS 2).
+pub(crate) trait PlantWire {
+    /// The key states are put on.
+    fn state_key(&self, keys: &Keys) -> String;
+    /// The key commands are subscribed on.
+    fn command_key(&self, keys: &Keys) -> String;
+    /// Which command samples are taken, by their key (`None`: all).
+    fn command_filter(&self) -> Option<fn(&str) -> bool> {
+        None
+    }
+    /// Declares what the wire shows of the node (liveliness tokens).
+    ///
+    /// # Errors
+    /// zenoh failures.
+    fn declare(
+        &mut self,
+        _session: &zenoh::Session,
+    ) -> Result<Vec<zenoh::liveliness::LivelinessToken>, Error> {
+        Ok(Vec::new())
+    }
+    /// Samples the plant (`core.state_message()`) and puts the state.
+    ///
+    /// # Errors
+    /// zenoh failures, a hardware failure.
+    fn put_state<B: Backend>(
+        &mut self,
+        p: &zenoh::pubsub::Publisher<'_>,
+        core: &mut PlantCore<B>,
+    ) -> Result<(), Error>;
+    /// A command's bytes, received at `at` (empty: refused by the filter).
+    fn on_command<B: Backend>(
+        &mut self,
+        core: &mut PlantCore<B>,
+        bytes: &[u8],
+        at: Instant,
+    ) -> CommandOutcome;
+}
+
+/// shri's own messages on the rig's keys.
+pub(crate) struct Native;
+
+impl PlantWire for Native {
+    fn state_key(&self, keys: &Keys) -> String {
+        keys.state()
+    }
+    fn command_key(&self, keys: &Keys) -> String {
+        keys.command()
+    }
+    fn put_state<B: Backend>(
+        &mut self,
+        p: &zenoh::pubsub::Publisher<'_>,
+        core: &mut PlantCore<B>,
+    ) -> Result<(), Error> {
+        p.put(core.state_message()?).wait().map_err(zerr("put"))
+    }
+    fn on_command<B: Backend>(
+        &mut self,
+        core: &mut PlantCore<B>,
+        bytes: &[u8],
+        at: Instant,
+    ) -> CommandOutcome {
+        core.on_command(bytes, at)
+    }
+}
+
+/// [`run_plant`] on `wire`.
+pub(crate) fn run_plant_on<B: Backend, W: PlantWire>(
+    session: &zenoh::Session,
+    keys: &Keys,
+    core: &mut PlantCore<B>,
+    stop: Option<StopFlag>,
+    mut wire: W,
+) -> Result<PlantReport, Error> {
     let lockstep = core.cfg.mode == LoopMode::Lockstep;
     let cc = if lockstep {
         CongestionControl::Block
@@ -107,7 +184,7 @@ pub fn run_plant<B: Backend>(
         CongestionControl::Drop
     };
     let pub_state = session
-        .declare_publisher(keys.state())
+        .declare_publisher(wire.state_key(keys))
         .congestion_control(cc)
         .priority(Priority::RealTime)
         .express(true)
@@ -131,9 +208,17 @@ pub fn run_plant<B: Backend>(
     } else {
         let inbox = Inbox::new();
         let rx = inbox.clone();
+        let filter = wire.command_filter();
         let sub = session
-            .declare_subscriber(keys.command())
-            .callback(move |s| rx.push(s.payload().slices()))
+            .declare_subscriber(wire.command_key(keys))
+            .callback(move |s| {
+                if filter.is_none_or(|f| f(s.key_expr().as_str())) {
+                    rx.push(s.payload().slices());
+                } else {
+                    // counted by the loop as a corrupt command
+                    rx.push(std::iter::empty());
+                }
+            })
             .wait()
             .map_err(zerr("declare command subscriber"))?;
         Commands::Inbox {
@@ -151,6 +236,11 @@ pub fn run_plant<B: Backend>(
         .declare_token(keys.alive_plant())
         .wait()
         .map_err(zerr("declare liveliness token"))?;
+    let _wire_tokens = wire.declare(session)?;
+    let wire = std::cell::RefCell::new(wire);
+    let put_state = |core: &mut PlantCore<B>| -> Result<(), Error> {
+        wire.borrow_mut().put_state(&pub_state, core)
+    };
     let stopped = || {
         stop.as_ref()
             .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
@@ -190,7 +280,7 @@ pub fn run_plant<B: Backend>(
                 status_at += status_every;
             }
             cmds.drain(|b, at| {
-                core.on_command(b, at);
+                wire.borrow_mut().on_command(core, b, at);
             });
             if let Ok(Some(s)) = sub_arm.recv_timeout(Duration::from_millis(5))
                 && let Ok(true) = core.on_arm(&s.payload().to_bytes())
@@ -286,7 +376,7 @@ pub fn run_plant<B: Backend>(
         let start = Instant::now();
         let wall_t = |now: Instant| now.saturating_duration_since(start).as_secs_f64();
         core.select_input();
-        publish(&pub_state, core.state_message()?)?;
+        put_state(core)?;
         let mut k: u32 = 0;
         let mut status_at = start + status_every;
         'rt: loop {
@@ -300,7 +390,9 @@ pub fn run_plant<B: Backend>(
                 let until = core.watchdog_at().map_or(next, |w| w.min(next));
                 sleep_until(until);
                 let mut refused = false;
-                cmds.drain(|b, at| refused |= core.on_command(b, at) == CommandOutcome::Refused);
+                cmds.drain(|b, at| {
+                    refused |= wire.borrow_mut().on_command(core, b, at) == CommandOutcome::Refused;
+                });
                 let now = Instant::now();
                 // a refusal or the watchdog: the safe action at once
                 if refused || core.check_watchdog(now) {
@@ -323,7 +415,7 @@ pub fn run_plant<B: Backend>(
             let auto_rearms = core.auto_rearms();
             core.tick(lateness > period)?;
             k += 1;
-            publish(&pub_state, core.state_message()?)?;
+            put_state(core)?;
             if core.auto_rearms() != auto_rearms {
                 // re-armed by itself (PlantConfig::auto_rearm): said on the
                 // status key, then logged (a log write must not delay either)

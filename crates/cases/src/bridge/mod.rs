@@ -61,6 +61,41 @@ pub struct BridgeOptions {
     /// this many periods in a row were answered in time
     /// (`PlantConfig::auto_rearm`); `None`: only `shri plant arm`.
     pub auto_rearm: Option<u32>,
+    /// Speak ROS 2 (rmw_zenoh, ros2_control's topics) instead of shri's
+    /// messages (feature `ros2`).
+    pub ros2: Option<Ros2Options>,
+}
+
+/// Where the router of a ROS 2 host listens (`rmw_zenohd`'s default).
+pub const DEFAULT_ROUTER: &str = "tcp/127.0.0.1:7447";
+
+/// The endpoint of the native nodes when none is given.
+pub const DEFAULT_ENDPOINT: &str = "tcp/127.0.0.1:7447";
+
+/// A node on the ROS 2 wire (`--ros2`): its graph and its session.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Ros2Options {
+    /// `ROS_DOMAIN_ID`.
+    pub domain: u32,
+    /// The namespace (`""`: the root).
+    pub namespace: String,
+    /// The forward-command controller: commands on
+    /// `<namespace>/<controller>/commands`.
+    pub controller: String,
+    /// The zenoh router to be a client of ([`DEFAULT_ROUTER`] when no
+    /// peer endpoint is given either).
+    pub router: Option<String>,
+}
+
+impl Default for Ros2Options {
+    fn default() -> Self {
+        Self {
+            domain: 0,
+            namespace: String::new(),
+            controller: "effort_controller".into(),
+            router: None,
+        }
+    }
 }
 
 impl Default for BridgeOptions {
@@ -77,6 +112,7 @@ impl Default for BridgeOptions {
             wait_rearm: false,
             rt: shri_bridge_zenoh::rt::RtSetup::default(),
             auto_rearm: None,
+            ros2: None,
         }
     }
 }
@@ -245,16 +281,54 @@ fn plant_core(case: &Case, opts: &BridgeOptions) -> Result<(SimulatedCore, f64, 
     Ok((core, period, substeps))
 }
 
-/// `shri plant serve`: serves the case's simulated plant on `listen` until
-/// the run ends or `stop` is set (at the next period); the final status as
-/// JSON.
+/// The session of a node: on the ROS 2 wire without an endpoint of its
+/// own, a client of the router; else a peer on `endpoint` (listening,
+/// or connecting with `connect`).
+fn session_config(opts: &BridgeOptions, endpoint: Option<&str>, connect: bool) -> SessionConfig {
+    match (&opts.ros2, endpoint) {
+        (Some(r), None) => SessionConfig::client_of(r.router.as_deref().unwrap_or(DEFAULT_ROUTER)),
+        (_, e) if connect => SessionConfig::connect_to(e.unwrap_or(DEFAULT_ENDPOINT)),
+        (_, e) => SessionConfig::listen_on(e.unwrap_or(DEFAULT_ENDPOINT)),
+    }
+}
+
+/// What the endpoint line says of a session.
+fn session_text(s: &SessionConfig) -> String {
+    if s.client {
+        format!("a client of the router {}", s.connect.join(", "))
+    } else if s.listen.is_empty() {
+        s.connect.join(", ")
+    } else {
+        s.listen.join(", ")
+    }
+}
+
+#[cfg(feature = "ros2")]
+fn ros2_config(case: &Case, r: &Ros2Options, node: &str) -> shri_bridge_zenoh::ros2::Ros2Config {
+    shri_bridge_zenoh::ros2::Ros2Config {
+        domain: r.domain,
+        namespace: r.namespace.clone(),
+        controller: r.controller.clone(),
+        node: node.into(),
+        joints: case.model.joint_names().to_vec(),
+    }
+}
+
+#[cfg(not(feature = "ros2"))]
+fn no_ros2() -> CaseError {
+    CaseError("--ros2: this build has no ROS 2 wire (shri-cases feature ros2)".into())
+}
+
+/// `shri plant serve`: serves the case's simulated plant on `listen` (or,
+/// on the ROS 2 wire without it, as a client of the router) until the run
+/// ends or `stop` is set (at the next period); the final status as JSON.
 ///
 /// # Errors
 /// An invalid file or options, a session that cannot open.
 pub fn serve(
     file: &Path,
     opts: &BridgeOptions,
-    listen: &str,
+    listen: Option<&str>,
     dictionary: Option<std::path::PathBuf>,
     allow: Vec<String>,
     stop: Option<shri_bridge_zenoh::StopFlag>,
@@ -267,21 +341,36 @@ pub fn serve(
         shri_bridge_zenoh::secret::check_private(d)
             .map_err(|e| CaseError(format!("--dictionary: {e}")))?;
     }
-    let mut s = SessionConfig::listen_on(listen);
+    let mut s = session_config(opts, listen, false);
     s.dictionary_file = dictionary;
     if !allow.is_empty() {
         s.authorised_users = Some(allow);
     }
     let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
     eprintln!(
-        "plant '{}' serving {} on {listen} at {} Hz ({:?})",
+        "plant '{}' serving {} on {} at {} Hz ({:?}{})",
         case.name(),
         keys.base(),
+        session_text(&s),
         1.0 / period,
-        opts.mode
+        opts.mode,
+        if opts.ros2.is_some() { ", ROS 2" } else { "" }
     );
     let rt = opts.rt.apply();
-    let report = run_plant(&session, &keys, &mut core, stop.clone()).map_err(bridge_err)?;
+    let report = match &opts.ros2 {
+        None => run_plant(&session, &keys, &mut core, stop.clone()),
+        #[cfg(feature = "ros2")]
+        Some(r) => shri_bridge_zenoh::ros2::run_plant(
+            &session,
+            &keys,
+            &ros2_config(&case, r, "shri_plant"),
+            &mut core,
+            stop.clone(),
+        ),
+        #[cfg(not(feature = "ros2"))]
+        Some(_) => return Err(no_ros2()),
+    }
+    .map_err(bridge_err)?;
     let stopped = stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed));
     let mut j = judge::status_json(&report.status);
     j["final_step"] = report.step.into();
@@ -333,6 +422,14 @@ fn control_run(
     let mut trace = Trace::new(cols, rows);
     let ny = p.plant.n_outputs();
     let nt = p.plant.n_states();
+    if opts.ros2.is_some() && !(nt == ny && ny == 2 * case.model.nv()) {
+        return Err(CaseError(format!(
+            "{}: the ROS 2 wire drives joint-effort robots: a plant whose state and \
+             measurement are [q; q̇] ({} entries); this one has {nt} states and {ny} outputs",
+            case.name(),
+            2 * case.model.nv()
+        )));
+    }
     let core = ControllerCore::new(p.controller, p.reference, p.xi0, period, ny, nt)
         .map_err(bridge_err)?;
     let lockstep = opts.mode == LoopMode::Lockstep;
@@ -362,27 +459,36 @@ fn control_run(
             d
         }) as shri_bridge_zenoh::DropHook
     });
-    let (_, report) = run_controller(
-        session,
-        &keys,
-        core,
-        copts,
-        None,
-        &mut |r| {
-            if !keep_trace {
-                return;
-            }
-            row[0] = r.t;
-            for (slot, v) in row[1..]
-                .iter_mut()
-                .zip(r.telemetry.iter().chain(r.u).chain(&r.r.pos))
-            {
-                *slot = *v;
-            }
-            trace.push_row(&row);
-        },
-        drop_hook,
-    );
+    let mut record = |r: &shri_bridge_zenoh::Row<'_>| {
+        if !keep_trace {
+            return;
+        }
+        row[0] = r.t;
+        for (slot, v) in row[1..]
+            .iter_mut()
+            .zip(r.telemetry.iter().chain(r.u).chain(&r.r.pos))
+        {
+            *slot = *v;
+        }
+        trace.push_row(&row);
+    };
+    let (_, report) = match &opts.ros2 {
+        None => run_controller(session, &keys, core, copts, None, &mut record, drop_hook),
+        #[cfg(feature = "ros2")]
+        Some(r) => shri_bridge_zenoh::ros2::run_controller(
+            session,
+            &keys,
+            &ros2_config(case, r, "shri_controller"),
+            core,
+            opts.duration(p.duration)?,
+            copts,
+            None,
+            &mut record,
+            drop_hook,
+        ),
+        #[cfg(not(feature = "ros2"))]
+        Some(_) => return Err(no_ros2()),
+    };
     let dropped = dropped.load(std::sync::atomic::Ordering::Relaxed);
     Ok(ControlRun {
         trace,
@@ -416,14 +522,14 @@ fn write_outputs(out: &Path, trace: &Trace, metrics: &Metrics) -> Result<(), Cas
 pub fn control(
     file: &Path,
     opts: &BridgeOptions,
-    connect: &str,
+    connect: Option<&str>,
     credentials: Option<(String, String)>,
     out: Option<&Path>,
     drop_rate: f64,
 ) -> Result<String, CaseError> {
     let case = Case::load(file)?;
     let keys = opts.keys()?;
-    let mut s = SessionConfig::connect_to(connect);
+    let mut s = session_config(opts, connect, true);
     s.credentials = credentials.map(|(user, password)| Credentials { user, password });
     let session = open_session(s.to_zenoh(&keys).map_err(bridge_err)?).map_err(bridge_err)?;
     // locked memory and idle latency for the process; the thread items go
