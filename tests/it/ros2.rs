@@ -257,15 +257,26 @@ fn plant_is_a_ros2_control_robot(mode: &str, plant_args: &[&str], ours: zenoh::S
         )),
         "{tokens:?}"
     );
-    // 150 efforts at 100 Hz, the 20th of the wrong length; then the run
-    // is stopped (SIGTERM: the plant prints its final status)
+    // 150 efforts at 100 Hz; bad ones among them: the 20th of the wrong
+    // length, the 40th truncated, the 60th oversized (100 kB); then the
+    // run is stopped (SIGTERM: the plant prints its final status)
     let effort = [1.5, -2.5];
     let mut applied_at = None;
     for seq in 1..=150 {
-        let payload = if seq == 20 {
-            encode_array(&[1.0, 2.0, 3.0])
-        } else {
-            encode_array(&effort)
+        let payload = match seq {
+            20 => encode_array(&[1.0, 2.0, 3.0]),
+            40 => encode_array(&effort)[..14].to_vec(),
+            60 => {
+                let mut w = W::new();
+                w.u32(0);
+                w.u32(0);
+                w.u32(12_500);
+                for _ in 0..12_500 {
+                    w.f64(1.0);
+                }
+                w.0
+            }
+            _ => encode_array(&effort),
         };
         publisher
             .put(payload)
@@ -315,10 +326,13 @@ fn plant_is_a_ros2_control_robot(mode: &str, plant_args: &[&str], ours: zenoh::S
     // stamps: the plant's periods of 2 ms on the wall clock
     let dt = (g.states[10].stamp_ns - g.states[9].stamp_ns) as f64 * 1e-9;
     assert!((dt - 0.002).abs() < 1e-6, "{dt}");
-    assert_eq!(st["rejected_size"], 1, "{st}");
-    assert_eq!(st["commands_applied"], 149, "{st}");
-    assert_eq!(st["rejected_corrupt"], 0, "{st}");
+    // the bad ones rejected and counted, every other applied, the plant
+    // running on
+    assert_eq!(st["rejected_size"], 2, "{st}");
+    assert_eq!(st["rejected_corrupt"], 1, "{st}");
+    assert_eq!(st["commands_applied"], 147, "{st}");
     assert_eq!(st["faults"], 0, "{st}");
+    assert_eq!(st["stopped_early"], true, "{st}");
 }
 
 #[test]

@@ -259,10 +259,23 @@ impl PlantWire for PlantSide {
         bytes: &[u8],
         at: Instant,
     ) -> CommandOutcome {
-        match decode_float64_array_into(bytes, |_| {}, &mut self.u) {
+        // the receive ring keeps a message's first MAX_MESSAGE + 1 bytes:
+        // a longer one is oversized, not a command
+        let decoded = if bytes.len() > msg::MAX_MESSAGE {
+            Err(CdrError::Oversized {
+                len: bytes.len(),
+                max: msg::MAX_MESSAGE,
+            })
+        } else {
+            decode_float64_array_into(bytes, |_| {}, &mut self.u)
+        };
+        match decoded {
             Ok(_) => core.on_input(&self.u, at),
             Err(e) => {
-                core.reject_undecodable(matches!(e, CdrError::Length { .. }));
+                core.reject_undecodable(matches!(
+                    e,
+                    CdrError::Length { .. } | CdrError::Oversized { .. } | CdrError::TooLong { .. }
+                ));
                 CommandOutcome::Rejected(crate::plant::Rejection::Message(
                     msg::MsgError::Malformed {
                         what: "ROS 2 Float64MultiArray",
