@@ -258,8 +258,15 @@ fn plant_is_a_ros2_control_robot(mode: &str, plant_args: &[&str], ours: zenoh::S
         "{tokens:?}"
     );
     // 150 efforts at 100 Hz; bad ones among them: the 20th of the wrong
-    // length, the 40th truncated, the 60th oversized (100 kB); then the
-    // run is stopped (SIGTERM: the plant prints its final status)
+    // length, the 40th truncated, the 60th oversized (100 kB), the 80th
+    // not finite, the 100th of another type's hash; then the run is
+    // stopped (SIGTERM: the plant prints its final status)
+    let wrong_type = ours
+        .declare_publisher(
+            "0/effort_controller/commands/std_msgs::msg::dds_::Float64MultiArray_/RIHS01_00",
+        )
+        .wait()
+        .unwrap();
     let effort = [1.5, -2.5];
     let mut applied_at = None;
     for seq in 1..=150 {
@@ -276,13 +283,11 @@ fn plant_is_a_ros2_control_robot(mode: &str, plant_args: &[&str], ours: zenoh::S
                 }
                 w.0
             }
+            80 => encode_array(&[f64::NAN, 1.0]),
             _ => encode_array(&effort),
         };
-        publisher
-            .put(payload)
-            .attachment(attachment(seq))
-            .wait()
-            .unwrap();
+        let p = if seq == 100 { &wrong_type } else { &publisher };
+        p.put(payload).attachment(attachment(seq)).wait().unwrap();
         if applied_at.is_none()
             && seen
                 .lock()
@@ -329,8 +334,9 @@ fn plant_is_a_ros2_control_robot(mode: &str, plant_args: &[&str], ours: zenoh::S
     // the bad ones rejected and counted, every other applied, the plant
     // running on
     assert_eq!(st["rejected_size"], 2, "{st}");
-    assert_eq!(st["rejected_corrupt"], 1, "{st}");
-    assert_eq!(st["commands_applied"], 147, "{st}");
+    assert_eq!(st["rejected_corrupt"], 2, "{st}");
+    assert_eq!(st["rejected_non_finite"], 1, "{st}");
+    assert_eq!(st["commands_applied"], 145, "{st}");
     assert_eq!(st["faults"], 0, "{st}");
     assert_eq!(st["stopped_early"], true, "{st}");
 }
@@ -354,18 +360,18 @@ fn plant_as_a_client_of_a_zenoh_router() {
     plant_is_a_ros2_control_robot("client", &["--router", &ep], router);
 }
 
-/// The controller against a fake ros2_control robot in this process: a
-/// robot publishing joint_states at 500 Hz, its joints in another order
-/// with an extra one, that integrates the efforts it receives; the
-/// controller's commands answer by name, carry the attachment, and the
-/// last one is zero effort.
-#[test]
-fn controller_drives_a_fake_ros2_control_robot() {
-    let _cpu = crate::common::alone();
+/// Each command the fake robot got: its attachment's seq, its efforts.
+type Commands = Arc<Mutex<Vec<(Option<i64>, Vec<f64>)>>>;
+
+/// A fake ros2_control robot in this process driven by `shri control
+/// --ros2 ARGS`: joint_states at 500 Hz, its joints in another order with
+/// an extra one, a unit mass per joint integrating the latest effort,
+/// stamped on its own clock from 100 s; `signal_after`: SIGINT to the
+/// controller once it has sent that many commands. The commands and the
+/// controller's stderr once it exited.
+fn fake_robot(args: &[&str], signal_after: Option<usize>) -> (Commands, bool, String) {
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let robot = session("peer", Some(&ep), None);
-    // each command: its attachment's seq, its efforts
-    type Commands = Arc<Mutex<Vec<(Option<i64>, Vec<f64>)>>>;
     let got: Commands = Arc::default();
     let g2 = got.clone();
     let _sub = robot
@@ -382,34 +388,29 @@ fn controller_drives_a_fake_ros2_control_robot() {
         let mut c = shri();
         c.arg("control")
             .arg(scenario("ct-pd-two-link"))
-            .args([
-                "--ros2",
-                "--connect",
-                &ep,
-                "--rate",
-                "500",
-                "--duration",
-                "2",
-            ])
-            .args(["--rig", &format!("ros2ctl{}", free_port())]);
+            .args(["--ros2", "--connect", &ep, "--rate", "500"])
+            .args(["--rig", &format!("ros2ctl{}", free_port())])
+            .args(args);
         spawn(&mut c)
     };
-    // the robot: joints [gripper, joint2, joint1], a unit mass per joint
-    // driven by the latest effort; stamped on its own clock from 100 s
     let (mut q, mut qd) = ([0.0f64; 2], [0.0f64; 2]);
     let t0 = 100_000_000_000i64;
     let start = Instant::now();
     let mut k = 0i64;
+    let mut signalled = false;
     while ctl.0.try_wait().unwrap().is_none() {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "controller still running"
         );
-        let u = got
-            .lock()
-            .unwrap()
-            .last()
-            .map_or(vec![0.0, 0.0], |c| c.1.clone());
+        let (u, n) = {
+            let g = got.lock().unwrap();
+            (g.last().map_or(vec![0.0, 0.0], |c| c.1.clone()), g.len())
+        };
+        if !signalled && signal_after.is_some_and(|m| n >= m) {
+            ctl.signal("-INT");
+            signalled = true;
+        }
         if u.len() == 2 {
             for i in 0..2 {
                 qd[i] += 0.002 * u[i];
@@ -436,8 +437,18 @@ fn controller_drives_a_fake_ros2_control_robot() {
         std::thread::sleep(Duration::from_millis(2));
     }
     let (ok, _, err) = ctl.wait(Duration::from_secs(10));
-    assert!(ok, "{err}");
+    // the last command on its way
     std::thread::sleep(Duration::from_millis(200));
+    (got, ok, err)
+}
+
+/// The controller against a fake ros2_control robot: its commands answer
+/// by name, carry the attachment, and the last one is zero effort.
+#[test]
+fn controller_drives_a_fake_ros2_control_robot() {
+    let _cpu = crate::common::alone();
+    let (got, ok, err) = fake_robot(&["--duration", "2"], None);
+    assert!(ok, "{err}");
     let g = got.lock().unwrap();
     // a command per state, until the robot's 2 s
     assert!(g.len() >= 500, "{} commands", g.len());
@@ -451,6 +462,24 @@ fn controller_drives_a_fake_ros2_control_robot() {
     assert!(g.iter().any(|(_, u)| u.iter().any(|v| v.abs() > 1e-6)));
     // and its last word is zero effort (a forward-command controller
     // holds the last command)
+    assert_eq!(g.last().unwrap().1, [0.0, 0.0]);
+    assert!(err.contains("zero effort sent"), "{err}");
+}
+
+/// Ctrl-C on the controller: it ends at once, and still says zero effort
+/// last.
+#[test]
+fn a_controller_stopped_by_a_signal_sends_zero_effort_last() {
+    let _cpu = crate::common::alone();
+    let (got, ok, err) = fake_robot(&["--duration", "60"], Some(200));
+    assert!(ok, "{err}");
+    let g = got.lock().unwrap();
+    assert!(g.len() >= 200 && g.len() < 20_000, "{} commands", g.len());
+    assert!(
+        g[..g.len() - 1]
+            .iter()
+            .any(|(_, u)| u.iter().any(|v| v.abs() > 1e-6))
+    );
     assert_eq!(g.last().unwrap().1, [0.0, 0.0]);
     assert!(err.contains("zero effort sent"), "{err}");
 }

@@ -457,9 +457,14 @@ pub fn soak(ws: &Workspace, args: &[String]) -> Result<()> {
         // the late-period criterion against the transport measured now
         if phase == "idle" && reference_samples > 0 {
             eprintln!("soak reference, again after the idle run …");
-            let after = reference_bench(&shri, rate, reference_samples)?;
-            json.insert("reference_after_idle".into(), after.clone());
-            reference_after = Some(after);
+            // a failure here loses nothing: the bound is then the first's
+            match reference_bench(&shri, rate, reference_samples) {
+                Ok(after) => {
+                    json.insert("reference_after_idle".into(), after.clone());
+                    reference_after = Some(after);
+                }
+                Err(e) => eprintln!("soak: the second reference failed ({e}): judged on the first"),
+            }
         }
         if phase == "idle" {
             idle_late = Some(pct("late_periods"));

@@ -13,16 +13,24 @@
 //!   one effort per joint (another length, a non-finite value or bytes
 //!   that do not decode: rejected and counted). The watchdog, the safe
 //!   action and the re-arm are the native bridge's
-//!   ([`PlantCore::on_input`](crate::PlantCore::on_input)); a ROS command
-//!   carries no state it answers, so the late-period counts do not apply.
-//!   The node's status stays on the rig's native status key.
+//!   ([`PlantCore::on_input`](crate::PlantCore::on_input)). A ROS command
+//!   carries no state it answers: the plant takes it as answering the
+//!   newest state, so a "late period" is one in which no command came,
+//!   the round trip is from the newest state to the command's arrival,
+//!   and a command delayed in transit is not recognised as stale (the
+//!   watchdog counts from its arrival). The node's status stays on the
+//!   rig's native status key.
 //! * The **controller** ([`run_controller`]) subscribes to
 //!   `<ns>/joint_states` of any robot — joints matched by name, in any
-//!   order, extra joints ignored; position and velocity required — runs
-//!   the law in zenoh's callback and publishes the efforts on
-//!   `<ns>/<controller>/commands`. A forward-command controller holds its
-//!   last command: when the run ends (its duration, a stop, a refusal,
-//!   the robot lost) the node publishes zero effort once.
+//!   order, extra joints ignored; finite position and velocity required,
+//!   else the sample is rejected and counted, and a robot whose samples
+//!   are all rejected is lost — runs the law in zenoh's callback and
+//!   publishes the efforts on `<ns>/<controller>/commands` (on Humble's
+//!   key for a robot whose states carry Humble's). A sample that is not a
+//!   new step at the controller's rate (a robot publishing faster) is
+//!   skipped, counted. A forward-command controller holds its last
+//!   command: when the run ends (its duration, a stop, a refusal, the
+//!   robot lost) the node publishes zero effort once.
 //!
 //! Every sample carries rmw_zenoh's attachment; the node and its
 //! endpoints declare rmw_zenoh's liveliness tokens (`ros2 node list`,
@@ -31,6 +39,7 @@
 //! `rmw_zenohd` router ([`SessionConfig::client_of`](crate::SessionConfig::client_of)),
 //! or a peer.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
@@ -44,7 +53,9 @@ use shri_ros2::wire::{self, Attachment, Endpoint, Node};
 use zenoh::Wait;
 
 use crate::config::{Keys, LoopMode};
-use crate::controller::serve::{CommandSink, StateIn, Wire, command_publisher, run_controller_on};
+use crate::controller::serve::{
+    CommandSink, StateIn, Translated, Wire, command_publisher, run_controller_on,
+};
 use crate::controller::{ControllerCore, ControllerOptions, ControllerReport, DropHook, Row};
 use crate::error::{Error, zerr};
 use crate::msg::{self, FLAG_FINAL, FLAG_REFUSE, Header, Kind};
@@ -358,15 +369,42 @@ struct StatesIn {
     first: Option<(i64, Instant)>,
     last_step: Option<u64>,
     warned: bool,
+    /// The robot's states carry Humble's `TypeHashNotSupported`.
+    humble: Arc<AtomicBool>,
+}
+
+/// Why a `JointState` is not a state of this run.
+#[derive(Debug, Clone, PartialEq)]
+enum Unusable {
+    /// The bytes are not a `JointState`.
+    Cdr(CdrError),
+    /// Position or velocity is empty.
+    NoPositionOrVelocity,
+    /// One of the scenario's joints is missing.
+    MissingJoint,
+    /// A position or velocity is NaN or infinite.
+    NonFinite,
+}
+
+impl std::fmt::Display for Unusable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Cdr(e) => write!(f, "{e}"),
+            Self::NoPositionOrVelocity => f.write_str("no position or no velocity"),
+            Self::MissingJoint => f.write_str("a joint of the scenario is missing"),
+            Self::NonFinite => f.write_str("a position or velocity is not finite"),
+        }
+    }
 }
 
 impl StatesIn {
-    /// Reads `bytes`; `false`: not a usable `JointState` (logged once).
-    fn read(&mut self, bytes: &[u8]) -> Result<(), String> {
-        let js = JointStateView::parse(bytes).map_err(|e| e.to_string())?;
+    /// Reads `bytes` into the state message; `Ok(false)`: a valid sample
+    /// that is not after the last step (skipped).
+    fn read(&mut self, bytes: &[u8]) -> Result<bool, Unusable> {
+        let js = JointStateView::parse(bytes).map_err(Unusable::Cdr)?;
         let [p, v, _] = js.has();
         if !(p && v) {
-            return Err("joint_states without position or velocity".into());
+            return Err(Unusable::NoPositionOrVelocity);
         }
         // the mapping from the first message, checked on every one
         let ok = self.map.len() == self.joints.len()
@@ -381,7 +419,7 @@ impl StatesIn {
                 let i = js
                     .names()
                     .position(|n| n == j)
-                    .ok_or_else(|| format!("joint_states has no joint '{j}'"))?;
+                    .ok_or(Unusable::MissingJoint)?;
                 self.map.push(i);
             }
         }
@@ -389,6 +427,9 @@ impl StatesIn {
         for (k, &i) in self.map.iter().enumerate() {
             self.y[k] = js.position(i).unwrap_or(f64::NAN);
             self.y[n + k] = js.velocity(i).unwrap_or(f64::NAN);
+        }
+        if !self.y.iter().all(|v| v.is_finite()) {
+            return Err(Unusable::NonFinite);
         }
         let stamp = js.stamp.as_nanos();
         let (t0, wall0) = *self.first.get_or_insert_with(|| (stamp, Instant::now()));
@@ -399,10 +440,12 @@ impl StatesIn {
         } else {
             wall0.elapsed().as_secs_f64()
         };
-        let step = (t / self.period).round() as u64;
-        if self.last_step.is_some_and(|k| step <= k) {
-            return Err("a sample not after the last one".into());
+        let step = (t / self.period).round();
+        // before the first sample (a clock stepped back), or no newer step
+        if step.is_nan() || step < 0.0 || self.last_step.is_some_and(|k| step as u64 <= k) {
+            return Ok(false);
         }
+        let step = step as u64;
         self.last_step = Some(step);
         let flags = if t + 0.5 * self.period >= self.duration {
             FLAG_FINAL
@@ -420,25 +463,38 @@ impl StatesIn {
             flags,
         );
         self.len = msg::encode_state(&h, &self.y, &self.telemetry, &mut self.buf)
-            .map_err(|e| e.to_string())?;
-        Ok(())
+            .map_err(|_| Unusable::NonFinite)?;
+        Ok(true)
     }
 }
 
 impl StateIn for StatesIn {
-    fn translate(&mut self, sample: &zenoh::sample::Sample) -> Option<&[u8]> {
-        if !wire::hash_accepted(sample.key_expr().as_str(), &JOINT_STATE) {
-            return None;
+    fn translate(&mut self, sample: &zenoh::sample::Sample) -> Translated<'_> {
+        let key = sample.key_expr().as_str();
+        if !wire::hash_accepted(key, &JOINT_STATE) {
+            return Translated::Ignore;
         }
-        if let Err(why) = self.read(&sample.payload().to_bytes()) {
-            if !self.warned {
-                self.warned = true;
-                tracing::warn!("controller: a ROS 2 joint_states rejected: {why}");
+        // a Humble robot: its subscribers match Humble's key only
+        if key.ends_with(shri_ros2::hashes::HUMBLE_NO_HASH)
+            && !self.humble.swap(true, Ordering::Relaxed)
+        {
+            tracing::info!(
+                "controller: the robot is ROS 2 Humble (no type hashes): commands on Humble's key"
+            );
+        }
+        match self.read(&sample.payload().to_bytes()) {
+            Ok(true) => Translated::State(&self.buf[..self.len]),
+            Ok(false) => Translated::Skip,
+            Err(why) => {
+                if !self.warned {
+                    self.warned = true;
+                    tracing::warn!(
+                        "controller: a ROS 2 joint_states rejected (logged once): {why}"
+                    );
+                }
+                Translated::Reject
             }
-            // rejected: empty, counted by the core
-            self.len = 0;
         }
-        Some(&self.buf[..self.len])
     }
 }
 
@@ -450,6 +506,9 @@ struct CommandsOut {
 
 struct CommandsInner {
     publisher: zenoh::pubsub::Publisher<'static>,
+    /// On Humble's key (`TypeHashNotSupported`), for a Humble robot.
+    humble_publisher: zenoh::pubsub::Publisher<'static>,
+    humble: Arc<AtomicBool>,
     u: Vec<f64>,
     buf: Vec<u8>,
     stamp: Stamper,
@@ -471,8 +530,12 @@ impl CommandsInner {
             0,
             &self.u,
         );
-        self.publisher
-            .put(&self.buf[..])
+        let p = if self.humble.load(Ordering::Relaxed) {
+            &self.humble_publisher
+        } else {
+            &self.publisher
+        };
+        p.put(&self.buf[..])
             .attachment(&self.stamp.next()[..])
             .wait()
             .map_err(zerr("put ROS 2 command"))
@@ -539,12 +602,23 @@ where
         Err(e) => return (core, Err(e)),
     };
     let cmd_key = wire::topic_key(ros.domain, &ros.commands_topic(), &FLOAT64_MULTI_ARRAY);
-    let publisher = match command_publisher(session, cmd_key.clone(), false) {
+    let humble_key = wire::topic_key_with(
+        ros.domain,
+        &ros.commands_topic(),
+        &FLOAT64_MULTI_ARRAY,
+        shri_ros2::hashes::HUMBLE_NO_HASH,
+    );
+    let (publisher, humble_publisher) = match command_publisher(session, cmd_key.clone(), false)
+        .and_then(|p| Ok((p, command_publisher(session, humble_key, false)?)))
+    {
         Ok(p) => p,
         Err(e) => return (core, Err(e)),
     };
+    let humble = Arc::new(AtomicBool::new(false));
     let inner = Arc::new(Mutex::new(CommandsInner {
         publisher,
+        humble_publisher,
+        humble: humble.clone(),
         u: vec![0.0; n],
         buf: Vec::with_capacity(128 + 8 * n),
         stamp: Stamper { seq: 0, gid },
@@ -562,6 +636,7 @@ where
         first: None,
         last_step: None,
         warned: false,
+        humble,
     };
     let state_key = wire::topic_key_with(ros.domain, &ros.joint_states_topic(), &JOINT_STATE, "*");
     tracing::info!(joint_states = %state_key, commands = %cmd_key, "controller node on the ROS 2 wire");

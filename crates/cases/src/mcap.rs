@@ -45,18 +45,22 @@ pub fn csv_to_mcap(csv: &Path, mcap: &Path) -> Result<u64, CaseError> {
     .map_err(|e| io(mcap, &e))
 }
 
-/// `dir/trace.mcap` from `dir/trace.csv`, and the same in every folder
-/// below `dir` that has one (a reproduction's cases); the files written.
+/// `dir/trace.mcap` from `dir/trace.csv`, and, `below`, the same in
+/// every folder below `dir` that has one (a reproduction's cases); the
+/// files written.
 ///
 /// # Errors
 /// As [`csv_to_mcap`].
-pub fn write_beside(dir: &Path) -> Result<Vec<PathBuf>, CaseError> {
+pub fn write_beside(dir: &Path, below: bool) -> Result<Vec<PathBuf>, CaseError> {
     let mut out = Vec::new();
     let csv = dir.join("trace.csv");
     if csv.is_file() {
         let m = dir.join("trace.mcap");
         csv_to_mcap(&csv, &m)?;
         out.push(m);
+    }
+    if !below {
+        return Ok(out);
     }
     if let Ok(entries) = std::fs::read_dir(dir) {
         let mut sub: Vec<PathBuf> = entries
@@ -66,7 +70,7 @@ pub fn write_beside(dir: &Path) -> Result<Vec<PathBuf>, CaseError> {
             .collect();
         sub.sort();
         for d in sub {
-            out.extend(write_beside(&d)?);
+            out.extend(write_beside(&d, true)?);
         }
     }
     Ok(out)

@@ -73,9 +73,20 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// `trace.mcap` beside every `trace.csv` in `dir` and below.
-fn write_mcap(dir: &std::path::Path) -> Result<(), String> {
-    let files = shri_cases::mcap::write_beside(dir).map_err(|e| e.0)?;
+/// A flag set by SIGINT or SIGTERM.
+fn stop_on_signals() -> Result<shri_bridge_zenoh::StopFlag, String> {
+    let stop = shri_bridge_zenoh::StopFlag::default();
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, stop.clone())
+            .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
+    }
+    Ok(stop)
+}
+
+/// `trace.mcap` beside `dir/trace.csv` (and, `below`, every `trace.csv`
+/// in the folders below: a reproduction's cases).
+fn write_mcap(dir: &std::path::Path, below: bool) -> Result<(), String> {
+    let files = shri_cases::mcap::write_beside(dir, below).map_err(|e| e.0)?;
     eprintln!("{} trace.mcap file(s) under {}", files.len(), dir.display());
     Ok(())
 }
@@ -99,7 +110,7 @@ fn run(cli: Cli) -> Result<(), String> {
             // its MCAP too
             let r = shri_cases::repro::sim_at(&scenario, &out, rate);
             if mcap {
-                write_mcap(&out)?;
+                write_mcap(&out, false)?;
             }
             println!("{}", r.map_err(c)?);
         }
@@ -135,7 +146,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case));
             shri_cases::repro::run_one(&case, scenarios.as_deref(), &out).map_err(c)?;
             if mcap {
-                write_mcap(&out)?;
+                write_mcap(&out, false)?;
             }
         }
         Command::Repro {
@@ -150,7 +161,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let bar = args::Bar::new();
             let r = shri_cases::repro::run_all(scenarios.as_deref(), &out, jobs, &bar);
             if mcap {
-                write_mcap(&out)?;
+                write_mcap(&out, true)?;
             }
             r.map_err(c)?;
         }
@@ -205,11 +216,7 @@ fn run(cli: Cli) -> Result<(), String> {
             opts.auto_rearm = auto_rearm;
             // SIGINT or SIGTERM: the run ends at the next period, with the
             // final status printed (the process is not killed mid-period)
-            let stop = shri_bridge_zenoh::StopFlag::default();
-            for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-                signal_hook::flag::register(sig, stop.clone())
-                    .map_err(|e| format!("cannot handle signal {sig}: {e}"))?;
-            }
+            let stop = stop_on_signals()?;
             let status = shri_cases::bridge::serve(
                 &scenario,
                 &opts,
@@ -253,6 +260,9 @@ fn run(cli: Cli) -> Result<(), String> {
             let mut opts = bridge.options_with(&ros2, router)?;
             opts.wait_rearm = wait_rearm;
             opts.rt = rt.setup();
+            // SIGINT or SIGTERM: the run ends at once, its outputs written
+            // (on the ROS 2 wire after the zero effort)
+            let stop = stop_on_signals()?;
             let line = shri_cases::bridge::control(
                 &scenario,
                 &opts,
@@ -260,6 +270,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 credentials,
                 out.as_deref(),
                 drop_rate,
+                Some(stop),
             )
             .map_err(c)?;
             eprintln!("{line}");

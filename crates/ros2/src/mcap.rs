@@ -13,7 +13,7 @@
 //! | `/joint_states` | `sensor_msgs/msg/JointState` | `q[j]` (position), `qd[j]` (velocity, if its entries are `q`'s), `u[j]` (effort, if its entries are `q`'s and every unit is `N m` or `N`); names `j` |
 //! | `/commands` | `std_msgs/msg/Float64MultiArray` | `u[…]` |
 //! | `/reference` | `std_msgs/msg/Float64MultiArray` | `r[…]` |
-//! | `/signals/<group>` | `std_msgs/msg/Float64MultiArray` | every other group `<group>[…]`, and each scalar column alone |
+//! | `/signals/<group>` | `std_msgs/msg/Float64MultiArray` | every other group `<group>[…]` (`q` and `qd` too, with their units), and each scalar column alone |
 //!
 //! A `Float64MultiArray` has one dimension labelled with its group, of
 //! size and stride its number of entries, `data_offset` 0; its channel's

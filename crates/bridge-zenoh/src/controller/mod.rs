@@ -287,6 +287,13 @@ impl<C: Controller, R: ReferenceSource> ControllerCore<C, R> {
         self.pending
     }
 
+    /// Counts a state rejected before it reached the core (another wire's
+    /// sample that did not translate).
+    pub(crate) fn count_rejected(&mut self) {
+        self.counters.rejected += 1;
+        self.counters.states_received += 1;
+    }
+
     /// Counts a state that was skipped for a newer one.
     pub fn count_skipped(&mut self) {
         self.counters.skipped += 1;

@@ -10,7 +10,7 @@ use shri_core::{Controller, ReferenceSource};
 use zenoh::Wait;
 
 use super::handoff::{Beacon, Channels, RowBuf};
-pub(crate) use super::wire::{CommandSink, StateIn, Wire, command_publisher};
+pub(crate) use super::wire::{CommandSink, StateIn, Translated, Wire, command_publisher};
 use super::{ControllerCore, Row, StateOutcome, peek_state};
 use crate::config::Keys;
 use crate::error::{Error, zerr};
@@ -238,8 +238,14 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
         match self.state_in.take() {
             None => self.on_state(&sample.payload().to_bytes(), received),
             Some(mut t) => {
-                if let Some(bytes) = t.translate(sample) {
-                    self.on_state(bytes, received);
+                match t.translate(sample) {
+                    Translated::State(bytes) => self.on_state(bytes, received),
+                    Translated::Skip if !self.ended => {
+                        self.beacon.heard_from_plant(received);
+                        self.core.count_skipped();
+                    }
+                    Translated::Reject if !self.ended => self.core.count_rejected(),
+                    Translated::Skip | Translated::Reject | Translated::Ignore => {}
                 }
                 self.state_in = Some(t);
             }
@@ -255,7 +261,11 @@ impl<C: Controller, R: ReferenceSource, S: CommandSink> Answering<C, R, S> {
             // the answering thread's setup (held for the thread's life)
             self.rt_setup = Some(rt.apply().to_string());
         }
-        self.beacon.heard_from_plant(received);
+        // a state that does not even have a header does not show the plant
+        // alive (one whose every state is garbage is lost)
+        if peek_state(bytes).is_ok() {
+            self.beacon.heard_from_plant(received);
+        }
         if let Ok(h) = peek_state(bytes) {
             let flagged = h.flags & FLAG_FAULTED != 0;
             if self.watch.faulted && !flagged {

@@ -14,11 +14,25 @@ pub(crate) trait CommandSink: Send {
     fn put(&mut self, bytes: &[u8]) -> Result<(), Error>;
 }
 
+/// What a sample of another wire is to the controller.
+#[cfg_attr(not(feature = "ros2"), allow(dead_code))]
+pub(crate) enum Translated<'a> {
+    /// The state message the core reads.
+    State(&'a [u8]),
+    /// A valid sample of a live plant that is not a new step (e.g. a robot
+    /// publishing faster than the controller's rate): skipped, counted.
+    Skip,
+    /// Not for this run (another type's hash): ignored.
+    Ignore,
+    /// Not a usable state: rejected, counted; it does not show the plant
+    /// alive (a plant whose every state is rejected is lost).
+    Reject,
+}
+
 /// A wire whose states are not shri's messages (ROS 2): turns a sample
-/// into the state message the core reads (`None`: not for this run;
-/// empty: rejected, counted by the core).
+/// into the state message the core reads.
 pub(crate) trait StateIn: Send {
-    fn translate(&mut self, sample: &zenoh::sample::Sample) -> Option<&[u8]>;
+    fn translate(&mut self, sample: &zenoh::sample::Sample) -> Translated<'_>;
 }
 
 /// Where states come from and commands go.

@@ -317,9 +317,10 @@ impl<B: Backend> PlantCore<B> {
     /// A command without a header, as a wire that has none carries it
     /// (ROS 2's `Float64MultiArray`: no sequence number, no state it
     /// answers): `u`, received at `now`, validated (length, finite) and
-    /// taken as answering the newest state, so it is never stale and the
-    /// late-period counts do not apply; the watchdog, the fault and the
-    /// safe action do, as for [`on_command`](Self::on_command).
+    /// taken as answering the newest state — so it is never stale, a late
+    /// period is one without any command, and the round trip is from the
+    /// newest state to its arrival; the watchdog, the fault and the safe
+    /// action are as for [`on_command`](Self::on_command).
     pub fn on_input(&mut self, u: &[f64], now: Instant) -> CommandOutcome {
         self.counters.commands_received += 1;
         if u.len() != self.u_rx.len() {

@@ -133,7 +133,7 @@ pub(crate) trait PlantWire {
         p: &zenoh::pubsub::Publisher<'_>,
         core: &mut PlantCore<B>,
     ) -> Result<(), Error>;
-    /// A command's bytes, received at `at` (empty: refused by the filter).
+    /// A command's bytes, received at `at`.
     fn on_command<B: Backend>(
         &mut self,
         core: &mut PlantCore<B>,
@@ -198,6 +198,13 @@ pub(crate) fn run_plant_on<B: Backend, W: PlantWire>(
         .map_err(zerr("declare status publisher"))?;
     // lockstep answers each command at once: a channel wakes the loop;
     // real time takes them at its own instants: the callback fills a ring
+    // (commands of another type on a wire with a filter: only counted)
+    let filtered = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let take_filtered = |core: &mut PlantCore<B>| {
+        for _ in 0..filtered.swap(0, std::sync::atomic::Ordering::Relaxed) {
+            core.reject_undecodable(false);
+        }
+    };
     let cmds = if lockstep {
         Commands::Channel(
             session
@@ -209,14 +216,15 @@ pub(crate) fn run_plant_on<B: Backend, W: PlantWire>(
         let inbox = Inbox::new();
         let rx = inbox.clone();
         let filter = wire.command_filter();
+        let refused = filtered.clone();
         let sub = session
             .declare_subscriber(wire.command_key(keys))
             .callback(move |s| {
                 if filter.is_none_or(|f| f(s.key_expr().as_str())) {
                     rx.push(s.payload().slices());
                 } else {
-                    // counted by the loop as a corrupt command
-                    rx.push(std::iter::empty());
+                    // not taking a slot of the ring: counted by the loop
+                    refused.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                 }
             })
             .wait()
@@ -279,6 +287,7 @@ pub(crate) fn run_plant_on<B: Backend, W: PlantWire>(
                 publish(&pub_status, core.status_message()?)?;
                 status_at += status_every;
             }
+            take_filtered(core);
             cmds.drain(|b, at| {
                 wire.borrow_mut().on_command(core, b, at);
             });
@@ -390,6 +399,7 @@ pub(crate) fn run_plant_on<B: Backend, W: PlantWire>(
                 let until = core.watchdog_at().map_or(next, |w| w.min(next));
                 sleep_until(until);
                 let mut refused = false;
+                take_filtered(core);
                 cmds.drain(|b, at| {
                     refused |= wire.borrow_mut().on_command(core, b, at) == CommandOutcome::Refused;
                 });

@@ -407,6 +407,7 @@ fn control_run(
     drop_rate: f64,
     seed: u64,
     keep_trace: bool,
+    stop: Option<shri_bridge_zenoh::StopFlag>,
 ) -> Result<ControlRun, CaseError> {
     let keys = opts.keys()?;
     let (period, substeps) = opts.period(case)?;
@@ -473,7 +474,7 @@ fn control_run(
         trace.push_row(&row);
     };
     let (_, report) = match &opts.ros2 {
-        None => run_controller(session, &keys, core, copts, None, &mut record, drop_hook),
+        None => run_controller(session, &keys, core, copts, stop, &mut record, drop_hook),
         #[cfg(feature = "ros2")]
         Some(r) => shri_bridge_zenoh::ros2::run_controller(
             session,
@@ -482,7 +483,7 @@ fn control_run(
             core,
             opts.duration(p.duration)?,
             copts,
-            None,
+            stop,
             &mut record,
             drop_hook,
         ),
@@ -513,8 +514,8 @@ fn write_outputs(out: &Path, trace: &Trace, metrics: &Metrics) -> Result<(), Cas
 }
 
 /// `shri control`: the case's controller node, connected to a plant node
-/// at `connect`, with `trace.csv` and `metrics.json` into `out` if given;
-/// a line saying how it ended.
+/// at `connect`, with `trace.csv` and `metrics.json` into `out` if given,
+/// until the run ends or `stop` is set; a line saying how it ended.
 ///
 /// # Errors
 /// An invalid file or options, a session that cannot open, a controller
@@ -526,6 +527,7 @@ pub fn control(
     credentials: Option<(String, String)>,
     out: Option<&Path>,
     drop_rate: f64,
+    stop: Option<shri_bridge_zenoh::StopFlag>,
 ) -> Result<String, CaseError> {
     let case = Case::load(file)?;
     let keys = opts.keys()?;
@@ -535,7 +537,7 @@ pub fn control(
     // locked memory and idle latency for the process; the thread items go
     // to the answering thread (control_run)
     let rt = opts.rt.process_part().apply();
-    let run = control_run(&case, opts, &session, drop_rate, 1, out.is_some())?;
+    let run = control_run(&case, opts, &session, drop_rate, 1, out.is_some(), stop)?;
     let mut m = Metrics::default();
     m.insert("rows", run.trace.n_rows() as f64);
     if let Ok(r) = &run.report {
@@ -674,7 +676,7 @@ pub fn demo(
     let stop = Arc::new(AtomicBool::new(false));
     let (plant_report, run) = std::thread::scope(|s| {
         let (case_c, opts_c, cs) = (case.clone(), opts.clone(), &ctrl_session);
-        let ctl = s.spawn(move || control_run(&case_c, &opts_c, cs, drop_rate, 7, true));
+        let ctl = s.spawn(move || control_run(&case_c, &opts_c, cs, drop_rate, 7, true, None));
         let p = run_plant(&plant_session, &keys, &mut core, Some(stop.clone()));
         let c = ctl.join();
         (p, c)
