@@ -552,7 +552,8 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
         SafeAction::Brake { ramp },
     ] {
         let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
-        cfg.duration = Some(1.0);
+        // a bound: the run is stopped half a second after the freeze
+        cfg.duration = Some(30.0);
         cfg.safe_action = action.clone();
         let deadline = cfg.deadline();
         let writes: Writes = Arc::default();
@@ -564,21 +565,34 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
         let (sa, sb, keys, _) = common::pair("hw");
         let frozen = Arc::new(AtomicBool::new(false));
         let stop = Arc::new(AtomicBool::new(false));
+        let plant_stop = Arc::new(AtomicBool::new(false));
+        let sent = Arc::new(std::sync::atomic::AtomicU64::new(0));
         let (report, t_freeze) = std::thread::scope(|s| {
             let (keys_c, frozen_c, stop_c, sb) = (keys.clone(), frozen.clone(), stop.clone(), &sb);
+            let sent_c = sent.clone();
             let ctl = s.spawn(move || {
                 let c = controller_with_telemetry(period, 0);
                 real_time(sb, &keys_c, c, stop_c, false, move |_| {
+                    sent_c.fetch_add(1, Ordering::Relaxed);
                     frozen_c.load(Ordering::Relaxed)
                 })
             });
-            let frozen_f = frozen.clone();
+            let (frozen_f, plant_stop_f) = (frozen.clone(), plant_stop.clone());
             let freezer = s.spawn(move || {
-                std::thread::sleep(Duration::from_millis(500));
+                // counted from the first command, not from a start-up that
+                // a loaded machine can make slow
+                let t0 = Instant::now();
+                while sent.load(Ordering::Relaxed) == 0 && t0.elapsed() < Duration::from_secs(30) {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                std::thread::sleep(Duration::from_millis(300));
                 frozen_f.store(true, Ordering::Relaxed);
-                Instant::now()
+                let t = Instant::now();
+                std::thread::sleep(Duration::from_millis(500));
+                plant_stop_f.store(true, Ordering::Relaxed);
+                t
             });
-            let r = run_plant(&sa, &keys, &mut core, None);
+            let r = run_plant(&sa, &keys, &mut core, Some(plant_stop.clone()));
             stop.store(true, Ordering::Relaxed);
             let _ = ctl.join().unwrap();
             (r, freezer.join().unwrap())
