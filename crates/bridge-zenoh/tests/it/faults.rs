@@ -97,21 +97,25 @@ where
 }
 
 /// The controller freezes (stops sending) mid-run: the plant applies its
-/// safe action within the deadline (here 50 ms) plus at most one period
+/// safe action within the deadline (here 100 ms) plus at most one period
 /// of detection delay, reports the fault; the controller (told to wait for
 /// the re-arm) sees it, stops commanding and freezes its state, and after
-/// the re-arm both run again.
+/// the re-arm both run again (for half a second: then the plant is
+/// stopped).
 #[test]
 fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let period = 0.01; // 100 Hz
     let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
-    // 8 s from the plant's start: a slow connect still leaves the freeze,
-    // the fault, the re-arm and a resumed run; a 50 ms deadline (five
-    // periods) keeps a loaded machine's hiccups from faulting before the
-    // freeze (the two-period default is tested by the tests below)
+    // at most 8 s from the plant's start (a slow connect still leaves the
+    // freeze, the fault, the re-arm and a resumed run), stopped 500 ms
+    // after the re-arm; a 100 ms deadline (ten periods) keeps a loaded
+    // machine's hiccups from faulting outside the freeze (the two-period
+    // default is tested by the tests below). With a 50 ms deadline and a
+    // fixed 8 s run, two `yes` CPU hogs gave a second Deadline fault 6 s
+    // after the re-arm in 1 run of 1 (a 50 ms stall of the controller)
     cfg.duration = Some(8.0);
-    cfg.deadline = Some(0.05);
+    cfg.deadline = Some(0.1);
     cfg.safe_action = SafeAction::Damping {
         velocity_offset: N,
         gains: vec![5.0; N],
@@ -124,6 +128,7 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
     let phase = Arc::new(std::sync::atomic::AtomicU8::new(0));
     let stop = Arc::new(AtomicBool::new(false));
     let faults_seen = Arc::new(AtomicU64::new(0));
+    let plant_stop = Arc::new(AtomicBool::new(false));
     let (report, rearmed_at) = std::thread::scope(|s| {
         let (keys_c, phase_c, stop_c, sb) = (keys.clone(), phase.clone(), stop.clone(), &sb);
         let ctl = s.spawn(move || {
@@ -152,7 +157,12 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
             (r, *c.counters(), rows)
         });
         // the test's own view of the status key
-        let (keys_w, phase_w, faults_w) = (keys.clone(), phase.clone(), faults_seen.clone());
+        let (keys_w, phase_w, faults_w, plant_stop_w) = (
+            keys.clone(),
+            phase.clone(),
+            faults_seen.clone(),
+            plant_stop.clone(),
+        );
         let watcher = s.spawn(move || {
             let sub = sb.declare_subscriber(keys_w.status()).wait().unwrap();
             let t_start = Instant::now();
@@ -171,9 +181,12 @@ fn frozen_controller_trips_the_watchdog_and_rearm_resumes() {
             phase_w.store(2, Ordering::Relaxed);
             std::thread::sleep(Duration::from_millis(200));
             send_arm(sb, &keys_w, 1).unwrap();
-            Instant::now()
+            let armed = Instant::now();
+            std::thread::sleep(Duration::from_millis(500));
+            plant_stop_w.store(true, Ordering::Relaxed);
+            armed
         });
-        let r = run_plant(&sa, &keys, &mut core, None);
+        let r = run_plant(&sa, &keys, &mut core, Some(plant_stop.clone()));
         stop.store(true, Ordering::Relaxed);
         let (c, counters, rows) = ctl.join().unwrap();
         (r, (watcher.join().unwrap(), c, counters, rows))
