@@ -44,9 +44,26 @@ impl Step {
         parts.join(" ")
     }
 
+    /// The process: `cargo <args>`, except that a `cargo xtask …` step runs
+    /// this very binary (cargo would build xtask again under the step's
+    /// `RUSTFLAGS`).
     fn command(&self, root: &Path) -> Command {
-        let mut cmd = cargo();
-        cmd.args(&self.args).current_dir(root);
+        let mut cmd = match (
+            self.args.first().map(String::as_str),
+            std::env::current_exe(),
+        ) {
+            (Some("xtask"), Ok(me)) => {
+                let mut c = Command::new(me);
+                c.args(&self.args[1..]);
+                c
+            }
+            _ => {
+                let mut c = cargo();
+                c.args(&self.args);
+                c
+            }
+        };
+        cmd.current_dir(root);
         for (k, v) in &self.env {
             cmd.env(k, v);
         }
@@ -71,6 +88,7 @@ const BUILD_WORKSPACE: &str = "build and lint (workspace, all features, all targ
 const TEST_WORKSPACE: &str = "test (workspace, all features)";
 const TEST_DOC: &str = "doctest (workspace, all features)";
 const TEST_DEFAULT: &str = "test (each crate, default features)";
+const TEST_PYTHON: &str = "test (the Python module, pytest)";
 
 /// Every test, once with all features and once more under default features
 /// where those differ:
@@ -88,23 +106,29 @@ const TEST_DEFAULT: &str = "test (each crate, default features)";
 ///   is the job of clippy in [`ci_plan`]. Members that do not widen each
 ///   other's features ([`Member::widens`]) share one `cargo test -p A -p B
 ///   …` (one build of what they share), each still with its own default
-///   features.
+///   features;
+/// * `cargo xtask python` when a member is a Python package (has a
+///   `pyproject.toml`): the module built by maturin, then pytest
+///   ([`crate::python`]).
 pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
     let mut plan = vec![
         Step::cargo(
             TEST_WORKSPACE,
-            &[
-                "test",
-                "--workspace",
-                "--all-features",
-                "--lib",
-                "--bins",
-                "--tests",
-            ],
+            &with_excluded(
+                ws,
+                &[
+                    "test",
+                    "--workspace",
+                    "--all-features",
+                    "--lib",
+                    "--bins",
+                    "--tests",
+                ],
+            ),
         ),
         Step::cargo(
             TEST_DOC,
-            &["test", "--workspace", "--all-features", "--doc"],
+            &with_excluded(ws, &["test", "--workspace", "--all-features", "--doc"]),
         ),
     ];
     for group in default_groups(ws) {
@@ -114,7 +138,32 @@ pub(crate) fn test_plan(ws: &Workspace) -> Vec<Step> {
         }
         plan.push(Step::cargo(TEST_DEFAULT, &args));
     }
+    if !python_packages(ws).is_empty() {
+        plan.push(Step::cargo(TEST_PYTHON, &["xtask", "python"]));
+    }
     plan
+}
+
+/// The members that are Python packages (a `pyproject.toml` beside the
+/// manifest): their tests are pytest's, and their library links against
+/// libpython unless maturin builds it, so the workspace's `cargo test`
+/// commands leave them out (Cargo builds a library's unit-test binary for
+/// `--lib` even with `test = false`).
+pub(crate) fn python_packages(ws: &Workspace) -> Vec<&str> {
+    ws.members
+        .iter()
+        .filter(|m| m.dir.join("pyproject.toml").is_file())
+        .map(|m| m.package.as_str())
+        .collect()
+}
+
+/// `args` with `--exclude P` for each of [`python_packages`].
+fn with_excluded<'a>(ws: &'a Workspace, args: &[&'a str]) -> Vec<&'a str> {
+    let mut out = args.to_vec();
+    for p in python_packages(ws) {
+        out.extend(["--exclude", p]);
+    }
+    out
 }
 
 /// The members whose default features are not all of their features, in
@@ -178,13 +227,16 @@ pub(crate) fn ci_plan(ws: &Workspace) -> Vec<Step> {
         Step::cargo("fmt", &["fmt", "--all", "--", "--check"]),
         Step::cargo(
             BUILD_WORKSPACE,
-            &[
-                "test",
-                "--workspace",
-                "--all-features",
-                "--all-targets",
-                "--no-run",
-            ],
+            &with_excluded(
+                ws,
+                &[
+                    "test",
+                    "--workspace",
+                    "--all-features",
+                    "--all-targets",
+                    "--no-run",
+                ],
+            ),
         )
         .with(LINT_WRAPPER),
     ];
@@ -390,9 +442,16 @@ mod tests {
         }
         assert!(
             plan.iter()
-                .filter(|s| s.contains("cargo test --workspace"))
+                .filter(|s| s.contains("cargo test --workspace")
+                    && s.ends_with("--exclude shri-python"))
                 .count()
                 == 3
+        );
+        // the Python package's suite, with the Rust suite's flags
+        assert!(
+            plan.iter()
+                .any(|s| s == "RUSTFLAGS='-D warnings' RUSTC_WORKSPACE_WRAPPER=clippy-driver cargo xtask python"),
+            "{plan:#?}"
         );
     }
 

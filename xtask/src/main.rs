@@ -12,7 +12,13 @@
 //! cargo xtask test [--print]
 //!                      every test with all features (workspace: unit,
 //!                      integration, bench targets in test mode, doc), then
-//!                      `cargo test -p X` where X's default features differ
+//!                      `cargo test -p X` where X's default features differ,
+//!                      then `python`
+//! cargo xtask python [--release] [-- PYTEST_ARGS]
+//!                      the Python module (crates/python) built by maturin into
+//!                      target/python-venv (made and provisioned with its pinned
+//!                      requirements: needs python3 with venv and pip, and the
+//!                      network once), then pytest on its tests
 //! cargo xtask bench [--out DIR] [--compare BASELINE.json] [--save FILE] [--quick]
 //!                      every crate's criterion benches → DIR/BENCH.md, DIR/bench.json
 //!                      (default out/bench); --compare flags > 10 % regressions
@@ -51,6 +57,7 @@ use std::process::{Command, ExitCode};
 mod bench;
 mod ci;
 mod pinocchio;
+mod python;
 mod soak;
 #[cfg(test)]
 mod tidy;
@@ -219,8 +226,9 @@ fn main() -> ExitCode {
         "conformance" => conformance(&ws, rest.first().cloned()),
         "pinocchio" => pinocchio::compare(&ws, &rest).map(|_| ()),
         "soak" => soak::soak(&ws, &rest),
+        "python" => python::python(&ws, &rest),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ] [--only RUN,..]>"
+            "usage: cargo xtask <ci [--print]|test [--print]|python [--release] [-- PYTEST_ARGS]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ] [--only RUN,..]>"
                 .into(),
         ),
     });

@@ -24,9 +24,11 @@ const MAX_LINES: usize = 800;
 /// generated code belongs here (none today); hand-written code is split.
 const GENERATED: &[&str] = &[];
 
-/// Libraries without items, whose README has nothing to show in an
-/// example: only `workspace-hack` (a crate for its dependencies' features).
-const NO_EXAMPLE: &[&str] = &["workspace-hack"];
+/// Libraries whose README has no Rust example to show: `workspace-hack`
+/// (no items: a crate for its dependencies' features) and `shri-python`
+/// (its API is Python's: its README's examples are Python, run by its
+/// pytest suite, `tests/test_docs.py`).
+const NO_EXAMPLE: &[&str] = &["workspace-hack", "shri-python"];
 
 /// The lines of the markdown section `## {title}`, up to the next heading of
 /// level one or two (headings inside fenced blocks do not count).

@@ -26,10 +26,6 @@ pub(crate) struct Member {
     /// (`crates/core`).
     pub(crate) path: String,
     /// The manifest's folder.
-    #[cfg_attr(
-        not(test),
-        allow(dead_code, reason = "read by the tidy checks (tests)")
-    )]
     pub(crate) dir: PathBuf,
     /// The lib target's root file (a library crate can have doctests).
     #[cfg_attr(

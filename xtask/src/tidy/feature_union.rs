@@ -77,7 +77,13 @@ pub(super) fn unshared(all: &BTreeSet<String>, group: &BTreeSet<String>, run: &s
 
 /// [`unshared`] for every default-feature group of the CI plan.
 pub(super) fn problems(ws: &Workspace) -> Result<Vec<String>> {
-    let all = resolved(&ws.root, ws, &["--workspace", "--all-features"])?;
+    // the workspace as CI builds it: without the Python packages, which
+    // maturin builds on their own (`cargo xtask python`)
+    let mut args = vec!["--workspace", "--all-features"];
+    for p in crate::ci::python_packages(ws) {
+        args.extend(["--exclude", p]);
+    }
+    let all = resolved(&ws.root, ws, &args)?;
     let mut problems = Vec::new();
     for group in crate::ci::default_groups(ws) {
         let mut args = Vec::new();
