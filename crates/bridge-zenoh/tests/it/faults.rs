@@ -547,8 +547,8 @@ impl Hardware for Recorder {
 /// Real hardware behind the plant node (the `Real` backend), controller
 /// frozen mid-run, for each safe action: what reaches the actuators after
 /// the freeze is the controller's commands until the watchdog fires (within the
-/// two-period deadline plus one period of the last valid command, and of
-/// the freeze), then exactly the safe action — zero; `−g·q̇` from the measured velocities; a linear ramp
+/// deadline, here ten periods, plus one period of the last valid command,
+/// and of the freeze), then exactly the safe action — zero; `−g·q̇` from the measured velocities; a linear ramp
 /// from the last command down to zero, and zero after it.
 #[test]
 fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
@@ -567,6 +567,12 @@ fn hardware_gets_the_safe_action_written_when_the_controller_freezes() {
         let mut cfg = PlantConfig::new(LoopMode::RealTime, period, 1);
         // a bound: the run is stopped half a second after the freeze
         cfg.duration = Some(30.0);
+        // ten periods: with the two-period default a 20 ms stall before the
+        // freeze, under two `yes` CPU hogs, faulted the plant early (its
+        // safe action was the last write before the freeze; 1 run in 2 of
+        // the hogged suite). The default deadline's own timing is the
+        // named-fault test's and the soak's
+        cfg.deadline = Some(10.0 * period);
         cfg.safe_action = action.clone();
         let deadline = cfg.deadline();
         let writes: Writes = Arc::default();
