@@ -69,12 +69,13 @@ def block_time(f, args):
 
 
 def rust_rnea_ns(binary, urdf, calls):
+    """The Rust call alone: `shri dynamics bench` (mean ns per call over
+    `calls` calls on 1000 seeded states, no Python in the loop)."""
     out = subprocess.run(
         [binary, "dynamics", "bench", "--urdf", str(urdf), "--calls", str(calls), "--json"],
         capture_output=True, text=True, check=True,
     )
-    doc = json.loads(out.stdout)
-    return doc, out.stdout
+    return json.loads(out.stdout)["rnea"]
 
 
 def main():
@@ -120,10 +121,10 @@ def main():
         binary = cli()
         if binary:
             try:
-                doc, _ = rust_rnea_ns(binary, path, args.calls)
-                row["shri_rust"] = doc
-            except (subprocess.CalledProcessError, json.JSONDecodeError) as e:
-                row["shri_rust"] = f"shri dynamics bench failed: {e}"
+                row["rust_ns"] = rust_rnea_ns(binary, path, args.calls)
+            except (subprocess.CalledProcessError, json.JSONDecodeError, KeyError) as e:
+                row["rust_ns"] = None
+                row["rust_error"] = f"shri dynamics bench failed: {e}"
         results.append(row)
     meta = {
         "cpu": platform.processor() or platform.machine(),
@@ -140,17 +141,18 @@ def main():
     if args.json:
         print(json.dumps({"meta": meta, "results": results}, indent=2))
         return
-    print(f"# rnea per call, median of {args.calls} calls ({meta['cpu']}, Python {meta['python']})")
-    print("| robot | nv | shri from Python | pin from Python | ratio |")
-    print("|---|---|---|---|---|")
+    print(
+        f"# rnea per call, median of {args.calls} calls from Python "
+        f"({meta['cpu']}, Python {meta['python']}, Pinocchio {meta['pinocchio']})"
+    )
+    print("| robot | nv | shri from Python | pin from Python | shri / pin | Rust call alone (mean) |")
+    print("|---|---|---|---|---|---|")
     for r in results:
         p = r["pin_python_ns"]
         ratio = f"{r['shri_python_ns'] / p:.2f}" if p else "-"
         ps = f"{p:.0f} ns" if p else "(pin not installed)"
-        print(f"| {r['robot']} | {r['nv']} | {r['shri_python_ns']:.0f} ns | {ps} | {ratio} |")
-    for r in results:
-        if "shri_rust" in r:
-            print(f"Rust call ({r['robot']}): {json.dumps(r['shri_rust'])[:300]}")
+        rust = f"{r['rust_ns']:.0f} ns" if r.get("rust_ns") else r.get("rust_error", "(no shri binary)")
+        print(f"| {r['robot']} | {r['nv']} | {r['shri_python_ns']:.0f} ns | {ps} | {ratio} | {rust} |")
 
 
 if __name__ == "__main__":

@@ -51,8 +51,8 @@ for k in range(n):
     qs.append(plant.state[:2])
     refs.append(ctrl.reference(t)["position"])
     plant.step(t, u, period, substeps)
-err = np.abs(np.array(qs) - np.array(refs)).max(axis=0)
-print(f"{ctrl!r}: max |q - q_d| over {args.seconds} s = {np.round(err, 4)} rad")
+err = np.abs(np.array(qs) - np.array(refs))
+print(f"{ctrl!r}: |q - q_d| at t = 0: {np.round(err[0], 4)} rad, at the end: {np.round(err[-1], 4)} rad")
 
 # 3. the whole scenario as `shri sim` runs it (continuous time)
 run = shri.simulate(sc)
