@@ -213,12 +213,7 @@ impl Controller {
     /// Back to the initial state: the controller is built again from its
     /// scenario (every internal cache and counter with it).
     fn reset(&mut self) -> PyResult<()> {
-        let loaded = Loaded {
-            scenario: self.loaded.scenario.clone(),
-            model: self.loaded.model.clone(),
-            source: self.loaded.source.clone(),
-        };
-        *self = Controller::from_loaded(loaded)?;
+        *self = Controller::from_loaded(self.loaded.clone())?;
         Ok(())
     }
 
@@ -408,12 +403,7 @@ impl Plant {
 
     /// Back to the initial state (the plant built again from its scenario).
     fn reset(&mut self) -> PyResult<()> {
-        let loaded = Loaded {
-            scenario: self.loaded.scenario.clone(),
-            model: self.loaded.model.clone(),
-            source: self.loaded.source.clone(),
-        };
-        *self = Plant::from_loaded(loaded)?;
+        *self = Plant::from_loaded(self.loaded.clone())?;
         Ok(())
     }
 

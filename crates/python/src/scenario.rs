@@ -23,6 +23,7 @@ use shri_dynamics::Model;
 use crate::errors::{scenario_error, value_error};
 
 /// A scenario, the robot it names, and where it came from (for messages).
+#[derive(Clone)]
 pub struct Loaded {
     /// The scenario.
     pub scenario: Scenario,
