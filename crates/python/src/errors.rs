@@ -1,8 +1,11 @@
 //! Python exceptions with the Rust API's messages.
 //!
-//! * `ValueError`: an argument of the wrong shape, length or type, or not
-//!   finite (shri-dynamics' `InputSize` and `NonFiniteInput`, a `Data` of
-//!   another model, a `y` or `u` of the wrong length);
+//! * `ValueError`: an argument wrong in itself — a shape or length, a
+//!   non-finite value (shri-dynamics' `InputSize` and `NonFiniteInput`, a
+//!   `Data` of another model, a `y` or `u` of the wrong length), a number
+//!   out of range, an unknown option, bundled robot or frame index;
+//!   (`TypeError` for a wrong type, `OSError` for a file, as Python has
+//!   them);
 //! * `shri.ShriError` (an `Exception`) for the rest, in subclasses:
 //!   `UrdfError` (a URDF refused), `DynamicsError` (an unknown frame, a
 //!   singular mass matrix, …), `ScenarioError` (a scenario refused, naming

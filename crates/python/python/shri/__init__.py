@@ -17,8 +17,10 @@ TOML text or a dict of its tables), for sampled loops of your own::
 and whole runs: ``shri.simulate(path)`` returns a :class:`Run` (the trace's
 columns as arrays, the metrics; ``run.dataframe()`` with pandas).
 
-Shapes and non-finite values raise ``ValueError``; everything else shri
-refuses raises a subclass of :class:`ShriError`. The native part is
+An argument wrong in itself (shape, length, non-finite, out of range, an
+unknown option) raises ``ValueError``, a wrong type ``TypeError``, an
+unreadable file ``OSError``; everything else shri refuses raises a
+subclass of :class:`ShriError`. The native part is
 ``shri._shri`` (Rust, built by maturin from ``crates/python``).
 """
 
@@ -152,11 +154,13 @@ class Sweep:
     """The result of :func:`monte_carlo`.
 
     Attributes:
-        runs: column -> list, one entry per run (``run``, ``seed``,
-            ``status`` and one column per metric or flag; numbers as int or
-            float, ``true``/``false`` as bool, other text as str, a failed
-            run's empty cells as NaN).
-        summary: the mean and worst of each metric over the successful runs.
+        runs: column -> list, one entry per run, the columns of
+            ``runs.csv`` (which depend on the sweep: ``run``, ``seed`` and a
+            ``status`` or ``stop`` column, then metrics and flags; numbers
+            as int or float, ``true``/``false`` as bool, other text as str,
+            empty cells as NaN).
+        summary: the sweep's summary metrics (counts of runs, and the mean
+            and worst of each metric over the successful runs).
         line: the one-line summary ``shri sim --monte-carlo`` prints.
         csv: the per-run table as ``runs.csv`` holds it.
     """
