@@ -333,15 +333,21 @@ impl Controller {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         positive_step(dt, "dt")?;
         self.compute(t, y, reference, Want::Both)?;
-        let next: Vec<f64> = self
+        // ξ is changed only when every entry of the step is finite
+        let bad = self
             .xi
             .iter()
             .zip(&self.dxi)
-            .map(|(xi, d)| xi + dt * d)
-            .collect();
-        check(&next, "state", next.len(), None)
-            .map_err(|e| ControlError::new_err(format!("t = {t} s: {e}")))?;
-        self.xi = next;
+            .position(|(xi, d)| !(xi + dt * d).is_finite());
+        if let Some(i) = bad {
+            return Err(ControlError::new_err(format!(
+                "t = {t} s: argument 'state'[{i}] is not finite: {}",
+                self.xi[i] + dt * self.dxi[i]
+            )));
+        }
+        for (xi, d) in self.xi.iter_mut().zip(&self.dxi) {
+            *xi += dt * d;
+        }
         Ok(array1(py, &self.u))
     }
 
@@ -368,6 +374,8 @@ pub struct Plant {
     plant: Box<dyn shri_core::Plant>,
     x: Vec<f64>,
     rk: Rk4,
+    /// The state being stepped (`x` is replaced only by a finished step).
+    next: Vec<f64>,
     y: Vec<f64>,
     dx: Vec<f64>,
     state_names: Vec<String>,
@@ -384,6 +392,7 @@ impl Plant {
             plant: sys.plant,
             x: sys.x0,
             rk: Rk4::new(nx),
+            next: vec![0.0; nx],
             y: vec![0.0; ny],
             dx: vec![0.0; nx],
             state_names: sys.state_names.into_iter().map(|(n, _)| n).collect(),
@@ -491,7 +500,8 @@ impl Plant {
             Some(self.input_names.as_slice()),
         )?;
         let h = dt / substeps as f64;
-        let mut x = self.x.clone();
+        let x = &mut self.next;
+        x.copy_from_slice(&self.x);
         let plant = &mut self.plant;
         let mut f = |tt: f64, x: &[f64], dx: &mut [f64]| -> Result<(), shri_plant::SimError> {
             plant.derivative(tt, x, u.as_slice(), dx);
@@ -499,10 +509,10 @@ impl Plant {
         };
         for s in 0..substeps {
             self.rk
-                .step(&mut f, t + s as f64 * h, h, &mut x)
+                .step(&mut f, t + s as f64 * h, h, x)
                 .map_err(|e| SimulationError::new_err(e.to_string()))?;
         }
-        self.x = x;
+        std::mem::swap(&mut self.x, &mut self.next);
         Ok(())
     }
 
