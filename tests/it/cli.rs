@@ -61,10 +61,18 @@ fn eval(urdf: &str, input: &Path, out: &Path) -> Value {
 #[test]
 fn eval_writes_every_schema_field_consistently() {
     let _cpu = crate::common::shared();
-    for name in ["rrp", "two_link_ch6", "arm7", "tree"] {
+    // the tree twice: its mimic joint independent (schema 1) and coupled
+    // (schema 2, one degree of freedom fewer)
+    for (name, mimic) in [
+        ("rrp", "independent"),
+        ("two_link_ch6", "independent"),
+        ("arm7", "independent"),
+        ("tree", "independent"),
+        ("tree", "coupled"),
+    ] {
         let urdf = robot(name);
-        let input = tmp(&format!("{name}.in.json"));
-        let out = tmp(&format!("{name}.out.json"));
+        let input = tmp(&format!("{name}-{mimic}.in.json"));
+        let out = tmp(&format!("{name}-{mimic}.out.json"));
         let o = shri(&[
             "dynamics",
             "sample",
@@ -72,13 +80,30 @@ fn eval_writes_every_schema_field_consistently() {
             &urdf,
             "--samples",
             "4",
+            "--mimic",
+            mimic,
             "--out",
             input.to_str().unwrap(),
         ]);
         assert!(o.status.success());
         let doc = eval(&urdf, &input, &out);
-        assert_eq!(doc["schema_version"], 1);
+        let coupled = mimic == "coupled";
+        assert_eq!(doc["schema_version"], if coupled { 2 } else { 1 });
         let n = doc["joint_names"].as_array().unwrap().len();
+        if coupled {
+            assert_eq!(doc["mimic"], "coupled");
+            assert_eq!(n, 9);
+            let m = &doc["mimic_joints"]["r_wrist_1"];
+            assert_eq!(
+                (
+                    m["mimics"].as_str(),
+                    m["multiplier"].as_f64(),
+                    m["offset"].as_f64()
+                ),
+                (Some("r_elbow"), Some(0.5), Some(0.1))
+            );
+        }
+        let moving = n + usize::from(coupled);
         let links = doc["link_names"].as_array().unwrap().len();
         let samples = doc["samples"].as_array().unwrap();
         assert_eq!(samples.len(), 4);
@@ -88,7 +113,7 @@ fn eval_writes_every_schema_field_consistently() {
                 assert_eq!(s[k], si[k], "{name}: {k} not echoed");
             }
             assert_eq!(s["link_poses"].as_object().unwrap().len(), links);
-            assert_eq!(s["joint_poses"].as_object().unwrap().len(), n);
+            assert_eq!(s["joint_poses"].as_object().unwrap().len(), moving);
             let mut keys: Vec<&String> = s["jacobians"].as_object().unwrap().keys().collect();
             let mut ee: Vec<String> = doc["ee_links"]
                 .as_array()
@@ -244,7 +269,12 @@ fn bad_input_is_a_clear_error_with_exit_status_1() {
     assert!(run(&urdf, &d).contains("samples[0].q: has 1 entries, expected 2"));
     let mut d = base.clone();
     d["joint_names"] = json!(["joint1", "nope"]);
-    assert!(run(&urdf, &d).contains("'nope' is not a moving joint"));
+    assert!(run(&urdf, &d).contains("'nope' is not a degree of freedom"));
+    let mut d = base.clone();
+    d["mimic"] = json!("coupled");
+    assert!(run(&urdf, &d).contains("\"coupled\" needs schema_version 2"));
+    d["schema_version"] = json!(3);
+    assert!(run(&urdf, &d).contains("versions 1 and 2"));
     let mut d = base.clone();
     d["samples"][0].as_object_mut().unwrap().remove("tau");
     assert!(run(&urdf, &d).contains("missing field 'tau'"));

@@ -4,6 +4,27 @@
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+use shri_dynamics::{INERTIA_TOLERANCE, MimicMode, UrdfOptions};
+
+/// How to read a URDF.
+#[derive(clap::Args, Clone, Copy)]
+pub(crate) struct UrdfArgs {
+    /// How to model `<mimic>` joints: `independent` (each its own coordinate, Pinocchio's default) or `coupled` (following the joint it mimics, as Pinocchio's `mimic=True`).
+    #[arg(long, default_value = "independent")]
+    mimic: MimicMode,
+    /// Relative tolerance on negative inertia eigenvalues, of the robot's largest principal inertia; `inf` accepts every tensor (with a warning) to reproduce another tool's results on a file whose inertias are wrong.
+    #[arg(long, default_value_t = INERTIA_TOLERANCE)]
+    inertia_tolerance: f64,
+}
+
+impl UrdfArgs {
+    /// The loader's options.
+    pub(crate) fn options(self) -> UrdfOptions {
+        UrdfOptions::default()
+            .with_mimic(self.mimic)
+            .with_inertia_tolerance(self.inertia_tolerance)
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -285,9 +306,12 @@ pub(crate) enum DynamicsCommand {
         /// The robot's URDF file.
         #[arg(long)]
         urdf: PathBuf,
-        /// Input document (schema version 1: joint_names, samples with q, qd, qdd, tau).
+        /// Input document (schema version 1 or 2: joint_names, samples with q, qd, qdd, tau; version 2's `mimic` says how to load the URDF).
         #[arg(long)]
         inputs: PathBuf,
+        /// Relative tolerance on negative inertia eigenvalues, as for `dynamics info`.
+        #[arg(long, default_value_t = INERTIA_TOLERANCE)]
+        inertia_tolerance: f64,
         /// Where to write the output document.
         #[arg(long)]
         out: PathBuf,
@@ -336,14 +360,20 @@ pub(crate) enum DynamicsCommand {
         /// Seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// How to read the URDF (`--mimic coupled`: a schema version 2 document, one coordinate per degree of freedom).
+        #[command(flatten)]
+        load: UrdfArgs,
         /// Where to write the document.
         #[arg(long)]
         out: PathBuf,
     },
-    /// Summarise a URDF: joints, types, limits, mass, frames.
+    /// Summarise a URDF: joints, types, limits, mass, frames; its warnings (what was ignored or accepted within a tolerance) on stderr.
     Info {
         /// The robot's URDF file.
         #[arg(long)]
         urdf: PathBuf,
+        /// How to read the URDF.
+        #[command(flatten)]
+        load: UrdfArgs,
     },
 }

@@ -307,8 +307,15 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Dynamics { command } => {
             use shri_cases::dynamics::{check, eval, timing};
             match command {
-                DynamicsCommand::Eval { urdf, inputs, out } => {
-                    eval::run(&urdf, &inputs, &out).map_err(c)?;
+                DynamicsCommand::Eval {
+                    urdf,
+                    inputs,
+                    inertia_tolerance,
+                    out,
+                } => {
+                    let options = shri_dynamics::UrdfOptions::default()
+                        .with_inertia_tolerance(inertia_tolerance);
+                    eval::run(&urdf, &inputs, options, &out).map_err(c)?;
                 }
                 DynamicsCommand::Bench {
                     urdf,
@@ -327,10 +334,14 @@ fn run(cli: Cli) -> Result<(), String> {
                     urdf,
                     samples,
                     seed,
+                    load,
                     out,
-                } => eval::sample(&urdf, samples, seed, &out).map_err(c)?,
-                DynamicsCommand::Info { urdf } => {
-                    println!("{}", shri_cases::dynamics::info(&urdf).map_err(c)?);
+                } => eval::sample(&urdf, samples, seed, load.options(), &out).map_err(c)?,
+                DynamicsCommand::Info { urdf, load } => {
+                    println!(
+                        "{}",
+                        shri_cases::dynamics::info(&urdf, load.options()).map_err(c)?
+                    );
                 }
             }
         }

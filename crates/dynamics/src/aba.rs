@@ -6,8 +6,11 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
+use crate::crba::{crba_unchecked, solve};
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
+use crate::rnea::rnea_unchecked;
 use crate::spatial::{Force, Inertia, Motion, Transform, skew};
 use crate::{Data, Error, Model};
 
@@ -84,7 +87,8 @@ pub(crate) fn transform_inertia6(x: &Transform, m: &Matrix6<f64>, out: &mut Matr
 }
 
 /// Forward dynamics: the accelerations `q̈` produced by `τ` at `(q, q̇)`
-/// (in `data`).
+/// (in `data`). With coupled mimic joints, `M(q)⁻¹ (τ − C q̇ − G)` by CRBA,
+/// RNEA and a Cholesky solve instead of the articulated-body recursion.
 ///
 /// # Errors
 /// Any argument of the wrong length or non-finite; a joint whose articulated
@@ -101,7 +105,26 @@ pub fn aba<'a>(
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
     check_input(&model.joint_names, "tau", tau)?;
-    let n = model.nv();
+    if let Some(c) = &model.coupling {
+        // a mimic joint has no articulated inertia of its own: M⁻¹(τ − C q̇ − G)
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                c.expand_v(qd, &mut d.qd);
+                crba_unchecked(model, data, &d.q);
+                c.project_matrix(&data.mass, &mut d.mass);
+                rnea_unchecked(model, data, &d.q, &d.qd, None);
+                c.project(&data.tau, &mut d.nle);
+                for ((x, t), h) in d.qdd_out.iter_mut().zip(tau).zip(&d.nle) {
+                    *x = t - h;
+                }
+                solve(model, &d.mass, &mut d.chol, &mut d.rhs, &mut d.qdd_out)
+            },
+            |d, ()| d.qdd_out.as_slice(),
+        );
+    }
+    let n = model.n_joints();
     data.v[0] = Motion::ZERO;
     for i in 1..=n {
         let parent = model.parents[i];

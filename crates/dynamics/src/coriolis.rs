@@ -23,6 +23,7 @@ use nalgebra::DMatrix;
 use crate::data::InertiaRate;
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
 use crate::spatial::{Force, Motion, skew};
 use crate::{Data, Error, Model};
 
@@ -49,7 +50,26 @@ pub fn coriolis_matrix<'a>(
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
-    let n = model.nv();
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                c.expand_v(qd, &mut d.qd);
+                coriolis_unchecked(model, data, &d.q, &d.qd);
+                c.project_matrix(&data.coriolis, &mut d.coriolis);
+                Ok(())
+            },
+            |d, ()| &d.coriolis,
+        );
+    }
+    coriolis_unchecked(model, data, q, qd);
+    Ok(&data.coriolis)
+}
+
+/// The Coriolis matrix on joint coordinates already checked.
+fn coriolis_unchecked(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) {
+    let n = model.n_joints();
     data.v_w[0] = Motion::ZERO;
     for i in 1..=n {
         let parent = model.parents[i];
@@ -105,5 +125,4 @@ pub fn coriolis_matrix<'a>(
             a = model.parents[a];
         }
     }
-    Ok(&data.coriolis)
 }

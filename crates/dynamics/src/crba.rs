@@ -13,6 +13,7 @@ use nalgebra::DMatrix;
 
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
 use crate::{Data, Error, Model};
 
 /// The mass matrix `M(q)` (symmetric, both triangles filled; in `data`).
@@ -24,7 +25,25 @@ use crate::{Data, Error, Model};
 pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMatrix<f64>, Error> {
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
-    let n = model.nv();
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                crba_unchecked(model, data, &d.q);
+                c.project_matrix(&data.mass, &mut d.mass);
+                Ok(())
+            },
+            |d, ()| &d.mass,
+        );
+    }
+    crba_unchecked(model, data, q);
+    Ok(&data.mass)
+}
+
+/// CRBA on joint coordinates already checked (into `data.mass`).
+pub(crate) fn crba_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    let n = model.n_joints();
     for i in 1..=n {
         data.li_mi[i] = joint_transform(model, i, q[i - 1]);
         data.ic_w[i] = model.inertias[i];
@@ -47,7 +66,6 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
             data.ic_w[parent] += ic;
         }
     }
-    Ok(&data.mass)
 }
 
 /// Solves `M(q) x = b` in place: `M` by [`crba`], factorised `M = L Lᵀ`
@@ -67,18 +85,30 @@ pub fn mass_matrix_solve(
 ) -> Result<(), Error> {
     check_input(&model.joint_names, "b", b)?;
     crba(model, data, q)?;
-    data.chol.copy_from(&data.mass);
-    crate::linalg::cholesky_in_place(&mut data.chol).map_err(|k| {
-        Error::MassNotPositiveDefinite {
-            joint: model.joint_names.get(k).cloned().unwrap_or_default(),
-            pivot: k,
-        }
+    match data.dof.as_deref_mut() {
+        Some(d) => solve(model, &d.mass, &mut d.chol, &mut d.rhs, b),
+        None => solve(model, &data.mass, &mut data.chol, &mut data.rhs, b),
+    }
+}
+
+/// `b ← M⁻¹ b` through the Cholesky factor `chol` of `mass` (in place).
+pub(crate) fn solve(
+    model: &Model,
+    mass: &DMatrix<f64>,
+    chol: &mut DMatrix<f64>,
+    rhs: &mut DMatrix<f64>,
+    b: &mut [f64],
+) -> Result<(), Error> {
+    chol.copy_from(mass);
+    crate::linalg::cholesky_in_place(chol).map_err(|k| Error::MassNotPositiveDefinite {
+        joint: model.joint_names.get(k).cloned().unwrap_or_default(),
+        pivot: k,
     })?;
-    for (r, v) in data.rhs.iter_mut().zip(b.iter()) {
+    for (r, v) in rhs.iter_mut().zip(b.iter()) {
         *r = *v;
     }
-    crate::linalg::cholesky_solve_in_place(&data.chol, &mut data.rhs);
-    for (v, r) in b.iter_mut().zip(data.rhs.iter()) {
+    crate::linalg::cholesky_solve_in_place(chol, rhs);
+    for (v, r) in b.iter_mut().zip(rhs.iter()) {
         *v = *r;
     }
     Ok(())

@@ -27,7 +27,10 @@ impl InertiaRate {
 /// below; each accessor documents which algorithm fills it.
 #[derive(Debug, Clone)]
 pub struct Data {
+    /// Moving joints (bodies but the world).
     pub(crate) n: usize,
+    /// Degrees of freedom.
+    pub(crate) n_dof: usize,
     pub(crate) n_frames: usize,
     /// Per body: placement in the parent body frame at the current `q`.
     pub(crate) li_mi: Vec<Transform>,
@@ -70,12 +73,15 @@ pub struct Data {
     /// allocation either).
     pub(crate) chain: Vec<usize>,
     pub(crate) chain_len: usize,
+    /// The degree-of-freedom buffers of a model with coupled mimic joints
+    /// (every buffer above is then per joint).
+    pub(crate) dof: Option<Box<crate::mimic::DofData>>,
 }
 
 impl Data {
     /// A workspace sized for `model`.
     pub fn new(model: &Model) -> Self {
-        let n = model.nv();
+        let n = model.n_joints();
         let nb = n + 1;
         let nf = model.frames.len();
         Self {
@@ -111,19 +117,38 @@ impl Data {
             mu_w: vec![Force::ZERO; nb],
             chain: vec![0; nb],
             chain_len: 0,
+            n_dof: model.nv(),
+            dof: model
+                .coupling
+                .as_ref()
+                .map(|_| Box::new(crate::mimic::DofData::new(n, model.nv()))),
         }
     }
 
     pub(crate) fn check(&self, model: &Model) -> Result<(), Error> {
-        if self.n != model.nv() || self.n_frames != model.frames.len() {
+        if self.n != model.n_joints()
+            || self.n_dof != model.nv()
+            || self.n_frames != model.frames.len()
+            || self.dof.is_some() != model.coupling.is_some()
+        {
             return Err(Error::DataMismatch {
-                data_joints: self.n,
+                data_joints: self.n_dof,
                 data_frames: self.n_frames,
                 model_joints: model.nv(),
                 model_frames: model.frames.len(),
             });
         }
         Ok(())
+    }
+
+    /// The error of a `Data` whose coupled buffers are missing.
+    pub(crate) fn mismatch(&self) -> Error {
+        Error::DataMismatch {
+            data_joints: self.n_dof,
+            data_frames: self.n_frames,
+            model_joints: self.n_dof,
+            model_frames: self.n_frames,
+        }
     }
 
     /// World placement of each body (index 0 = world, `i` = body of joint
@@ -157,24 +182,25 @@ impl Data {
         &self.v
     }
 
-    /// The last mass matrix computed by [`crba`](crate::crba).
+    /// The last mass matrix computed by [`crba`](crate::crba) (per degree
+    /// of freedom).
     pub fn mass_matrix(&self) -> &DMatrix<f64> {
-        &self.mass
+        self.dof.as_ref().map_or(&self.mass, |d| &d.mass)
     }
 
     /// The last Coriolis matrix computed by [`coriolis_matrix`](crate::coriolis_matrix).
     pub fn coriolis(&self) -> &DMatrix<f64> {
-        &self.coriolis
+        self.dof.as_ref().map_or(&self.coriolis, |d| &d.coriolis)
     }
 
     /// The last Jacobian computed by [`frame_jacobian`](crate::frame_jacobian)
     /// or [`frame_jacobian_time_variation`](crate::frame_jacobian_time_variation).
     pub fn jacobian(&self) -> &DMatrix<f64> {
-        &self.jac
+        self.dof.as_ref().map_or(&self.jac, |d| &d.jac)
     }
 
     /// The last `J̇` computed by [`frame_jacobian_time_variation`](crate::frame_jacobian_time_variation).
     pub fn jacobian_time_variation(&self) -> &DMatrix<f64> {
-        &self.jdot
+        self.dof.as_ref().map_or(&self.jdot, |d| &d.jdot)
     }
 }

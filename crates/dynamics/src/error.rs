@@ -15,12 +15,23 @@ pub enum Error {
         /// What the parser said.
         message: String,
     },
-    /// urdf-rs rejected the document (a missing required attribute, a
-    /// malformed number, a missing `<parent>`/`<child>`, …).
-    #[error("invalid URDF: {message}")]
+    /// An element misses what it must have (a link's name, a joint's
+    /// `<parent>`, an `<inertial>`'s `<mass>`, …) or has something it must
+    /// not.
+    #[error("invalid URDF: {element}: {message}")]
     Urdf {
-        /// What urdf-rs said.
+        /// The element and its line, e.g. `joint 'j1' (line 7)`.
+        element: String,
+        /// What is wrong.
         message: String,
+    },
+    /// A `<mimic>` that cannot be coupled ([`MimicMode::Coupled`](crate::MimicMode)).
+    #[error("joint '{joint}': <mimic> cannot be coupled: {reason}")]
+    InvalidMimic {
+        /// The joint with the tag.
+        joint: String,
+        /// Why.
+        reason: String,
     },
     /// A `<joint type="...">` that URDF does not define.
     #[error(
@@ -93,8 +104,8 @@ pub enum Error {
         /// Their names.
         roots: Vec<String>,
     },
-    /// The document has no links, or every link has a parent (a cycle).
-    #[error("the robot has no root link")]
+    /// The document has no links.
+    #[error("the robot has no links")]
     NoRoot,
     /// A negative mass.
     #[error("link '{link}': negative mass {mass}")]
@@ -106,13 +117,16 @@ pub enum Error {
     },
     /// A rotational inertia that is not positive semi-definite.
     #[error(
-        "link '{link}': inertia tensor is not positive semi-definite (smallest eigenvalue {min_eigenvalue})"
+        "link '{link}': inertia tensor is not positive semi-definite (smallest eigenvalue {min_eigenvalue:.3e} kg m², below the tolerance {tolerance:.3e})"
     )]
     InvalidInertia {
         /// Link name.
         link: String,
-        /// Its smallest eigenvalue.
+        /// Its smallest eigenvalue (kg m²).
         min_eigenvalue: f64,
+        /// The most negative eigenvalue accepted (kg m²;
+        /// [`INERTIA_TOLERANCE`](crate::INERTIA_TOLERANCE)).
+        tolerance: f64,
     },
     /// A moving joint whose axis has zero length.
     #[error("joint '{joint}': axis has zero length")]

@@ -2,6 +2,7 @@
 
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
 use crate::rnea::rnea_unchecked;
 use crate::spatial::Force;
 use crate::{Data, Error, Model};
@@ -15,7 +16,25 @@ use crate::{Data, Error, Model};
 pub fn gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a [f64], Error> {
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
-    let n = model.nv();
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                gravity_unchecked(model, data, &d.q);
+                c.project(&data.g, &mut d.g);
+                Ok(())
+            },
+            |d, ()| d.g.as_slice(),
+        );
+    }
+    gravity_unchecked(model, data, q);
+    Ok(&data.g)
+}
+
+/// Generalized gravity on joint coordinates already checked.
+fn gravity_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
+    let n = model.n_joints();
     data.a[0].lin = -model.gravity;
     data.a[0].ang = nalgebra::Vector3::zeros();
     for i in 1..=n {
@@ -34,7 +53,6 @@ pub fn gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a [
             data.f[parent] += fp;
         }
     }
-    Ok(&data.g)
 }
 
 /// Nonlinear effects `C(q, q̇) q̇ + G(q) = rnea(q, q̇, 0)` (in `data`).
@@ -50,6 +68,19 @@ pub fn nonlinear_effects<'a>(
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                c.expand_v(qd, &mut d.qd);
+                rnea_unchecked(model, data, &d.q, &d.qd, None);
+                c.project(&data.tau, &mut d.nle);
+                Ok(())
+            },
+            |d, ()| d.nle.as_slice(),
+        );
+    }
     rnea_unchecked(model, data, q, qd, None);
     data.nle.copy_from_slice(&data.tau);
     Ok(&data.nle)

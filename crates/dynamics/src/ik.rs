@@ -230,8 +230,10 @@ impl DlsIk {
                     self.q[k] -= dq * (1.0 - scale);
                 }
             }
-            for (qk, jt) in self.q.iter_mut().zip(model.joints()) {
-                *qk = qk.clamp(jt.limits.lower, jt.limits.upper);
+            for (k, qk) in self.q.iter_mut().enumerate() {
+                if let Some(jt) = model.coordinate_joint(k) {
+                    *qk = qk.clamp(jt.limits.lower, jt.limits.upper);
+                }
             }
         }
         Err(Error::NotConverged {

@@ -15,6 +15,7 @@ use nalgebra::DMatrix;
 
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
 use crate::spatial::{Motion, Vec3};
 use crate::{Data, Error, FrameId, Model};
 
@@ -78,6 +79,30 @@ pub fn frame_jacobian<'a>(
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     fill_chain(model, data, frame)?;
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                jacobian_unchecked(model, data, &d.q, frame, reference);
+                c.project_columns(&data.jac, &mut d.jac);
+                Ok(())
+            },
+            |d, ()| &d.jac,
+        );
+    }
+    jacobian_unchecked(model, data, q, frame, reference);
+    Ok(&data.jac)
+}
+
+/// The Jacobian on joint coordinates already checked, chain filled.
+fn jacobian_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    frame: FrameId,
+    reference: ReferenceFrame,
+) {
     for idx in 0..data.chain_len {
         let i = data.chain[idx];
         let li = joint_transform(model, i, q[i - 1]);
@@ -103,7 +128,6 @@ pub fn frame_jacobian<'a>(
             }
         }
     }
-    Ok(&data.jac)
 }
 
 /// Jacobian `J` of `frame` and its time derivative `J̇` along the motion
@@ -130,6 +154,29 @@ pub fn frame_jacobian_time_variation<'a>(
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
     fill_chain(model, data, frame)?;
+    if let Some(c) = &model.coupling {
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        c.expand_q(q, &mut d.q);
+        c.expand_v(qd, &mut d.qd);
+        jdot_unchecked(model, data, &d.q, &d.qd, frame, reference);
+        c.project_columns(&data.jac, &mut d.jac);
+        c.project_columns(&data.jdot, &mut d.jdot);
+        let d = data.dof.insert(d);
+        return Ok((&d.jac, &d.jdot));
+    }
+    jdot_unchecked(model, data, q, qd, frame, reference);
+    Ok((&data.jac, &data.jdot))
+}
+
+/// `J` and `J̇` on joint coordinates already checked, chain filled.
+fn jdot_unchecked(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    qd: &[f64],
+    frame: FrameId,
+    reference: ReferenceFrame,
+) {
     data.v_w[0] = Motion::ZERO;
     for idx in 0..data.chain_len {
         let i = data.chain[idx];
@@ -172,5 +219,4 @@ pub fn frame_jacobian_time_variation<'a>(
             }
         }
     }
-    Ok((&data.jac, &data.jdot))
 }

@@ -53,11 +53,23 @@ fn mix_columns<const A: usize, const B: usize>(p: &Mat3, c: f64, s: f64) -> Mat3
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), Error> {
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
+    if let Some(c) = &model.coupling {
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        c.expand_q(q, &mut d.q);
+        forward_kinematics_unchecked(model, data, &d.q);
+        data.dof = Some(d);
+    } else {
+        forward_kinematics_unchecked(model, data, q);
+    }
+    Ok(())
+}
+
+fn forward_kinematics_unchecked(model: &Model, data: &mut Data, q: &[f64]) {
     // the previous body's placement stays in registers: along a chain the
     // parent is usually body i − 1, and reloading what was just stored can
     // miss store-to-load forwarding
     let mut prev = Transform::IDENTITY;
-    for i in 1..=model.nv() {
+    for i in 1..=model.n_joints() {
         let li = joint_transform(model, i, q[i - 1]);
         let parent = model.parents[i];
         let o = if parent == i - 1 {
@@ -68,7 +80,6 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
         data.o_mi[i] = o;
         prev = o;
     }
-    Ok(())
 }
 
 /// World placement of `frame`, from the body placements of the last

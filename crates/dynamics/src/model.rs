@@ -64,10 +64,52 @@ impl Default for JointLimits {
     }
 }
 
-/// A URDF `<mimic>` tag, kept for information only: the mimicking joint is an
-/// **independent coordinate** like any other (the URDF dynamics convention of
-/// Pinocchio's default parser and of `../shared/dynamics-schema.md`). A
-/// controller that wants the coupling must impose it itself.
+/// How a model treats its `<mimic>` joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MimicMode {
+    /// A mimic joint is an **independent coordinate** like any other (the
+    /// URDF dynamics convention of Pinocchio's default parser,
+    /// `buildModelFromUrdf(path)`, and of the dynamics schema version 1). A
+    /// controller that wants the coupling must impose it itself.
+    #[default]
+    Independent,
+    /// A mimic joint is not a degree of freedom: `q_j = multiplier · q_p +
+    /// offset` with `p` the joint it mimics (chains resolved), as
+    /// Pinocchio 4's `buildModelFromUrdf(path, mimic=True)`. Every
+    /// algorithm takes and returns degree-of-freedom quantities (`nv` of
+    /// them): with `q_full = Γ q + o`, `M = Γᵀ M_full Γ`,
+    /// `C = Γᵀ C_full Γ` (still the Christoffel form), `G = Γᵀ G_full`,
+    /// `τ = Γᵀ τ_full`, `J = J_full Γ`; see
+    /// `tools/conformance/schema-v2.md`.
+    Coupled,
+}
+
+impl MimicMode {
+    /// `"independent"` or `"coupled"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MimicMode::Independent => "independent",
+            MimicMode::Coupled => "coupled",
+        }
+    }
+}
+
+impl std::str::FromStr for MimicMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "independent" => Ok(MimicMode::Independent),
+            "coupled" => Ok(MimicMode::Coupled),
+            other => Err(format!(
+                "mimic mode '{other}': expected \"independent\" or \"coupled\""
+            )),
+        }
+    }
+}
+
+/// A URDF `<mimic>` tag: `q = multiplier · q_joint + offset`. Information
+/// only under [`MimicMode::Independent`]; the coupling under
+/// [`MimicMode::Coupled`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mimic {
     /// The joint mimicked.
@@ -93,7 +135,7 @@ pub struct Joint {
     pub placement: Transform,
     /// Limits.
     pub limits: JointLimits,
-    /// `<mimic>` tag, if any (information only).
+    /// `<mimic>` tag, if any (see [`MimicMode`]).
     pub mimic: Option<Mimic>,
     /// Name of the link this joint moves (the body's own frame).
     pub child_link: String,
@@ -138,8 +180,13 @@ pub struct Model {
     /// Per body: spatial inertia in the body frame (fixed children merged).
     pub(crate) inertias: Vec<Inertia>,
     pub(crate) frames: Vec<Frame>,
+    /// The coordinate names: every moving joint, or the degrees of
+    /// freedom of a coupled model.
     pub(crate) joint_names: Vec<String>,
     pub(crate) fixed_joints: Vec<String>,
+    /// The mimic coupling, `None` unless [`MimicMode::Coupled`] and some
+    /// joint mimics another.
+    pub(crate) coupling: Option<crate::mimic::Coupling>,
 }
 
 impl Model {
@@ -148,23 +195,55 @@ impl Model {
         &self.name
     }
 
-    /// Number of joint coordinates `n` (= number of moving bodies).
+    /// Number of moving joints (= moving bodies). Equal to [`nv`](Self::nv)
+    /// unless the model couples mimic joints ([`MimicMode::Coupled`]).
     pub fn n_joints(&self) -> usize {
         self.joints.len()
     }
 
-    /// [`n_joints`](Self::n_joints) under Pinocchio's name (the dimension of
-    /// the velocity, here equal to that of the configuration).
+    /// Number of degrees of freedom, Pinocchio's name: the length of `q`,
+    /// `q̇`, `τ` in every algorithm (`nq == nv`: continuous joints are one
+    /// plain angle). The moving joints minus the coupled mimic joints.
     pub fn nv(&self) -> usize {
-        self.joints.len()
+        self.joint_names.len()
     }
 
-    /// The moving joints, in coordinate order.
+    /// The moving joints, in body order (mimic joints included). Joint `k`
+    /// is coordinate `k` unless the model couples mimic joints; see
+    /// [`coordinate_joint`](Self::coordinate_joint).
     pub fn joints(&self) -> &[Joint] {
         &self.joints
     }
 
-    /// Joint names in coordinate order.
+    /// The joint of coordinate `k` (`k < nv()`).
+    pub fn coordinate_joint(&self, k: usize) -> Option<&Joint> {
+        match &self.coupling {
+            None => self.joints.get(k),
+            Some(c) => c.dof_joints.get(k).map(|&j| &self.joints[j]),
+        }
+    }
+
+    /// How the model treats mimic joints: [`MimicMode::Coupled`] only when
+    /// it was asked for and some joint mimics another.
+    pub fn mimic_mode(&self) -> MimicMode {
+        if self.coupling.is_some() {
+            MimicMode::Coupled
+        } else {
+            MimicMode::Independent
+        }
+    }
+
+    /// For each moving joint (body order), the coordinate it follows and
+    /// how: `q_joint = multiplier · q[coordinate] + offset`. The identity
+    /// `(k, 1, 0)` for joint `k` of a model without coupling.
+    pub fn joint_coordinates(&self) -> Vec<(usize, f64, f64)> {
+        match &self.coupling {
+            None => (0..self.joints.len()).map(|k| (k, 1.0, 0.0)).collect(),
+            Some(c) => c.map.clone(),
+        }
+    }
+
+    /// Coordinate names (the degrees of freedom), in coordinate order.
     pub fn joint_names(&self) -> &[String] {
         &self.joint_names
     }
@@ -174,7 +253,7 @@ impl Model {
         &self.fixed_joints
     }
 
-    /// Coordinate index of a joint.
+    /// Coordinate index of a joint (`None` for a coupled mimic joint).
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joint_names.iter().position(|n| n == name)
     }
@@ -306,8 +385,8 @@ impl Model {
     /// `[−1, 1]` when both are. For seeded test inputs, benchmarks and
     /// sampling-based checks.
     pub fn sample_configuration(&self, mut uniform: impl FnMut(f64, f64) -> f64) -> Vec<f64> {
-        self.joints
-            .iter()
+        (0..self.nv())
+            .filter_map(|k| self.coordinate_joint(k))
             .map(|j| {
                 let wide = if j.joint_type == JointType::Prismatic {
                     1.0
@@ -325,11 +404,13 @@ impl Model {
             .collect()
     }
 
-    /// Position limits as `(lower, upper)` vectors.
+    /// Position limits as `(lower, upper)` vectors, per coordinate (a
+    /// coupled mimic joint's own limits are not among them).
     pub fn position_limits(&self) -> (Vec<f64>, Vec<f64>) {
+        let joints = || (0..self.nv()).filter_map(|k| self.coordinate_joint(k));
         (
-            self.joints.iter().map(|j| j.limits.lower).collect(),
-            self.joints.iter().map(|j| j.limits.upper).collect(),
+            joints().map(|j| j.limits.lower).collect(),
+            joints().map(|j| j.limits.upper).collect(),
         )
     }
 }
@@ -354,6 +435,10 @@ impl Model {
 #[derive(Debug, Clone)]
 pub struct ModelBuilder {
     model: Model,
+    mimic_mode: MimicMode,
+    /// Negative inertia eigenvalues down to `−inertia_slack` (kg m²) are
+    /// accepted (the URDF loader's robot-scale tolerance).
+    pub(crate) inertia_slack: f64,
 }
 
 impl ModelBuilder {
@@ -378,7 +463,10 @@ impl ModelBuilder {
                 }],
                 joint_names: Vec::new(),
                 fixed_joints: Vec::new(),
+                coupling: None,
             },
+            mimic_mode: MimicMode::Independent,
+            inertia_slack: 0.0,
         }
     }
 
@@ -448,7 +536,7 @@ impl ModelBuilder {
         }
         let scaled = axis / largest;
         let axis = scaled / scaled.norm();
-        check_inertia(&inertia, child_link)?;
+        check_inertia(&inertia, child_link, self.inertia_slack)?;
         let pf = &self.model.frames[parent_frame];
         let parent = pf.body;
         let placement = pf.placement.compose(&origin);
@@ -510,7 +598,7 @@ impl ModelBuilder {
         let body = pf.body;
         let placement = pf.placement.compose(&origin);
         if let Some(inertia) = inertia {
-            check_inertia(&inertia, link)?;
+            check_inertia(&inertia, link, self.inertia_slack)?;
             let merged = inertia.transformed(&placement);
             self.model.inertias[body] += merged;
         }
@@ -590,7 +678,8 @@ impl ModelBuilder {
         Ok(())
     }
 
-    /// Records a `<mimic>` tag (information only; see [`Mimic`]).
+    /// Records a `<mimic>` tag (a coupling under [`MimicMode::Coupled`],
+    /// information only otherwise).
     ///
     /// # Errors
     /// Unknown joint.
@@ -618,13 +707,32 @@ impl ModelBuilder {
         &self.model
     }
 
+    /// How [`build`](Self::build) treats the mimic tags; independent by
+    /// default.
+    pub fn set_mimic_mode(&mut self, mode: MimicMode) -> &mut Self {
+        self.mimic_mode = mode;
+        self
+    }
+
     /// The finished model.
     ///
     /// # Errors
-    /// None at present (every check is done as links are added); kept
-    /// fallible so that future whole-model checks are not a breaking change.
+    /// Under [`MimicMode::Coupled`], [`Error::InvalidMimic`] for a mimic tag
+    /// naming a joint that is not a moving joint of the model, or a loop
+    /// of mimic tags (every other check is done as links are added).
     pub fn build(self) -> Result<Model, Error> {
-        Ok(self.model)
+        let mut model = self.model;
+        if self.mimic_mode == MimicMode::Coupled {
+            model.coupling = crate::mimic::Coupling::resolve(&model.joints)?;
+            if let Some(c) = &model.coupling {
+                model.joint_names = c
+                    .dof_joints
+                    .iter()
+                    .map(|&j| model.joints[j].name.clone())
+                    .collect();
+            }
+        }
+        Ok(model)
     }
 }
 
@@ -654,8 +762,10 @@ fn check_transform(x: &Transform, element: &str) -> Result<(), Error> {
 }
 
 /// Mass must be finite and `≥ 0`; the rotational inertia about the centre of
-/// mass symmetric positive semi-definite (relative tolerance 1e-12).
-pub(crate) fn check_inertia(i: &Inertia, link: &str) -> Result<(), Error> {
+/// mass symmetric positive semi-definite: its smallest eigenvalue not below
+/// `−max(1e-12 · its own largest, slack)` (`slack` in kg m²: the URDF
+/// loader's robot-scale tolerance, [`crate::INERTIA_TOLERANCE`]).
+pub(crate) fn check_inertia(i: &Inertia, link: &str, slack: f64) -> Result<(), Error> {
     let element = format!("link '{link}' <inertial>");
     if !i.mass.is_finite() {
         return Err(Error::NonFinite {
@@ -683,10 +793,12 @@ pub(crate) fn check_inertia(i: &Inertia, link: &str) -> Result<(), Error> {
     let eig = sym.symmetric_eigenvalues();
     let min = eig.min();
     let scale = eig.amax().max(f64::MIN_POSITIVE);
-    if min < -1e-12 * scale {
+    let tolerance = (1e-12 * scale).max(slack);
+    if min < -tolerance {
         return Err(Error::InvalidInertia {
             link: link.to_owned(),
             min_eigenvalue: min,
+            tolerance: -tolerance,
         });
     }
     Ok(())

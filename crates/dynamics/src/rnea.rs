@@ -6,6 +6,7 @@
 
 use crate::error::check_input;
 use crate::kinematics::joint_transform;
+use crate::mimic::with_dof;
 use crate::spatial::Motion;
 use crate::{Data, Error, Model};
 
@@ -25,6 +26,20 @@ pub fn rnea<'a>(
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
     check_input(&model.joint_names, "qdd", qdd)?;
+    if let Some(c) = &model.coupling {
+        return with_dof(
+            data,
+            |data, d| {
+                c.expand_q(q, &mut d.q);
+                c.expand_v(qd, &mut d.qd);
+                c.expand_v(qdd, &mut d.qdd);
+                rnea_unchecked(model, data, &d.q, &d.qd, Some(&d.qdd));
+                c.project(&data.tau, &mut d.tau);
+                Ok(())
+            },
+            |d, ()| d.tau.as_slice(),
+        );
+    }
     rnea_unchecked(model, data, q, qd, Some(qdd));
     Ok(&data.tau)
 }
@@ -37,7 +52,7 @@ pub(crate) fn rnea_unchecked(
     qd: &[f64],
     qdd: Option<&[f64]>,
 ) {
-    let n = model.nv();
+    let n = model.n_joints();
     data.v[0] = Motion::ZERO;
     data.a[0] = Motion::new(-model.gravity, nalgebra::Vector3::zeros());
     for i in 1..=n {

@@ -51,25 +51,76 @@ fn read(path: &Path) -> PyResult<String> {
     })
 }
 
+/// Reads URDF text with the loader's options, each of its warnings a
+/// Python `UserWarning` (prefixed with `place`, the file, if any).
+fn load(
+    py: Python<'_>,
+    text: &str,
+    place: Option<&str>,
+    mimic: &str,
+    inertia_tolerance: f64,
+) -> PyResult<Model> {
+    let mode: dy::MimicMode = mimic.parse().map_err(value_error)?;
+    if inertia_tolerance.is_nan() || inertia_tolerance < 0.0 {
+        return Err(value_error(format!(
+            "argument 'inertia_tolerance' = {inertia_tolerance}: expected a number ≥ 0 (or inf)"
+        )));
+    }
+    let options = dy::UrdfOptions::default()
+        .with_mimic(mode)
+        .with_inertia_tolerance(inertia_tolerance);
+    let loaded = dy::Model::load_urdf_str(text, options).map_err(|e| match place {
+        Some(p) => dynamics_error_in(e, p),
+        None => dynamics_error(e),
+    })?;
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in &loaded.warnings {
+        let msg = match place {
+            Some(p) => format!("{p}: {w}"),
+            None => w.to_string(),
+        };
+        let msg = std::ffi::CString::new(msg.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &category, &msg, 1)?;
+    }
+    Ok(Model(loaded.model))
+}
+
 #[pymethods]
 impl Model {
     /// The model of the URDF file at `path` (a `str` or `os.PathLike`).
-    /// Raises `FileNotFoundError`/`OSError`, or `shri.UrdfError` naming
-    /// the element.
+    /// `mimic`: `"independent"` (the default, as Pinocchio's) or
+    /// `"coupled"` (a mimic joint follows the joint it mimics, as
+    /// Pinocchio's `buildModelFromUrdf(path, mimic=True)`: `nv` counts
+    /// the degrees of freedom). `inertia_tolerance`: the relative tolerance
+    /// on negative inertia eigenvalues, of the robot's largest principal
+    /// inertia (`inf` accepts every tensor). What was ignored or accepted
+    /// within a tolerance comes as `UserWarning`s. Raises
+    /// `FileNotFoundError`/`OSError`, or `shri.UrdfError` naming the
+    /// element.
     #[staticmethod]
-    fn from_urdf(path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, mimic = "independent", inertia_tolerance = dy::INERTIA_TOLERANCE))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: PathBuf,
+        mimic: &str,
+        inertia_tolerance: f64,
+    ) -> PyResult<Self> {
         let text = read(&path)?;
-        dy::Model::from_urdf_str(&text)
-            .map(Model)
-            .map_err(|e| dynamics_error_in(e, &path.display().to_string()))
+        let place = path.display().to_string();
+        load(py, &text, Some(&place), mimic, inertia_tolerance)
     }
 
-    /// The model of URDF text. Raises `shri.UrdfError` naming the element.
+    /// The model of URDF text, with the options of `from_urdf`. Raises
+    /// `shri.UrdfError` naming the element.
     #[staticmethod]
-    fn from_urdf_string(text: &str) -> PyResult<Self> {
-        dy::Model::from_urdf_str(text)
-            .map(Model)
-            .map_err(dynamics_error)
+    #[pyo3(signature = (text, mimic = "independent", inertia_tolerance = dy::INERTIA_TOLERANCE))]
+    fn from_urdf_string(
+        py: Python<'_>,
+        text: &str,
+        mimic: &str,
+        inertia_tolerance: f64,
+    ) -> PyResult<Self> {
+        load(py, text, None, mimic, inertia_tolerance)
     }
 
     /// One of the robots bundled with shri (`shri.bundled_robots()`), e.g.

@@ -98,7 +98,8 @@ fn dynamics_error_with(e: shri_dynamics::Error, msg: String) -> PyErr {
         | E::NegativeMass { .. }
         | E::InvalidInertia { .. }
         | E::ZeroAxis { .. }
-        | E::InvalidLimits { .. } => UrdfError::new_err(msg),
+        | E::InvalidLimits { .. }
+        | E::InvalidMimic { .. } => UrdfError::new_err(msg),
         _ => DynamicsError::new_err(msg),
     }
 }

@@ -2,17 +2,21 @@
 //!
 //! Joint-indexed arrays follow the input document's `joint_names` (matched to
 //! the model by name, so any order works); Jacobian columns too. Links
-//! without an `ee_links` list get Jacobians for every leaf link.
+//! without an `ee_links` list get Jacobians for every leaf link. Schema
+//! version 2 (`tools/conformance/schema-v2.md`) adds `mimic`: with
+//! `"coupled"` the URDF is loaded with its mimic joints coupled and the
+//! joint-indexed arrays are per degree of freedom.
 
 use std::path::Path;
 
 use serde_json::{Map, Value, json};
 use shri_dynamics::{
-    Data, FrameId, Model, ReferenceFrame, Transform, Vec3, aba, coriolis_matrix, crba,
-    forward_kinematics, frame_jacobian, gravity, kinetic_energy, rnea, update_frame_placements,
+    Data, FrameId, MimicMode, Model, ReferenceFrame, Transform, UrdfOptions, Vec3, aba,
+    coriolis_matrix, crba, forward_kinematics, frame_jacobian, gravity, kinetic_energy, rnea,
+    update_frame_placements,
 };
 
-use super::load_model;
+use super::load_model_with;
 use crate::CaseError;
 
 fn err(msg: impl Into<String>) -> CaseError {
@@ -62,12 +66,14 @@ fn first_non_finite(v: &Value, path: &str) -> Option<String> {
 }
 
 /// Runs the command.
-pub fn run(urdf: &Path, inputs: &Path, out: &Path) -> Result<(), CaseError> {
-    let mut model = load_model(urdf)?;
+pub fn run(urdf: &Path, inputs: &Path, options: UrdfOptions, out: &Path) -> Result<(), CaseError> {
     let text =
         std::fs::read_to_string(inputs).map_err(|e| err(format!("{}: {e}", inputs.display())))?;
     let input: Value =
         serde_json::from_str(&text).map_err(|e| err(format!("{}: {e}", inputs.display())))?;
+    let (_, mimic) =
+        version_and_mimic(&input).map_err(|e| err(format!("{}: {}", inputs.display(), e.0)))?;
+    let mut model = load_model_with(urdf, options.with_mimic(mimic))?.model;
     let doc =
         evaluate(&mut model, &input).map_err(|e| err(format!("{}: {}", inputs.display(), e.0)))?;
     let mut s = serde_json::to_string(&doc)?;
@@ -79,8 +85,17 @@ pub fn run(urdf: &Path, inputs: &Path, out: &Path) -> Result<(), CaseError> {
 /// Writes an input document with `n` seeded samples: `q` uniform within the
 /// position limits (±π where unlimited), `qd`, `qdd`, `tau` uniform in ±2;
 /// `ee_links` are the leaf links.
-pub fn sample(urdf: &Path, n: usize, seed: u64, out: &Path) -> Result<(), CaseError> {
-    let model = load_model(urdf)?;
+///
+/// With `options.mimic` coupled, the document is schema version 2 and its joints
+/// are the degrees of freedom (`tools/conformance/schema-v2.md`).
+pub fn sample(
+    urdf: &Path,
+    n: usize,
+    seed: u64,
+    options: UrdfOptions,
+    out: &Path,
+) -> Result<(), CaseError> {
+    let model = load_model_with(urdf, options)?.model;
     let doc = sample_doc(&model, &urdf.to_string_lossy(), n, seed);
     std::fs::write(out, serde_json::to_string_pretty(&doc)? + "\n")
         .map_err(|e| err(format!("{}: {e}", out.display())))?;
@@ -103,7 +118,7 @@ pub fn sample_doc(model: &Model, urdf: &str, n: usize, seed: u64) -> Value {
         .iter()
         .map(|f| model.frames()[f.0].name.as_str())
         .collect();
-    json!({
+    let mut doc = json!({
         "schema_version": 1,
         "robot": model.name(),
         "urdf": urdf,
@@ -113,15 +128,46 @@ pub fn sample_doc(model: &Model, urdf: &str, n: usize, seed: u64) -> Value {
         "n_samples": n,
         "generator": {"program": "shri dynamics sample", "seed": seed},
         "samples": samples,
-    })
+    });
+    if model.mimic_mode() == MimicMode::Coupled {
+        doc["schema_version"] = json!(2);
+        doc["mimic"] = json!(MimicMode::Coupled.as_str());
+    }
+    doc
+}
+
+/// The schema version (1 or 2) and the mimic mode of a document.
+///
+/// # Errors
+/// Another version, an unknown mode, or `"coupled"` in a version-1 document.
+pub fn version_and_mimic(input: &Value) -> Result<(u64, MimicMode), CaseError> {
+    let version = match input.get("schema_version").map(Value::as_u64) {
+        None => 1,
+        Some(Some(v @ (1 | 2))) => v,
+        Some(_) => return Err(err("schema_version: versions 1 and 2 are understood")),
+    };
+    let mimic = match input.get("mimic") {
+        None => MimicMode::Independent,
+        Some(v) => v
+            .as_str()
+            .ok_or_else(|| err("mimic: expected \"independent\" or \"coupled\""))?
+            .parse::<MimicMode>()
+            .map_err(|e| err(format!("mimic: {e}")))?,
+    };
+    if version == 1 && mimic == MimicMode::Coupled {
+        return Err(err("mimic: \"coupled\" needs schema_version 2"));
+    }
+    Ok((version, mimic))
 }
 
 /// The output document for an input document.
 pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
     let n = model.nv();
-    match input.get("schema_version").map(Value::as_u64) {
-        None | Some(Some(1)) => {}
-        Some(_) => return Err(err("schema_version: only version 1 is understood")),
+    let (version, mimic) = version_and_mimic(input)?;
+    if mimic == MimicMode::Independent && model.mimic_mode() == MimicMode::Coupled {
+        return Err(err(
+            "mimic: the document says \"independent\", the model couples its mimic joints",
+        ));
     }
     if let Some(g) = input.get("gravity") {
         let g = number_array(g, "gravity", 3)?;
@@ -147,7 +193,7 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
     };
     if names.len() != n {
         return Err(err(format!(
-            "joint_names has {} joints, the URDF has {n} moving joints",
+            "joint_names has {} joints, the URDF has {n} degrees of freedom",
             names.len()
         )));
     }
@@ -156,7 +202,7 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
     for name in &names {
         let idx = model.joint_index(name).ok_or_else(|| {
             err(format!(
-                "joint_names: '{name}' is not a moving joint of the URDF"
+                "joint_names: '{name}' is not a degree of freedom of the URDF (a moving joint, not a coupled mimic)"
             ))
         })?;
         if perm.contains(&idx) {
@@ -279,7 +325,8 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
     }
     let joint_types: Vec<&str> = perm
         .iter()
-        .map(|&i| model.joints()[i].joint_type.as_str())
+        .filter_map(|&i| model.coordinate_joint(i))
+        .map(|j| j.joint_type.as_str())
         .collect();
     let robot = input
         .get("robot")
@@ -302,6 +349,23 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
     });
     if let Some(u) = input.get("urdf") {
         doc["urdf"] = u.clone();
+    }
+    if version == 2 {
+        doc["schema_version"] = json!(2);
+        doc["mimic"] = json!(mimic.as_str());
+        if model.mimic_mode() == MimicMode::Coupled {
+            let coords = model.joint_coordinates();
+            let mut mimics = Map::new();
+            for (j, &(c, m, o)) in model.joints().iter().zip(&coords) {
+                if model.joint_index(&j.name).is_none() {
+                    mimics.insert(
+                        j.name.clone(),
+                        json!({"mimics": model.joint_names()[c], "multiplier": m, "offset": o}),
+                    );
+                }
+            }
+            doc["mimic_joints"] = Value::Object(mimics);
+        }
     }
     Ok(doc)
 }

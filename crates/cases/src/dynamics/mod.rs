@@ -11,37 +11,69 @@ pub mod timing;
 
 use std::path::Path;
 
-use shri_dynamics::{Model, robots};
+use shri_dynamics::{LoadedUrdf, Model, UrdfOptions, robots};
 
 use crate::CaseError;
 
-/// Reads a URDF file and builds its model, naming the file in any error.
+/// Reads a URDF file and builds its model (mimic joints independent),
+/// naming the file in any error and printing its warnings on stderr
+/// (`warning: FILE: …`, one per line).
 ///
 /// # Errors
 /// An unreadable file or an invalid URDF.
 pub fn load_model(path: &Path) -> Result<Model, CaseError> {
+    Ok(load_model_with(path, UrdfOptions::default())?.model)
+}
+
+/// [`load_model`] with `options` (how to model mimic joints, the inertia
+/// tolerance); the warnings are printed and returned.
+///
+/// # Errors
+/// An unreadable file or an invalid URDF.
+pub fn load_model_with(path: &Path, options: UrdfOptions) -> Result<LoadedUrdf, CaseError> {
     let text =
         std::fs::read_to_string(path).map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
-    Model::from_urdf_str(&text).map_err(|e| CaseError(format!("{}: {e}", path.display())))
+    let loaded = Model::load_urdf_str(&text, options)
+        .map_err(|e| CaseError(format!("{}: {e}", path.display())))?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(loaded)
 }
 
 /// A URDF's summary: joints, types, axes, limits, mass, frames.
 ///
 /// # Errors
 /// As [`load_model`].
-pub fn info(path: &Path) -> Result<String, CaseError> {
-    let model = load_model(path)?;
+pub fn info(path: &Path, options: UrdfOptions) -> Result<String, CaseError> {
+    let model = load_model_with(path, options)?.model;
+    let coupled = model.n_joints() - model.nv();
+    let dofs = if coupled == 0 {
+        format!("{} joints", model.nv())
+    } else {
+        format!(
+            "{} degrees of freedom ({} moving joints, {coupled} coupled mimic)",
+            model.nv(),
+            model.n_joints()
+        )
+    };
     let mut s = format!(
-        "robot {} : {} joints, root link '{}', moving mass {:.4} kg\n",
+        "robot {} : {dofs}, root link '{}', moving mass {:.4} kg\n",
         model.name(),
-        model.nv(),
         model.root_link(),
         model.moving_mass()
     );
+    let coords = model.joint_coordinates();
     for (k, j) in model.joints().iter().enumerate() {
+        let (c, m, o) = coords[k];
+        let slot = if coupled == 0 || model.joint_index(&j.name).is_some() {
+            format!("q[{c}]")
+        } else {
+            format!("={m}·q[{c}]{o:+}")
+        };
         let a = j.axis;
         s.push_str(&format!(
-            "  q[{k}] {:<28} {:<10} axis [{:+.3} {:+.3} {:+.3}] limits [{}, {}] vel {} effort {}{}\n",
+            "  {slot} {:<28} {:<10} axis [{:+.3} {:+.3} {:+.3}] limits [{}, {}] vel {} effort {}{}\n",
             j.name,
             j.joint_type.as_str(),
             a.x,
@@ -53,7 +85,11 @@ pub fn info(path: &Path) -> Result<String, CaseError> {
             j.limits.effort,
             j.mimic
                 .as_ref()
-                .map(|m| format!(" (mimics {}, independent here)", m.joint))
+                .map(|m| if coupled == 0 {
+                    format!(" (mimics {}, independent here)", m.joint)
+                } else {
+                    format!(" (mimics {}, coupled)", m.joint)
+                })
                 .unwrap_or_default()
         ));
     }

@@ -4,11 +4,13 @@
 
 use nalgebra::DMatrix;
 use shri_core::rng::SplitMix64;
-use shri_dynamics::{Model, robots};
+use shri_dynamics::{MimicMode, Model, UrdfOptions, robots};
 
-/// Every bundled robot, parsed.
+/// Every bundled robot, and the tree robot again with its mimic joint
+/// coupled (`tree-coupled`, one degree of freedom fewer): every property
+/// test runs on a coupled model too.
 pub fn all_models() -> Vec<(&'static str, Model)> {
-    robots::ALL
+    let mut all: Vec<(&'static str, Model)> = robots::ALL
         .iter()
         .map(|(name, urdf)| {
             (
@@ -16,7 +18,17 @@ pub fn all_models() -> Vec<(&'static str, Model)> {
                 Model::from_urdf_str(urdf).unwrap_or_else(|e| panic!("{name}: {e}")),
             )
         })
-        .collect()
+        .collect();
+    all.push(("tree-coupled", coupled_tree()));
+    all
+}
+
+/// The bundled tree robot with `r_wrist_1` coupled to `r_elbow`.
+pub fn coupled_tree() -> Model {
+    let options = UrdfOptions::default().with_mimic(MimicMode::Coupled);
+    let loaded = Model::load_urdf_str(robots::TREE, options).expect("the tree robot loads");
+    assert_eq!(loaded.model.nv() + 1, loaded.model.n_joints());
+    loaded.model
 }
 
 /// A random state: q within the limits (or ±π), qd, qdd, tau in ±2.

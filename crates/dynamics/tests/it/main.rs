@@ -13,3 +13,4 @@ mod fuzz_urdf;
 mod no_alloc;
 mod properties;
 mod task_space_ik;
+mod urdf_leniency;
