@@ -53,7 +53,7 @@ fn the_scenarios_numbers_pass_the_assumption_check() {
         "assumption check over {} states: torque slack {:.2?} N m, abs needed {:.3?} rad/s² (given {:?})",
         c.samples, c.authority_slack, c.abs_needed, spec.absolute_margin
     );
-    for j in 0..model.n_joints() {
+    for j in 0..model.nv() {
         assert!(
             c.authority_slack[j] >= 0.0,
             "joint {j}: authority not deliverable: {c:?}"
@@ -79,9 +79,9 @@ fn filtered_the_joints_stay_inside_their_limits_at_every_substep_unfiltered_they
             100.0 * metric(&f, "filter_active_fraction"),
             metric(&f, "filter_not_viable"),
             metric(&f, "filter_saturated"),
-            rms(&f, model.n_joints()),
+            rms(&f, model.nv()),
             metric(&u, "max_joint_limit_ratio"),
-            rms(&u, model.n_joints()),
+            rms(&u, model.nv()),
         );
         assert!(f.outcome.is_ok(), "{rate} Hz: {:?}", f.outcome);
         assert!(
@@ -136,7 +136,7 @@ fn inside_the_limits_the_filter_costs_little_tracking() {
         s.reference[1].terms[0].amplitude = 1.8;
         s.reference[5].terms[0].amplitude = 1.7;
         let r = run(&s, &model);
-        (r, model.n_joints())
+        (r, model.nv())
     };
     let ((f, n), (u, _)) = (inside(true), inside(false));
     let (rf, ru) = (rms(&f, n), rms(&u, n));

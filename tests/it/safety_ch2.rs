@@ -31,7 +31,7 @@ fn at(name: &str, rate: f64, filtered: bool) -> (shri_cases::Scenario, shri_dyna
 /// voltage authority of the slew at 500 Hz, 1 kHz and 2 kHz.
 fn offline_checks(name: &str, slowest_period: f64) {
     let (s, model) = load(name);
-    let n = model.n_joints();
+    let n = model.nv();
     let spec = s.safety.clone().unwrap();
     let vmax = spec.velocity_limit.clone().unwrap();
     let q_box = safety::plan_box(&s, &safety::plan(&s, &model).unwrap(), n).unwrap();
@@ -316,7 +316,7 @@ fn the_unfiltered_motor_file_differs_only_in_its_name_and_the_switch() {
 fn velocity_limits_that_conflict_with_the_moving_bounds_are_refused() {
     let (s, model) = load("safety-rrp-motors-1khz");
     let plan = safety::plan(&s, &model).unwrap();
-    let slack = safety::bounds_compatible(&s, &plan, model.n_joints()).unwrap();
+    let slack = safety::bounds_compatible(&s, &plan, model.nv()).unwrap();
     eprintln!("least velocity room over the moving bounds: {slack:.3?}");
     assert!(slack.iter().all(|s| *s > 0.0), "{slack:?}");
     let mut bad = s.clone();
@@ -339,7 +339,7 @@ fn velocity_limits_that_conflict_with_the_moving_bounds_are_refused() {
 /// `M⁻¹`, at their bounds), at 500 Hz, 1 kHz and 2 kHz.
 fn offline_checks_estimated(name: &str, slowest_period: f64) {
     let (s, model) = load(name);
-    let n = model.n_joints();
+    let n = model.nv();
     let spec = s.safety.clone().unwrap();
     assert_eq!(spec.estimate, safety::Estimate::TimeDelay, "{name}");
     let vmax = spec.velocity_limit.clone().unwrap();

@@ -1,21 +1,27 @@
 #!/usr/bin/env python3
-"""Compare a candidate dynamics document against a reference (schema version 1).
+"""Compare a candidate dynamics document against a reference (schema version 1 or 2).
 
-    compare.py CAND.json REF.json [--rtol 1e-8] [--atol 1e-10] [--only Q,...] [--skip Q,...]
+    compare.py CAND.json REF.json [--rtol 1e-8] [--atol 1e-10] [--only Q,...] [--skip Q,...] [--json FILE]
 
 An element passes when |cand - ref| <= max(atol, rtol * |ref|). Joints, links
 and end-effector links are matched by name (the candidate may use any joint
 order). Each quantity below is one check over all samples; a missing field, a
-wrong shape, a non-finite or non-numeric value fails it. The structure check
-(schema_version, robot, joint set, sample count) always runs: when it fails,
-nothing else can be compared.
+wrong shape, a non-finite or non-numeric value fails it; a quantity with no
+element fails too, unless the robot has no degree of freedom (then the
+joint-indexed quantities, joint poses and Jacobians are empty). The structure
+check (schema_version 1 or 2, mimic mode, robot, joint set, sample count)
+always runs: when it fails, nothing else can be compared. The mimic mode is
+version 2's "mimic" (default "independent"; version 1 is always independent,
+tools/conformance/schema-v2.md) and must be the reference's.
 
 Quantities: q qd qdd tau link_poses.translation link_poses.rotation
 joint_poses.translation joint_poses.rotation jacobians.world
 jacobians.local_world_aligned M C G tau_rnea qdd_aba kinetic_energy
 (`link_poses`, `joint_poses`, `jacobians` select both of their parts).
 
-Prints the worst error of each quantity and ends with `check: N passed, M failed`.
+Prints the worst error of each quantity and ends with `check: N passed, M failed`;
+--json FILE also writes that summary machine-readably (per check: ok, elements,
+out of tolerance, max |err|, max relative error, max err/tol, where; totals).
 Exit status 0 when all pass, 1 otherwise (2 for a usage error). Standard library only.
 """
 
@@ -88,6 +94,18 @@ class Check:
     def ok(self):
         return self.bad == 0 and self.n_errors == 0
 
+    def summary(self, ok):
+        def num(x):  # JSON has no inf/NaN
+            return x if math.isfinite(x) else None
+
+        return {
+            "name": self.name, "ok": ok, "elements": self.n, "out_of_tolerance": self.bad,
+            "max_abs_err": num(self.worst_abs[0]), "max_abs_err_at": self.worst_abs[1],
+            "max_rel_err": num(self.worst_rel[0]), "max_rel_err_at": self.worst_rel[1],
+            "max_err_over_tol": num(self.worst_ratio[0]), "max_err_over_tol_at": self.worst_ratio[1],
+            "problems": self.errors, "n_problems": self.n_errors,
+        }
+
     def report(self):
         status = "ok  " if self.ok else "FAIL"
         line = "%s %-30s %6d elems" % (status, self.name, self.n)
@@ -144,10 +162,19 @@ def shape(x):
     return "scalar" if is_num(x) else type(x).__name__
 
 
+def mimic_mode(doc):
+    """Version 2's "mimic" (default independent); version 1 has none (an extra field is ignored)."""
+    return doc.get("mimic", "independent") if doc.get("schema_version") == 2 else "independent"
+
+
 def structure(cand, ref):
     errs = []
-    if cand.get("schema_version") != 1:
-        errs.append("candidate schema_version is %r, expected 1" % cand.get("schema_version"))
+    if cand.get("schema_version") not in (1, 2):
+        errs.append("candidate schema_version is %r, expected 1 or 2" % cand.get("schema_version"))
+    elif mimic_mode(cand) not in ("independent", "coupled"):
+        errs.append("candidate mimic is %r, expected \"independent\" or \"coupled\"" % mimic_mode(cand))
+    elif mimic_mode(cand) != mimic_mode(ref):
+        errs.append("candidate mimic mode %r differs from reference %r" % (mimic_mode(cand), mimic_mode(ref)))
     if "robot" not in cand:
         errs.append("candidate has no 'robot'")
     elif cand["robot"] != ref.get("robot"):
@@ -255,8 +282,19 @@ def main(argv=None):
     ap.add_argument("--atol", type=float, default=1e-10)
     ap.add_argument("--only", action="append", default=[], metavar="Q[,Q...]")
     ap.add_argument("--skip", action="append", default=[], metavar="Q[,Q...]")
+    ap.add_argument("--json", metavar="FILE", help="also write the summary as JSON to FILE")
     a = ap.parse_args(argv)
     sel = select(a.only, a.skip)
+    summary = {"candidate": a.candidate, "reference": a.reference, "rtol": a.rtol, "atol": a.atol, "checks": []}
+
+    def finish(passed, failed):
+        print("check: %d passed, %d failed" % (passed, failed))
+        if a.json:
+            summary.update(passed=passed, failed=failed)
+            with open(a.json, "w") as f:
+                json.dump(summary, f, indent=1, allow_nan=False)
+                f.write("\n")
+        return 0 if failed == 0 else 1
 
     def load(path):
         try:
@@ -272,35 +310,43 @@ def main(argv=None):
     cand, err = load(a.candidate)
     print("candidate %s vs reference %s (robot %s, rtol %g, atol %g)"
           % (a.candidate, a.reference, ref.get("robot"), a.rtol, a.atol))
+    summary.update(robot=ref.get("robot"), schema_version=ref.get("schema_version"), mimic=mimic_mode(ref))
     passed = failed = 0
     if err or not isinstance(cand, dict):
-        print("FAIL structure: cannot read candidate: %s" % (err or "not a JSON object"))
-        print("check: 0 passed, %d failed" % (1 + len(sel)))
-        return 1
+        msg = "cannot read candidate: %s" % (err or "not a JSON object")
+        print("FAIL structure: " + msg)
+        summary["checks"].append({"name": "structure", "ok": False, "problems": [msg]})
+        summary["compared"] = False
+        return finish(0, 1 + len(sel))
     errs, perm = structure(cand, ref)
+    summary["checks"].append({"name": "structure", "ok": not errs, "problems": errs})
     if errs:
         print("FAIL structure")
         for e in errs:
             print("       " + e)
         failed += 1
         if perm is None or not isinstance(cand.get("samples"), list) or len(cand["samples"]) != len(ref["samples"]):
-            failed += len(sel)
             print("(no quantity compared)")
-            print("check: %d passed, %d failed" % (passed, failed))
-            return 1
+            summary["compared"] = False
+            return finish(passed, failed + len(sel))
     else:
         print("ok   structure (%d joints, %d samples)" % (len(perm), len(ref["samples"])))
         passed += 1
+    summary["compared"] = True
     for qn in sel:
         chk = Check(qn, a.rtol, a.atol)
         run_quantity(qn, chk, cand, ref, perm)
         print(chk.report())
-        if chk.ok and chk.n > 0:
+        # no element: a failure (nothing compared), unless the robot has no degree of freedom
+        # and the quantity is indexed by joint (joint poses: every moving joint, none then)
+        empty_ok = not perm and len(ref["samples"]) > 0 and qn != "kinetic_energy" and not qn.startswith("link_")
+        ok = chk.ok and (chk.n > 0 or empty_ok)
+        summary["checks"].append(chk.summary(ok))
+        if ok:
             passed += 1
         else:
             failed += 1
-    print("check: %d passed, %d failed" % (passed, failed))
-    return 0 if failed == 0 else 1
+    return finish(passed, failed)
 
 
 if __name__ == "__main__":

@@ -1,12 +1,19 @@
 #!/usr/bin/env python3
-"""Write a dynamics-schema (version 1) *input* document for a URDF.
+"""Write a dynamics-schema *input* document for a URDF.
 
-    make_inputs.py ROBOT.urdf OUT.in.json [--samples N] [--seed S]
+    make_inputs.py ROBOT.urdf OUT.in.json [--samples N] [--seed S] [--mimic independent|coupled]
 
 joint_names = the non-fixed joints (revolute/continuous/prismatic) in URDF
 document order; per sample q is uniform within the URDF position limits
 (continuous joints or missing/degenerate limits: uniform in [-pi, pi]); qd, qdd
 and tau are uniform in [-2, 2]. ee_links = the leaf links of the URDF tree.
+
+--mimic independent (the default) writes schema version 1, byte for byte what
+this script always wrote. --mimic coupled writes schema version 2 with
+"mimic": "coupled" (tools/conformance/schema-v2.md): joint_names are then the
+degrees of freedom only, the non-fixed joints without a <mimic> tag.
+
+Exit status 3 when the URDF cannot be read (message on stderr).
 Needs only the standard library and numpy.
 """
 
@@ -33,10 +40,21 @@ def main(argv=None):
     ap.add_argument(
         "--gravity", type=float, nargs=3, default=[0.0, 0.0, -9.81], metavar=("GX", "GY", "GZ")
     )
+    ap.add_argument(
+        "--mimic", choices=("independent", "coupled"), default="independent",
+        help="independent: schema 1, every non-fixed joint a coordinate (default); "
+             "coupled: schema 2, <mimic> joints follow their leader and are not in joint_names",
+    )
     a = ap.parse_args(argv)
 
-    u = Urdf(a.urdf)
+    try:
+        u = Urdf(a.urdf)
+    except Exception as e:  # unreadable file, XML error, missing element, unsupported joint type, ...
+        sys.stderr.write("make_inputs.py: cannot read %s: %s\n" % (a.urdf, e))
+        sys.exit(3)
     joints = u.moving_joints
+    if a.mimic == "coupled":
+        joints = [j for j in joints if j.mimic is None]
     n = len(joints)
     rng = np.random.default_rng(a.seed)
     lo = np.array([j.sample_range()[0] for j in joints])
@@ -81,6 +99,10 @@ def main(argv=None):
         },
         "samples": samples,
     }
+    if a.mimic == "coupled":
+        # schema 2 (schema-v2.md); the independent document stays version 1, unchanged
+        doc = dict([("schema_version", 2), ("mimic", "coupled")]
+                   + [kv for kv in doc.items() if kv[0] != "schema_version"])
     os.makedirs(out_dir, exist_ok=True)
     with open(a.out, "w") as f:
         # json writes floats with repr(): shortest round-trip form.

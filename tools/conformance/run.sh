@@ -3,6 +3,9 @@
 #
 #   tools/conformance/run.sh [ROBOT_DIR] [OUT_DIR]
 #
+# (`cargo xtask conformance` does more: a folder searched recursively, shri's
+# load/refuse verdict and warnings, both mimic modes, OUT/summary.md|json.)
+#
 # ROBOT_DIR  folder of *.urdf (default: ../shared/robots relative to the repo root)
 # OUT_DIR    where inputs, references and outputs go (default: /tmp/shri-conformance)
 #
@@ -13,6 +16,7 @@
 #   SAMPLES=20 SEED=0   sampling of make_inputs.py
 #   VERIFY=1       also self-check the Pinocchio reference (finite differences)
 #   ROBOTS="panda ur5"  only these robots (file stems)
+#   MIMIC=coupled  schema 2 with coupled <mimic> joints (default: independent, schema 1)
 #   COMPARE_ARGS="--skip C"  extra arguments for compare.py
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -25,6 +29,12 @@ SAMPLES=${SAMPLES:-20}
 SEED=${SEED:-0}
 VERIFY=${VERIFY:-0}
 COMPARE_ARGS=${COMPARE_ARGS:-}
+MIMIC=${MIMIC:-independent}
+case "$MIMIC" in
+    independent) suffix="" ;;
+    coupled) suffix=".coupled" ;;
+    *) echo "run.sh: MIMIC must be independent or coupled, not $MIMIC" >&2; exit 2 ;;
+esac
 
 if ! "$PYTHON" -c 'import pinocchio, numpy' 2>/dev/null; then
     echo "run.sh: $PYTHON cannot import pinocchio and numpy; install them with: pip install pin numpy" >&2
@@ -47,12 +57,16 @@ for urdf in "$robots_dir"/*.urdf; do
     [ -e "$urdf" ] || { echo "run.sh: no *.urdf in $robots_dir" >&2; exit 2; }
     r=$(basename "$urdf" .urdf)
     if [ -n "${ROBOTS:-}" ] && [[ " $ROBOTS " != *" $r "* ]]; then continue; fi
-    in="$out/$r.in.json" ref="$out/$r.ref.json" cand="$out/$r.out.json"
+    in="$out/$r$suffix.in.json" ref="$out/$r$suffix.ref.json" cand="$out/$r$suffix.out.json"
     echo "=== $r"
     verify_flag=()
     [ "$VERIFY" = 1 ] && verify_flag=(--verify)
-    if ! "$PYTHON" "$here/make_inputs.py" "$urdf" "$in" --samples "$SAMPLES" --seed "$SEED" ||
-       ! "$PYTHON" "$here/pinocchio_ref.py" --urdf "$urdf" --inputs "$in" --out "$ref" "${verify_flag[@]}"; then
+    "$PYTHON" "$here/make_inputs.py" "$urdf" "$in" --samples "$SAMPLES" --seed "$SEED" --mimic "$MIMIC" &&
+        "$PYTHON" "$here/pinocchio_ref.py" --urdf "$urdf" --inputs "$in" --out "$ref" "${verify_flag[@]}"
+    rc=$?
+    if [ "$rc" = 3 ]; then  # the URDF cannot be modelled by the reference (reason on stderr)
+        skip=$((skip + 1)); summary+=("skip $r (reference refused the URDF)"); continue
+    elif [ "$rc" != 0 ]; then
         echo "$r: reference generation FAILED"
         fail=$((fail + 1)); summary+=("FAIL $r (reference)"); continue
     fi
@@ -64,12 +78,12 @@ for urdf in "$robots_dir"/*.urdf; do
         fail=$((fail + 1)); summary+=("FAIL $r (shri exited non-zero)"); continue
     fi
     # shellcheck disable=SC2086
-    if "$PYTHON" "$here/compare.py" "$cand" "$ref" $COMPARE_ARGS > "$out/$r.compare.txt"; then
-        pass=$((pass + 1)); summary+=("ok   $r: $(tail -n 1 "$out/$r.compare.txt")")
+    if "$PYTHON" "$here/compare.py" "$cand" "$ref" $COMPARE_ARGS > "$out/$r$suffix.compare.txt"; then
+        pass=$((pass + 1)); summary+=("ok   $r: $(tail -n 1 "$out/$r$suffix.compare.txt")")
     else
-        fail=$((fail + 1)); summary+=("FAIL $r: $(tail -n 1 "$out/$r.compare.txt")")
+        fail=$((fail + 1)); summary+=("FAIL $r: $(tail -n 1 "$out/$r$suffix.compare.txt")")
     fi
-    grep -v '^ok' "$out/$r.compare.txt" | sed 's/^/  /'
+    grep -v '^ok' "$out/$r$suffix.compare.txt" | sed 's/^/  /'
 done
 
 echo "=== summary (files in $out)"

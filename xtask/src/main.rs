@@ -29,7 +29,7 @@
 //!                      1 kHz and 2 kHz (default 10⁴ runs each of
 //!                      scenarios/safety-arm7-1khz.toml) → DIR/<R>hz/, and the
 //!                      classes of each rate printed (default out/sweep)
-//! cargo xtask conformance [ROBOTS_DIR]
+//! cargo xtask conformance [--corpus DIR] [--out DIR] [--mimic M] …
 //!                      opt-in: compare `shri dynamics eval` with Pinocchio
 //!                      (needs Python and `pip install pin numpy`)
 //! cargo xtask pinocchio [--rounds 5] [--robots DIR] [--pinocchio BIN] [--shri BIN] [--label L] [--out DIR]
@@ -56,6 +56,7 @@ use std::process::{Command, ExitCode};
 
 mod bench;
 mod ci;
+mod conformance;
 mod pinocchio;
 mod python;
 mod soak;
@@ -102,7 +103,7 @@ fn cargo() -> Command {
 
 /// Builds the `shri` binary with cargo profile `profile` from the member
 /// that has it; its path.
-fn shri_binary(ws: &Workspace, profile: &str) -> Result<PathBuf> {
+pub(crate) fn shri_binary(ws: &Workspace, profile: &str) -> Result<PathBuf> {
     let owner = ws.bin_owner("shri")?;
     run(cargo().args([
         "build",
@@ -204,15 +205,6 @@ fn sweep(ws: &Workspace, args: &[String]) -> Result<()> {
     Ok(())
 }
 
-fn conformance(ws: &Workspace, dir: Option<String>) -> Result<()> {
-    let shri = shri_binary(ws, "repro")?;
-    let dir = dir.unwrap_or_else(|| "../shared/robots".into());
-    run(Command::new("bash")
-        .arg("tools/conformance/run.sh")
-        .arg(dir)
-        .env("SHRI", shri))
-}
-
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
     let task = args.next().unwrap_or_default();
@@ -223,12 +215,12 @@ fn main() -> ExitCode {
         "bench" => bench::bench(&ws, &rest),
         "repro" => repro(&ws, &rest),
         "sweep" => sweep(&ws, &rest),
-        "conformance" => conformance(&ws, rest.first().cloned()),
+        "conformance" => conformance::conformance(&ws, &rest),
         "pinocchio" => pinocchio::compare(&ws, &rest).map(|_| ()),
         "soak" => soak::soak(&ws, &rest),
         "python" => python::python(&ws, &rest),
         _ => Err(
-            "usage: cargo xtask <ci [--print]|test [--print]|python [--release] [-- PYTEST_ARGS]|bench|repro|sweep|conformance [ROBOTS_DIR]|pinocchio|soak [--minutes M] [--rate HZ] [--only RUN,..]>"
+            "usage: cargo xtask <ci [--print]|test [--print]|python [--release] [-- PYTEST_ARGS]|bench|repro|sweep|conformance [--corpus DIR] [--out DIR] [--mimic independent|coupled|both]|pinocchio|soak [--minutes M] [--rate HZ] [--only RUN,..]>"
                 .into(),
         ),
     });

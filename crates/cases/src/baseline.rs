@@ -38,7 +38,7 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
     };
     sc.only(JOINT_PLANT)?;
     sc.case.only(&[]).map_err(|e| sc.err(e))?;
-    let n = model.n_joints();
+    let n = model.nv();
     sized(sc, "controller.kp", kp, n)?;
     sized(sc, "controller.kd", kd, n)?;
     if let Some(i) = kp.iter().chain(kd).position(|g| *g < 0.0) {
@@ -73,7 +73,7 @@ pub fn system(sc: &Scenario, model: &Model) -> Result<System, CaseError> {
 /// # Errors
 /// As [`system()`].
 pub fn run(sc: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let sys = system(sc, model)?;
     let safety = sys.safety.clone();
     // |q − c|/w over every integrator step for each joint with finite

@@ -41,7 +41,7 @@ pub fn config(
     allowed.push(Section::Constraints);
     sc.only(&allowed)?;
     sc.case.only(&[]).map_err(|e| sc.err(e))?;
-    crate::run::controller_sized(sc, cfg.n_joints(), model.n_joints())?;
+    crate::run::controller_sized(sc, cfg.n_joints(), model.nv())?;
     if sc.motors.is_none() {
         return Err(sc.err("the tan-blf controller drives DC motors: [[motors]] is required"));
     }
@@ -116,7 +116,7 @@ pub fn run_with<B: BoundSource + Clone + Send + 'static>(
     bounds: B,
     laws: &[BoundLaw],
 ) -> Result<CaseRun, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let (cfg, _, _) = config(scenario, model)?;
     let sys = system_with(scenario, model, &cfg, bounds.clone())?;
     let safety = sys.safety.clone();
@@ -534,7 +534,7 @@ pub fn robustness(
 ) -> Result<Vec<RobustRun>, CaseError> {
     let (_, centre, laws) = config(scenario, model)?;
     let bounds = Bounds::new(laws, centre).map_err(|e| scenario.err(e))?;
-    let n = model.n_joints();
+    let n = model.nv();
     // the t = 0 interval around x_d(0)
     let mut r0 = shri_core::Reference::new(n);
     for (i, ch) in scenario.reference.iter().enumerate() {

@@ -41,7 +41,7 @@ pub struct Ch3Constraints {
 fn inertia_fn(model: &Model) -> shri_blf::InertiaFn {
     let model = model.clone();
     let mut data = Data::new(&model);
-    let n = model.n_joints();
+    let n = model.nv();
     Box::new(
         move |q: &[f64], m: &mut [f64]| match crba(&model, &mut data, q) {
             Ok(mm) => {
@@ -252,7 +252,7 @@ impl Ch3Setup {
         model: &Model,
         barrier: Option<shri_blf::VelocityBarrier>,
     ) -> Result<Self, CaseError> {
-        let n = model.n_joints();
+        let n = model.nv();
         let ControllerSpec::SecBlf(cfg) = &scenario.controller else {
             return Err(scenario.err("not a sec-blf scenario"));
         };
@@ -330,7 +330,7 @@ fn run_one(
     model: &Model,
     barrier: Option<shri_blf::VelocityBarrier>,
 ) -> Result<CaseRun, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let setup = Ch3Setup::new(scenario, model, barrier)?;
     let sys = setup.system(scenario, model)?;
     let safety = sys.safety.clone();

@@ -117,7 +117,7 @@ impl Setup {
             return Err(sc.err("controller: two task coordinates (k1 of length 2)"));
         }
         cfg.validate().map_err(|e| sc.err(e))?;
-        if model.n_joints() != 2 {
+        if model.nv() != 2 {
             return Err(sc.err("a planar two-link robot is required"));
         }
         let frame = model.require_frame(&task.frame).map_err(|e| sc.err(e))?;

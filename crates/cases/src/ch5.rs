@@ -62,7 +62,7 @@ fn plan(sc: &Scenario, model: &Model) -> Result<(JointPlan, PositionGains), Case
     if task.axes != [0, 2] {
         return Err(sc.err("task.axes: the §5.5 environment acts in the world x–z plane, [0, 2]"));
     }
-    if model.n_joints() != 2
+    if model.nv() != 2
         || p.x0.len() != 4
         || p.xf.len() != 4
         || p.q.len() != 16

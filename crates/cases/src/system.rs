@@ -235,7 +235,7 @@ fn joint_signal(exprs: Vec<Expr>) -> JointSignal {
 /// A non-positive scale.
 pub fn truth(sc: &Scenario, model: &Model) -> Result<Model, CaseError> {
     let mut truth = model.clone();
-    let n = model.n_joints();
+    let n = model.nv();
     let factors = match &sc.plant_inertia_scale {
         None => return Ok(truth),
         Some(InertiaScale::Uniform(s)) => vec![*s; n],
@@ -260,7 +260,7 @@ pub fn truth(sc: &Scenario, model: &Model) -> Result<Model, CaseError> {
 
 /// The rigid arm of `truth` with the file's joint disturbance and force.
 fn rigid_arm(sc: &Scenario, truth: &Model) -> Result<RigidArm, CaseError> {
-    let n = truth.n_joints();
+    let n = truth.nv();
     let mut arm = RigidArm::new(truth.clone());
     if let Some(d) = &sc.disturbance {
         if let Some(v) = &d.joint {
@@ -308,7 +308,7 @@ pub fn joint_plant(
     model: &Model,
     human: Option<JointHuman>,
 ) -> Result<JointPlant, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     sized(sc, "initial.q", &sc.initial.q, n)?;
     sized(sc, "initial.qd", &sc.initial.qd, n)?;
     for (i, (q, j)) in sc.initial.q.iter().zip(model.joints()).enumerate() {
@@ -495,7 +495,7 @@ pub fn joint_system<C: Controller + Send + 'static>(
     controller: C,
     xi0: Vec<f64>,
 ) -> Result<System, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     if sc.reference.len() != n {
         return Err(sc.err(format!(
             "reference: {} channels for {n} joints",

@@ -176,7 +176,7 @@ fn derive(
     ),
     CaseError,
 > {
-    let n = model.n_joints();
+    let n = model.nv();
     let (ws, spec) = limits(scenario, model)?;
     let (_, centre, laws) = crate::ch2::config(scenario, model)?;
     if centre != Centre::ReferencePosition || laws.len() != n {
@@ -222,7 +222,7 @@ fn derive(
 /// # Errors
 /// As [`bounds`].
 pub fn run(scenario: &Scenario, model: &Model) -> Result<CaseRun, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let (bounds, mut ws, spec, laws) = derive(scenario, model)?;
     let reference = scenario.analytic_reference()?;
     // the derived intervals at the grid nodes, for their metrics

@@ -12,9 +12,17 @@ pub(crate) struct UrdfArgs {
     /// How to model `<mimic>` joints: `independent` (each its own coordinate, Pinocchio's default) or `coupled` (following the joint it mimics, as Pinocchio's `mimic=True`).
     #[arg(long, default_value = "independent")]
     mimic: MimicMode,
-    /// Relative tolerance on negative inertia eigenvalues, of the robot's largest principal inertia; `inf` accepts every tensor (with a warning) to reproduce another tool's results on a file whose inertias are wrong.
-    #[arg(long, default_value_t = INERTIA_TOLERANCE)]
+    /// Relative tolerance on negative inertia eigenvalues, of the largest principal inertia of a moving link; `inf` accepts every tensor (with a warning) to reproduce another tool's results on a file whose inertias are wrong.
+    #[arg(long, default_value_t = INERTIA_TOLERANCE, value_parser = tolerance)]
     inertia_tolerance: f64,
+}
+
+/// A tolerance: a number ≥ 0, or `inf`.
+fn tolerance(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v >= 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a number ≥ 0 (or inf)")),
+    }
 }
 
 impl UrdfArgs {
@@ -310,8 +318,11 @@ pub(crate) enum DynamicsCommand {
         #[arg(long)]
         inputs: PathBuf,
         /// Relative tolerance on negative inertia eigenvalues, as for `dynamics info`.
-        #[arg(long, default_value_t = INERTIA_TOLERANCE)]
+        #[arg(long, default_value_t = INERTIA_TOLERANCE, value_parser = tolerance)]
         inertia_tolerance: f64,
+        /// Leave `qdd_aba` out of every sample: for a robot whose M(q) is singular (a massless subtree), where forward dynamics is undefined and every other field still is.
+        #[arg(long)]
+        no_aba: bool,
         /// Where to write the output document.
         #[arg(long)]
         out: PathBuf,

@@ -311,11 +311,12 @@ fn run(cli: Cli) -> Result<(), String> {
                     urdf,
                     inputs,
                     inertia_tolerance,
+                    no_aba,
                     out,
                 } => {
                     let options = shri_dynamics::UrdfOptions::default()
                         .with_inertia_tolerance(inertia_tolerance);
-                    eval::run(&urdf, &inputs, options, &out).map_err(c)?;
+                    eval::run(&urdf, &inputs, options, !no_aba, &out).map_err(c)?;
                 }
                 DynamicsCommand::Bench {
                     urdf,

@@ -93,7 +93,9 @@ pub(crate) fn transform_inertia6(x: &Transform, m: &Matrix6<f64>, out: &mut Matr
 /// # Errors
 /// Any argument of the wrong length or non-finite; a joint whose articulated
 /// inertia about its axis is not positive (a massless subtree makes `M(q)`
-/// singular: [`Error::SingularMassMatrix`]); a `data` of another model.
+/// singular: [`Error::SingularMassMatrix`]; with coupled mimic joints the
+/// Cholesky factorisation says it: [`Error::MassNotPositiveDefinite`]); a
+/// `data` of another model.
 pub fn aba<'a>(
     model: &Model,
     data: &'a mut Data,
@@ -108,6 +110,7 @@ pub fn aba<'a>(
     if let Some(c) = &model.coupling {
         // a mimic joint has no articulated inertia of its own: M⁻¹(τ − C q̇ − G)
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);

@@ -52,6 +52,7 @@ pub fn coriolis_matrix<'a>(
     check_input(&model.joint_names, "qd", qd)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);

@@ -27,6 +27,7 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a DMat
     check_input(&model.joint_names, "q", q)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);

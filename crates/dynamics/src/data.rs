@@ -131,23 +131,20 @@ impl Data {
             || self.n_frames != model.frames.len()
             || self.dof.is_some() != model.coupling.is_some()
         {
-            return Err(Error::DataMismatch {
-                data_joints: self.n_dof,
-                data_frames: self.n_frames,
-                model_joints: model.nv(),
-                model_frames: model.frames.len(),
-            });
+            return Err(self.mismatch(model));
         }
         Ok(())
     }
 
-    /// The error of a `Data` whose coupled buffers are missing.
-    pub(crate) fn mismatch(&self) -> Error {
+    /// The error of a `Data` made for another model than `model`.
+    pub(crate) fn mismatch(&self, model: &Model) -> Error {
         Error::DataMismatch {
-            data_joints: self.n_dof,
+            data_joints: self.n,
+            data_dofs: self.n_dof,
             data_frames: self.n_frames,
-            model_joints: self.n_dof,
-            model_frames: self.n_frames,
+            model_joints: model.n_joints(),
+            model_dofs: model.nv(),
+            model_frames: model.frames.len(),
         }
     }
 

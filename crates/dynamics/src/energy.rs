@@ -14,7 +14,7 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> 
     check_input(&model.joint_names, "q", q)?;
     check_input(&model.joint_names, "qd", qd)?;
     if let Some(c) = &model.coupling {
-        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
         c.expand_q(q, &mut d.q);
         c.expand_v(qd, &mut d.qd);
         let t = kinetic_unchecked(model, data, &d.q, &d.qd);
@@ -46,7 +46,7 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> Result<f64
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     if let Some(c) = &model.coupling {
-        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
         c.expand_q(q, &mut d.q);
         let v = potential_unchecked(model, data, &d.q);
         data.dof = Some(d);

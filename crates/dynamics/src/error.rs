@@ -188,15 +188,19 @@ pub enum Error {
     },
     /// A `Data` built for another model.
     #[error(
-        "Data was built for a model with {data_joints} joints and {data_frames} frames, this model has {model_joints} and {model_frames}"
+        "Data was built for a model with {data_joints} moving joints, {data_dofs} degrees of freedom and {data_frames} frames, this model has {model_joints}, {model_dofs} and {model_frames}"
     )]
     DataMismatch {
-        /// Joints of the data's model.
+        /// Moving joints of the data's model.
         data_joints: usize,
+        /// Degrees of freedom of the data's model.
+        data_dofs: usize,
         /// Frames of the data's model.
         data_frames: usize,
-        /// Joints of this model.
+        /// Moving joints of this model.
         model_joints: usize,
+        /// Degrees of freedom of this model.
+        model_dofs: usize,
         /// Frames of this model.
         model_frames: usize,
     },

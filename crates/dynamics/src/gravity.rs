@@ -18,6 +18,7 @@ pub fn gravity<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> Result<&'a [
     check_input(&model.joint_names, "q", q)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);
@@ -70,6 +71,7 @@ pub fn nonlinear_effects<'a>(
     check_input(&model.joint_names, "qd", qd)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);

@@ -81,6 +81,7 @@ pub fn frame_jacobian<'a>(
     fill_chain(model, data, frame)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);
@@ -155,7 +156,7 @@ pub fn frame_jacobian_time_variation<'a>(
     check_input(&model.joint_names, "qd", qd)?;
     fill_chain(model, data, frame)?;
     if let Some(c) = &model.coupling {
-        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
         c.expand_q(q, &mut d.q);
         c.expand_v(qd, &mut d.qd);
         jdot_unchecked(model, data, &d.q, &d.qd, frame, reference);

@@ -54,7 +54,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
     if let Some(c) = &model.coupling {
-        let mut d = data.dof.take().ok_or_else(|| data.mismatch())?;
+        let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
         c.expand_q(q, &mut d.q);
         forward_kinematics_unchecked(model, data, &d.q);
         data.dof = Some(d);

@@ -63,9 +63,8 @@ pub use error::Error;
 pub use gravity::{gravity, nonlinear_effects};
 pub use jacobian::{ReferenceFrame, frame_jacobian, frame_jacobian_time_variation};
 pub use kinematics::{forward_kinematics, frame_placement, update_frame_placements};
-pub use model::{
-    Frame, FrameId, Joint, JointLimits, JointType, Mimic, MimicMode, Model, ModelBuilder,
-};
+pub use mimic::MimicMode;
+pub use model::{Frame, FrameId, Joint, JointLimits, JointType, Mimic, Model, ModelBuilder};
 pub use rnea::rnea;
 pub use spatial::{Force, Inertia, Mat3, Motion, Transform, Vec3};
 pub use urdf::{INERTIA_TOLERANCE, LoadedUrdf, UrdfOptions, UrdfWarning};

@@ -17,6 +17,49 @@ use nalgebra::DMatrix;
 use crate::model::Joint;
 use crate::{Data, Error};
 
+/// How a model treats its `<mimic>` joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MimicMode {
+    /// A mimic joint is an **independent coordinate** like any other (the
+    /// URDF dynamics convention of Pinocchio's default parser,
+    /// `buildModelFromUrdf(path)`, and of the dynamics schema version 1). A
+    /// controller that wants the coupling must impose it itself.
+    #[default]
+    Independent,
+    /// A mimic joint is not a degree of freedom: `q_j = multiplier · q_p +
+    /// offset` with `p` the joint it mimics (chains resolved), as
+    /// Pinocchio 4's `buildModelFromUrdf(path, mimic=True)`. Every
+    /// algorithm takes and returns degree-of-freedom quantities (`nv` of
+    /// them): with `q_full = Γ q + o`, `M = Γᵀ M_full Γ`,
+    /// `C = Γᵀ C_full Γ` (still the Christoffel form), `G = Γᵀ G_full`,
+    /// `τ = Γᵀ τ_full`, `J = J_full Γ`; see
+    /// `tools/conformance/schema-v2.md`.
+    Coupled,
+}
+
+impl MimicMode {
+    /// `"independent"` or `"coupled"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MimicMode::Independent => "independent",
+            MimicMode::Coupled => "coupled",
+        }
+    }
+}
+
+impl std::str::FromStr for MimicMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "independent" => Ok(MimicMode::Independent),
+            "coupled" => Ok(MimicMode::Coupled),
+            other => Err(format!(
+                "mimic mode '{other}': expected \"independent\" or \"coupled\""
+            )),
+        }
+    }
+}
+
 /// The resolved coupling of a model's moving joints.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Coupling {
@@ -63,7 +106,13 @@ impl Coupling {
                     });
                 }
             }
-            let dof = dof_joints.iter().position(|&d| d == k).unwrap_or(0);
+            // k has no tag, so it is a degree of freedom
+            let dof = dof_joints
+                .binary_search(&k)
+                .map_err(|_| Error::InvalidMimic {
+                    joint: joint.name.clone(),
+                    reason: format!("joint '{}' is not a degree of freedom", joints[k].name),
+                })?;
             map.push((dof, multiplier, offset));
         }
         Ok(Some(Self { map, dof_joints }))
@@ -155,11 +204,12 @@ impl DofData {
 /// allocation: the box moves), puts them back, and returns the part `get`
 /// names.
 pub(crate) fn with_dof<'a, T: ?Sized, R>(
+    model: &crate::Model,
     data: &'a mut Data,
     f: impl FnOnce(&mut Data, &mut DofData) -> Result<R, Error>,
     get: impl FnOnce(&'a DofData, R) -> &'a T,
 ) -> Result<&'a T, Error> {
-    let mut dof = data.dof.take().ok_or_else(|| data.mismatch())?;
+    let mut dof = data.dof.take().ok_or_else(|| data.mismatch(model))?;
     let r = f(data, &mut dof);
     let dof = data.dof.insert(dof);
     Ok(get(dof, r?))

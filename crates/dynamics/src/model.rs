@@ -9,6 +9,7 @@
 //! on that body.
 
 use crate::Error;
+use crate::mimic::MimicMode;
 use crate::spatial::{Inertia, Mat3, Motion, Transform, Vec3};
 
 /// The motion a joint allows.
@@ -61,49 +62,6 @@ impl JointLimits {
 impl Default for JointLimits {
     fn default() -> Self {
         Self::NONE
-    }
-}
-
-/// How a model treats its `<mimic>` joints.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum MimicMode {
-    /// A mimic joint is an **independent coordinate** like any other (the
-    /// URDF dynamics convention of Pinocchio's default parser,
-    /// `buildModelFromUrdf(path)`, and of the dynamics schema version 1). A
-    /// controller that wants the coupling must impose it itself.
-    #[default]
-    Independent,
-    /// A mimic joint is not a degree of freedom: `q_j = multiplier · q_p +
-    /// offset` with `p` the joint it mimics (chains resolved), as
-    /// Pinocchio 4's `buildModelFromUrdf(path, mimic=True)`. Every
-    /// algorithm takes and returns degree-of-freedom quantities (`nv` of
-    /// them): with `q_full = Γ q + o`, `M = Γᵀ M_full Γ`,
-    /// `C = Γᵀ C_full Γ` (still the Christoffel form), `G = Γᵀ G_full`,
-    /// `τ = Γᵀ τ_full`, `J = J_full Γ`; see
-    /// `tools/conformance/schema-v2.md`.
-    Coupled,
-}
-
-impl MimicMode {
-    /// `"independent"` or `"coupled"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MimicMode::Independent => "independent",
-            MimicMode::Coupled => "coupled",
-        }
-    }
-}
-
-impl std::str::FromStr for MimicMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "independent" => Ok(MimicMode::Independent),
-            "coupled" => Ok(MimicMode::Coupled),
-            other => Err(format!(
-                "mimic mode '{other}': expected \"independent\" or \"coupled\""
-            )),
-        }
     }
 }
 

@@ -28,6 +28,7 @@ pub fn rnea<'a>(
     check_input(&model.joint_names, "qdd", qdd)?;
     if let Some(c) = &model.coupling {
         return with_dof(
+            model,
             data,
             |data, d| {
                 c.expand_q(q, &mut d.q);

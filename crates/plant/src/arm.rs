@@ -49,7 +49,7 @@ impl std::fmt::Debug for RigidArm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RigidArm")
             .field("robot", &self.model.name())
-            .field("n_joints", &self.model.n_joints())
+            .field("n_joints", &self.model.nv())
             .finish()
     }
 }
@@ -57,7 +57,7 @@ impl std::fmt::Debug for RigidArm {
 impl RigidArm {
     /// The arm of `model`, without disturbance or external force.
     pub fn new(model: Model) -> Self {
-        let n = model.n_joints();
+        let n = model.nv();
         let data = Data::new(&model);
         Self {
             model,
@@ -98,7 +98,7 @@ impl RigidArm {
     /// [`SimError::Config`] when there is not one entry per joint or a limit
     /// is not positive and finite.
     pub fn with_input_saturation(mut self, s: Vec<Saturation>) -> Result<Self, SimError> {
-        Saturation::validate_all(&s, self.model.n_joints(), "torque_limit")?;
+        Saturation::validate_all(&s, self.model.nv(), "torque_limit")?;
         self.saturation = Some(s);
         Ok(self)
     }
@@ -116,7 +116,7 @@ impl RigidArm {
     /// Joint accelerations for torques `tau` at `(q, q̇)` with the disturbance
     /// and force applied, into `qdd`.
     pub fn accelerations(&mut self, t: f64, q: &[f64], qd: &[f64], tau: &[f64], qdd: &mut [f64]) {
-        let n = self.model.n_joints();
+        let n = self.model.nv();
         self.rhs.copy_from_slice(tau);
         if let Some(s) = &self.saturation {
             Saturation::apply_all(s, &mut self.rhs);
@@ -174,16 +174,16 @@ impl RigidArm {
 
 impl Plant for RigidArm {
     fn n_states(&self) -> usize {
-        2 * self.model.n_joints()
+        2 * self.model.nv()
     }
     fn n_inputs(&self) -> usize {
-        self.model.n_joints()
+        self.model.nv()
     }
     fn n_outputs(&self) -> usize {
-        2 * self.model.n_joints()
+        2 * self.model.nv()
     }
     fn derivative(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        let n = self.model.n_joints();
+        let n = self.model.nv();
         let (q, qd) = x.split_at(n);
         let (dq, dqd) = dx.split_at_mut(n);
         dq.copy_from_slice(qd);

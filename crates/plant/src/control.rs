@@ -41,7 +41,7 @@ impl ComputedTorquePd {
     /// # Errors
     /// [`ControlError::Size`] for gain vectors of the wrong length.
     pub fn new(model: Model, kp: Vec<f64>, kd: Vec<f64>) -> Result<Self, ControlError> {
-        let n = model.n_joints();
+        let n = model.nv();
         for (signal, v) in [("kp", &kp), ("kd", &kd)] {
             if v.len() != n {
                 return Err(ControlError::Size {
@@ -69,10 +69,10 @@ impl ComputedTorquePd {
     /// # Errors
     /// [`ControlError::Size`] for a wrong number of motors.
     pub fn with_motors(mut self, motors: Vec<MotorParams>, k_i: f64) -> Result<Self, ControlError> {
-        if motors.len() != self.model.n_joints() {
+        if motors.len() != self.model.nv() {
             return Err(ControlError::Size {
                 signal: "motors",
-                expected: self.model.n_joints(),
+                expected: self.model.nv(),
                 actual: motors.len(),
             });
         }
@@ -86,7 +86,7 @@ impl Controller for ComputedTorquePd {
         0
     }
     fn n_outputs(&self) -> usize {
-        self.model.n_joints()
+        self.model.nv()
     }
     fn output(
         &mut self,
@@ -96,7 +96,7 @@ impl Controller for ComputedTorquePd {
         r: &Reference,
         u: &mut [f64],
     ) -> Result<(), ControlError> {
-        let n = self.model.n_joints();
+        let n = self.model.nv();
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(ControlError::NonFiniteInput {
                 signal: "y",

@@ -75,7 +75,7 @@ impl MotorArm {
         motors: Vec<MotorParams>,
         limiter: Vec<Saturation>,
     ) -> Result<Self, SimError> {
-        let n = arm.model().n_joints();
+        let n = arm.model().nv();
         let cfg = |field: String, reason: String| {
             SimError::Config(shri_core::ConfigError::new(field, reason))
         };

@@ -340,7 +340,7 @@ impl PatientArm {
     /// [`PatientError::Size`] when the patient's joint count differs from
     /// the model's.
     pub fn new(model: Model, patient: Patient) -> Result<Self, PatientError> {
-        let n = model.n_joints();
+        let n = model.nv();
         if patient.n_joints() != n {
             return Err(PatientError::Size {
                 field: "intention",

@@ -58,7 +58,7 @@ impl TaskSpaceArm {
             )));
         }
         let data = Data::new(arm.model());
-        let n = arm.model().n_joints();
+        let n = arm.model().nv();
         let m = rows.len();
         Ok(Self {
             arm,

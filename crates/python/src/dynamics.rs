@@ -153,7 +153,8 @@ impl Model {
         self.0.name()
     }
 
-    /// Number of configuration coordinates (one per moving joint: `nq == nv`).
+    /// Number of configuration coordinates (one per moving joint, or per
+    /// degree of freedom with `mimic="coupled"`; `nq == nv`).
     #[getter]
     fn nq(&self) -> usize {
         self.0.nv()
@@ -165,7 +166,8 @@ impl Model {
         self.0.nv()
     }
 
-    /// The moving joints' names, in the order of `q`.
+    /// The coordinates' joint names, in the order of `q` (the coupled
+    /// mimic joints are not among them).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.0.joint_names().to_vec()
@@ -189,7 +191,7 @@ impl Model {
         array1(py, self.0.gravity().as_slice())
     }
 
-    /// `(lower, upper)` position limits per joint (±inf where the URDF has none).
+    /// `(lower, upper)` position limits per coordinate (±inf where the URDF has none).
     #[getter]
     fn position_limits<'py>(
         &self,

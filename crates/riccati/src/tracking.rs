@@ -102,7 +102,7 @@ impl PositionController {
                 requirement: "a world axis 0, 1 or 2",
             });
         }
-        let n = model.n_joints();
+        let n = model.nv();
         let data = Data::new(&model);
         Ok(Self {
             data,
@@ -131,10 +131,10 @@ impl PositionController {
 
 impl Controller for PositionController {
     fn n_states(&self) -> usize {
-        self.model.n_joints()
+        self.model.nv()
     }
     fn n_outputs(&self) -> usize {
-        self.model.n_joints()
+        self.model.nv()
     }
     fn output(
         &mut self,
@@ -144,7 +144,7 @@ impl Controller for PositionController {
         r: &Reference,
         u: &mut [f64],
     ) -> Result<(), ControlError> {
-        let n = self.model.n_joints();
+        let n = self.model.nv();
         let (q, qd) = (&y[..n], &y[n..2 * n]);
         let mu = self.gains.mu;
         for i in 0..n {
@@ -193,7 +193,7 @@ impl Controller for PositionController {
         check_finite_output(t, u)
     }
     fn derivative(&mut self, _t: f64, _xi: &[f64], y: &[f64], r: &Reference, dxi: &mut [f64]) {
-        let n = self.model.n_joints();
+        let n = self.model.nv();
         for i in 0..n {
             dxi[i] = (r.vel[i] - y[n + i]) + self.gains.mu * (r.pos[i] - y[i]);
         }

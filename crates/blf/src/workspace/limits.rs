@@ -92,6 +92,12 @@ impl WorkspaceLimits {
         let cfg = |field: String, reason: String| {
             WorkspaceError::Config(shri_core::ConfigError::new(field, reason))
         };
+        if model.mimic_mode() == shri_dynamics::MimicMode::Coupled {
+            return Err(cfg(
+                "model".into(),
+                "coupled mimic joints are not supported here: load the URDF with its mimic joints independent".into(),
+            ));
+        }
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(cfg(
                 "margin".into(),
@@ -189,7 +195,7 @@ impl WorkspaceLimits {
             }
             tracked_points.push((ids[0].unwrap_or(0), ids[1]));
         }
-        let n = model.n_joints();
+        let n = model.nv();
         let n_points = points.len();
         let state = points
             .iter()
@@ -249,7 +255,7 @@ impl WorkspaceLimits {
 
     /// Number of joints.
     pub fn n_joints(&self) -> usize {
-        self.model.n_joints()
+        self.model.nv()
     }
 
     /// The margin (m).

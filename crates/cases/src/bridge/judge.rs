@@ -125,7 +125,7 @@ pub fn constraint_metrics(
     m: &mut Metrics,
 ) -> Result<(), CaseError> {
     let (scenario, model) = (&case.scenario, &case.model);
-    let n = model.n_joints();
+    let n = model.nv();
     let col = |name: &str| -> Result<Vec<f64>, CaseError> {
         let i = trace
             .column_index(name)

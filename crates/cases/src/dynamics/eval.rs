@@ -11,7 +11,7 @@ use std::path::Path;
 
 use serde_json::{Map, Value, json};
 use shri_dynamics::{
-    Data, FrameId, MimicMode, Model, ReferenceFrame, Transform, UrdfOptions, Vec3, aba,
+    Data, FrameId, MimicMode, Model, ReferenceFrame, Transform, UrdfOptions, Vec3, aba as forward,
     coriolis_matrix, crba, forward_kinematics, frame_jacobian, gravity, kinetic_energy, rnea,
     update_frame_placements,
 };
@@ -66,7 +66,16 @@ fn first_non_finite(v: &Value, path: &str) -> Option<String> {
 }
 
 /// Runs the command.
-pub fn run(urdf: &Path, inputs: &Path, options: UrdfOptions, out: &Path) -> Result<(), CaseError> {
+///
+/// Without `aba`, `qdd_aba` is left out of every sample (a robot whose
+/// `M(q)` is singular has none; every other field is defined).
+pub fn run(
+    urdf: &Path,
+    inputs: &Path,
+    options: UrdfOptions,
+    aba: bool,
+    out: &Path,
+) -> Result<(), CaseError> {
     let text =
         std::fs::read_to_string(inputs).map_err(|e| err(format!("{}: {e}", inputs.display())))?;
     let input: Value =
@@ -74,8 +83,8 @@ pub fn run(urdf: &Path, inputs: &Path, options: UrdfOptions, out: &Path) -> Resu
     let (_, mimic) =
         version_and_mimic(&input).map_err(|e| err(format!("{}: {}", inputs.display(), e.0)))?;
     let mut model = load_model_with(urdf, options.with_mimic(mimic))?.model;
-    let doc =
-        evaluate(&mut model, &input).map_err(|e| err(format!("{}: {}", inputs.display(), e.0)))?;
+    let doc = evaluate_with(&mut model, &input, aba)
+        .map_err(|e| err(format!("{}: {}", inputs.display(), e.0)))?;
     let mut s = serde_json::to_string(&doc)?;
     s.push('\n');
     std::fs::write(out, s).map_err(|e| err(format!("{}: {e}", out.display())))?;
@@ -161,12 +170,31 @@ pub fn version_and_mimic(input: &Value) -> Result<(u64, MimicMode), CaseError> {
 }
 
 /// The output document for an input document.
+///
+/// # Errors
+/// A malformed input document, or a sample where an algorithm fails.
 pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
+    evaluate_with(model, input, true)
+}
+
+/// [`evaluate`], with `qdd_aba` left out when `aba` is false.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_with(model: &mut Model, input: &Value, aba: bool) -> Result<Value, CaseError> {
     let n = model.nv();
     let (version, mimic) = version_and_mimic(input)?;
     if mimic == MimicMode::Independent && model.mimic_mode() == MimicMode::Coupled {
         return Err(err(
             "mimic: the document says \"independent\", the model couples its mimic joints",
+        ));
+    }
+    if mimic == MimicMode::Coupled
+        && model.mimic_mode() == MimicMode::Independent
+        && model.joints().iter().any(|j| j.mimic.is_some())
+    {
+        return Err(err(
+            "mimic: the document says \"coupled\", the model has independent mimic joints",
         ));
     }
     if let Some(g) = input.get("gravity") {
@@ -303,17 +331,26 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
         let c = mat_doc(coriolis_matrix(model, &mut data, &q, &qd).map_err(ctx)?);
         let gv = to_doc(gravity(model, &mut data, &q).map_err(ctx)?);
         let tau_rnea = to_doc(rnea(model, &mut data, &q, &qd, &qdd).map_err(ctx)?);
-        let qdd_aba = to_doc(aba(model, &mut data, &q, &qd, &tau).map_err(ctx)?);
+        let qdd_aba = if aba {
+            Some(to_doc(
+                forward(model, &mut data, &q, &qd, &tau).map_err(ctx)?,
+            ))
+        } else {
+            None
+        };
         let ke = kinetic_energy(model, &mut data, &q, &qd).map_err(ctx)?;
-        let sample_out = json!({
+        let mut sample_out = json!({
             "q": q_doc, "qd": qd_doc, "qdd": qdd_doc, "tau": tau_doc,
             "link_poses": link_poses,
             "joint_poses": joint_poses,
             "jacobians": jacobians,
             "M": m, "C": c, "G": gv,
-            "tau_rnea": tau_rnea, "qdd_aba": qdd_aba,
+            "tau_rnea": tau_rnea,
             "kinetic_energy": ke,
         });
+        if let Some(x) = qdd_aba {
+            sample_out["qdd_aba"] = json!(x);
+        }
         // serde_json writes a non-finite number as null, which the schema
         // forbids: a result that overflowed is an error naming where
         if let Some(field) = first_non_finite(&sample_out, "") {
@@ -368,4 +405,38 @@ pub fn evaluate(model: &mut Model, input: &Value) -> Result<Value, CaseError> {
         }
     }
     Ok(doc)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+
+    /// Inputs are read to the nearest double: serde_json's default parser
+    /// can be one unit in the last place off (its `float_roundtrip`
+    /// feature, on in the workspace, makes it exact): it read
+    /// −7221366417596049.0 as −7221366417596050, and example-robot-data's
+    /// iris (joint limits ±1e16) failed the conformance check on it.
+    #[test]
+    fn inputs_are_read_exactly_and_echoed_bit_for_bit() {
+        let mut model = Model::from_urdf_str(shri_dynamics::robots::TWO_LINK_CH4).unwrap();
+        let text = r#"{"schema_version": 1, "samples": [{"q": [-7221366417596049.0, 0.1], "qd": [0.30000000000000004, 0], "qdd": [0, 0], "tau": [0, 0]}]}"#;
+        let input: Value = serde_json::from_str(text).unwrap();
+        let out = evaluate(&mut model, &input).unwrap();
+        let s = &out["samples"][0];
+        assert_eq!(s["q"][0].as_f64(), Some(-7_221_366_417_596_049.0));
+        assert_eq!(s["qd"][0].as_f64(), Some(0.1 + 0.2));
+        let (sin, cos) = (-7_221_366_417_596_049.0_f64).sin_cos();
+        let r = &s["joint_poses"]["joint1"]["rotation"];
+        let link = model.joints()[0].axis;
+        // the rotation about the joint's axis by q: its cosine on the diagonal
+        // of the two other axes
+        let k = (0..3).find(|&k| link[k] != 0.0).unwrap();
+        let a = (k + 1) % 3;
+        assert!(
+            (r[a][a].as_f64().unwrap() - cos).abs() < 1e-12,
+            "{r} vs cos {cos}, sin {sin}"
+        );
+    }
 }

@@ -54,7 +54,7 @@ pub fn check_assumptions(
     samples: usize,
     seed: u64,
 ) -> Result<AssumptionCheck, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     if let Some(j) = qd_max.iter().position(|v| !v.is_finite()) {
         return Err(CaseError(format!(
             "assumption check: joint {j} has no finite speed bound to sample"
@@ -185,7 +185,7 @@ pub fn disturbance_margin(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
-    let n = truth.n_joints();
+    let n = truth.nv();
     finite_box("disturbance margin", q_box, qd_max, n)?;
     let mut data = Data::new(truth);
     let mut rng = shri_core::rng::SplitMix64::new(seed);
@@ -235,7 +235,7 @@ pub fn motor_authority_slack(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
-    let zero = vec![0.0; model.n_joints()];
+    let zero = vec![0.0; model.nv()];
     let none = |_: &[f64], _: &[f64]| zero.clone();
     let box_ = (q_box, qd_max);
     motor_authority_slack_compensating(
@@ -265,7 +265,7 @@ pub fn motor_authority_slack_compensating(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     if voltage.len() != n {
         return Err(CaseError(format!(
             "motor authority: {} voltage entries for {n} joints",
@@ -380,7 +380,7 @@ pub fn residual_change_margin(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
-    let n = truth.n_joints();
+    let n = truth.nv();
     finite_box("residual change", q_box, qd_max, n)?;
     let mut data = Data::new(truth);
     let mut rng = shri_core::rng::SplitMix64::new(seed);
@@ -438,7 +438,7 @@ pub fn model_drift_margin(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<f64>, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     finite_box("model drift", q_box, qd_max, n)?;
     let err = |e: shri_dynamics::Error| CaseError(format!("model drift: {e}"));
     let mut data = Data::new(model);

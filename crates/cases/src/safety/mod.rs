@@ -270,7 +270,7 @@ impl<C: Controller> Filtered<C> {
         x0: &[f64],
         r0: &Reference,
     ) -> Result<Self, CaseError> {
-        let n = model.n_joints();
+        let n = model.nv();
         crate::system::sized(sc, "safety.authority", &spec.authority, n)?;
         crate::system::sized(sc, "safety.absolute_margin", &spec.absolute_margin, n)?;
         let torque_limits = match &actuator {
@@ -488,17 +488,17 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
             let (Some(centre), Some(laws)) = (c.centre, c.laws.clone()) else {
                 return Err(sc.err("safety: [constraints] needs a centre and one law per joint"));
             };
-            if laws.len() != model.n_joints() {
+            if laws.len() != model.nv() {
                 return Err(sc.err(format!(
                     "constraints.laws: {} laws for {} joints",
                     laws.len(),
-                    model.n_joints()
+                    model.nv()
                 )));
             }
             let accel = accel_bounds(sc, &laws, centre)?;
             let velocity = sc.safety.as_ref().and_then(|s| s.velocity_limit.clone());
             if let Some(v) = &velocity {
-                crate::system::sized(sc, "safety.velocity_limit", v, model.n_joints())?;
+                crate::system::sized(sc, "safety.velocity_limit", v, model.nv())?;
                 if let Some(i) = v.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                     return Err(sc.err(format!(
                         "safety.velocity_limit[{i}]: must be finite and > 0"
@@ -511,7 +511,7 @@ pub fn plan(sc: &Scenario, model: &Model) -> Result<BoundPlan, CaseError> {
                 accel,
                 velocity,
             };
-            bounds_compatible(sc, &plan, model.n_joints())?;
+            bounds_compatible(sc, &plan, model.nv())?;
             Ok(plan)
         }
         _ => {
@@ -663,7 +663,7 @@ const AUTHORITY_STATES: usize = 400;
 /// A joint without a finite speed bound (its disturbances and back-EMF
 /// would have no bound), a reference that is not analytic.
 pub fn check_box(sc: &Scenario, model: &Model, plan: &BoundPlan) -> Result<CheckBox, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let q_box = plan_box(sc, plan, n)?;
     let qd: Vec<f64> = match plan {
         BoundPlan::Laws {
@@ -699,7 +699,7 @@ fn back_emf_over_box(
     cfg: &SafetyConfig,
     current_margin: &[f64],
 ) -> Result<Vec<f64>, CaseError> {
-    let n = model.n_joints();
+    let n = model.nv();
     let mut data = Data::new(model);
     let mut rng = shri_core::rng::SplitMix64::new(0x5afe);
     let (mut q, mut m) = (vec![0.0; n], vec![0.0; n * n]);

@@ -178,7 +178,7 @@ fn disturbance_need(
     period: f64,
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>), CaseError> {
-    let n = truth.n_joints();
+    let n = truth.nv();
     if s.disturbance.is_none() {
         return Ok((vec![0.0; n], vec![0.0; n]));
     }
@@ -226,7 +226,7 @@ fn estimated_need(
     period: f64,
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>), CaseError> {
-    let n = truth.n_joints();
+    let n = truth.nv();
     if s.disturbance.is_none() {
         return Ok((vec![0.0; n], vec![0.0; n], vec![0.0; n]));
     }
@@ -354,7 +354,7 @@ pub fn safety_sweep(
         return Err(scenario.err("a safety sweep needs a sampled [mode]"));
     };
     let plan = super::plan(scenario, model)?;
-    let nj = model.n_joints();
+    let nj = model.nv();
     // the [safety] numbers are read here even when the file runs unfiltered
     crate::system::sized(scenario, "safety.authority", &spec.authority, nj)?;
     crate::system::sized(

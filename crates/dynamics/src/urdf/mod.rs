@@ -5,13 +5,15 @@
 //!
 //! 1. [`parse`] reads the document with `roxmltree`, as the ROS URDF parser
 //!    reads it: malformed XML is an error with its line and column; a
-//!    missing attribute that carries kinematics or dynamics, an unknown
-//!    joint type, a number that is NaN, infinite or not a number are errors
-//!    naming the element and its line; elements that carry neither
+//!    missing attribute that carries kinematics or dynamics and a number
+//!    that is NaN, infinite or not a number are errors naming the element
+//!    and its line; an unknown joint type names the joint; elements that
+//!    carry neither
 //!    (unknown ones where links and joints have their children, repeated
 //!    ones) are ignored with a [`UrdfWarning`] naming them.
 //! 2. The tree is checked (missing links, several parents, cycles, several
-//!    roots), the inertias validated against the robot's scale
+//!    roots: these errors name the joints and links, whose names are
+//!    unique in a valid document, not lines), the inertias validated against the robot's scale
 //!    ([`INERTIA_TOLERANCE`]), the mimic joints resolved
 //!    ([`MimicMode`]), and the model built with fixed joints merged.
 //!
@@ -30,24 +32,28 @@ use std::collections::HashMap;
 use std::fmt;
 
 use crate::Error;
-use crate::model::{JointLimits, JointType, Mimic, MimicMode, Model, ModelBuilder, check_inertia};
+use crate::mimic::MimicMode;
+use crate::model::{JointLimits, JointType, Mimic, Model, ModelBuilder, check_inertia};
 use crate::spatial::Inertia;
 
 /// Relative tolerance on an inertia tensor's negative eigenvalues, relative
-/// to the **robot's** scale: the largest principal moment of inertia over
-/// all its links.
+/// to the **robot's** scale: the largest principal moment of inertia of the
+/// links that move (the root link and what is welded to it never move, so
+/// a heavy base does not widen it; all links when none moves).
 ///
 /// A tensor whose smallest eigenvalue `λ` is negative but not below
 /// `−INERTIA_TOLERANCE · λ_robot` is accepted with
 /// [`UrdfWarning::InertiaNotPositive`] and used as written (as Pinocchio
 /// and the ROS tools use it, so that results still match theirs): its
-/// non-physical part is a millionth of the robot's inertia or less, below
-/// what any torque or acceleration a controller computes can resolve.
-/// Below that, it is [`Error::InvalidInertia`]. (TIAGo's antenna links,
-/// mass 1 mg, have `λ = −3.5e-8 kg m²` against the robot's `0.5 kg m²`:
-/// accepted. A tensor off by a percent of the robot's scale: refused.)
-/// Rounding-level negatives (`−1e-12` of the tensor's own scale) are
-/// accepted silently.
+/// non-physical part is a millionth of the robot's moving inertia or less.
+/// Where it still makes `M(q)` indefinite (a light leaf link whose only
+/// inertia about its joint axis is that tensor), forward dynamics say so
+/// ([`Error::SingularMassMatrix`], [`Error::MassNotPositiveDefinite`]).
+/// Below the tolerance it is [`Error::InvalidInertia`]. (TIAGo's antenna
+/// links, mass 1 mg, welded to its base, have `λ = −3.5e-8 kg m²` against
+/// the `0.25 kg m²` of its moving links: accepted. A tensor off by a
+/// percent of the robot's scale: refused.) Rounding-level negatives
+/// (`−1e-12` of the tensor's own scale) are accepted silently.
 pub const INERTIA_TOLERANCE: f64 = 1e-6;
 
 /// How to read a URDF.
@@ -105,14 +111,14 @@ pub enum UrdfWarning {
         /// The element and its line.
         element: String,
     },
-    /// An element without an attribute that has a default, used.
-    Defaulted {
+    /// An attribute not read (`quat_xyzw` in a version-1.0 document).
+    IgnoredAttribute {
         /// The element and its line.
         element: String,
-        /// The missing attribute.
+        /// The attribute.
         attribute: &'static str,
-        /// The value used.
-        default: &'static str,
+        /// Why.
+        reason: &'static str,
     },
     /// An inertia tensor with a negative eigenvalue, within the
     /// tolerance ([`INERTIA_TOLERANCE`] of the robot's scale by default),
@@ -156,11 +162,11 @@ impl fmt::Display for UrdfWarning {
             Self::Repeated { element } => {
                 write!(f, "{element}: repeated element, ignored (the first counts)")
             }
-            Self::Defaulted {
+            Self::IgnoredAttribute {
                 element,
                 attribute,
-                default,
-            } => write!(f, "{element}: no '{attribute}', '{default}' used"),
+                reason,
+            } => write!(f, "{element}: attribute '{attribute}' ignored: {reason}"),
             Self::InertiaNotPositive {
                 link,
                 min_eigenvalue,
@@ -179,8 +185,8 @@ impl fmt::Display for UrdfWarning {
             } => write!(
                 f,
                 "link '{link}': inertia tensor has a negative eigenvalue {min_eigenvalue:.3e} kg m² \
-                 (within the tolerance {tolerance:.3e}: {relative:e} of the robot's largest \
-                 principal inertia), used as written"
+                 (within the tolerance {tolerance:.3e}: {relative:e} of the largest principal \
+                 inertia of a moving link), used as written"
             ),
             Self::MimicIndependent { joint, mimics } => write!(
                 f,
@@ -329,13 +335,32 @@ impl Model {
             }
         };
 
-        // inertias against the robot's scale, before any is used
-        let scale = robot
-            .links
-            .iter()
-            .filter_map(|l| l.inertial.as_ref())
-            .map(|i| tensor_extremes(i).0)
-            .fold(0.0_f64, f64::max);
+        // inertias against the robot's scale, before any is used: the
+        // largest principal inertia of a link that moves (the root and
+        // what is welded to it never do; all links if none moves)
+        // (at most one step per link: a cycle, refused below, ends the walk)
+        let moves = |mut link: usize| {
+            for _ in 0..robot.links.len() {
+                let Some(j) = parent_joint[link] else { break };
+                let joint = &robot.joints[j];
+                if joint.kind != parse::Kind::Fixed {
+                    return true;
+                }
+                link = link_index[joint.parent.as_str()];
+            }
+            false
+        };
+        let largest = |only_moving: bool| {
+            (0..robot.links.len())
+                .filter(|&l| !only_moving || moves(l))
+                .filter_map(|l| robot.links[l].inertial.as_ref())
+                .map(|i| tensor_extremes(i).0)
+                .fold(0.0_f64, f64::max)
+        };
+        let scale = match largest(true) {
+            s if s > 0.0 => s,
+            _ => largest(false),
+        };
         let relative = options.inertia_tolerance;
         let slack = if relative == f64::INFINITY {
             f64::INFINITY
@@ -433,9 +458,15 @@ impl Model {
                     .get(name)
                     .is_some_and(|&k| robot.joints[k].kind != parse::Kind::Fixed)
             };
-            let problem = if joint.kind == parse::Kind::Fixed {
-                Some("it is on a fixed joint".to_owned())
-            } else if !joint_index.contains_key(m.joint.as_str()) {
+            if joint.kind == parse::Kind::Fixed {
+                // nothing to couple: ignored in both modes, as Pinocchio does
+                warnings.push(UrdfWarning::MimicIgnored {
+                    joint: joint.name.clone(),
+                    reason: "it is on a fixed joint".to_owned(),
+                });
+                continue;
+            }
+            let problem = if !joint_index.contains_key(m.joint.as_str()) {
                 Some(format!("joint '{}' does not exist", m.joint))
             } else if !moving(&m.joint) {
                 Some(format!("joint '{}' is fixed", m.joint))

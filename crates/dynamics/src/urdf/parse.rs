@@ -8,6 +8,13 @@
 //! joint's parent, a mass) is an [`Error::Urdf`] naming the element and its
 //! line.
 //!
+//! Where it is stricter than urdfdom (whose XML reader is tinyxml2): a
+//! `<!DOCTYPE>` and an undeclared namespace prefix (`xacro:` without its
+//! `xmlns`) are XML errors; an `<axis>` without `xyz` is refused (urdfdom
+//! keeps a zero axis). `quat_xyzw` in an `<origin>` is read in documents of
+//! `<robot version="1.1">` or later, and ignored with a warning before, as
+//! urdfdom and urdf-rs do.
+//!
 //! What is ignored: `<visual>`, `<collision>`, `<material>`,
 //! `<transmission>`, `<gazebo>`, `<ros2_control>` and a joint's
 //! `<dynamics>`, `<calibration>`, `<safety_controller>` (none is modelled,
@@ -121,15 +128,7 @@ fn numeric_attributes(element: &str) -> &'static [(&'static str, usize)] {
             ("iyz", 1),
             ("izz", 1),
         ],
-        "limit" => &[
-            ("lower", 1),
-            ("upper", 1),
-            ("effort", 1),
-            ("velocity", 1),
-            ("acceleration", 1),
-            ("deceleration", 1),
-            ("jerk", 1),
-        ],
+        "limit" => &[("lower", 1), ("upper", 1), ("effort", 1), ("velocity", 1)],
         "mimic" => &[("multiplier", 1), ("offset", 1)],
         "dynamics" => &[("damping", 1), ("friction", 1)],
         "safety_controller" => &[
@@ -174,11 +173,16 @@ pub(super) fn describe(node: Node<'_, '_>, doc: &Document<'_>) -> String {
     format!("{} (line {})", parts.join(" "), pos.row)
 }
 
-/// Every numeric attribute of every element is finite and has its number
-/// of entries (urdf-rs and urdfdom alike silently drop or misread bad
-/// entries).
+/// Every numeric attribute the ROS parser reads — in a `<link>`, a
+/// `<joint>` or a `<material>` — is finite and has its number of entries
+/// (urdf-rs, used before, silently dropped unparsable vector entries).
+/// `<gazebo>`, `<transmission>` and unknown elements are not looked at.
 fn check_numbers(doc: &Document<'_>) -> Result<(), Error> {
-    for node in doc.root_element().descendants().filter(Node::is_element) {
+    let read = doc
+        .root_element()
+        .children()
+        .filter(|c| matches!(c.tag_name().name(), "link" | "joint" | "material"));
+    for node in read.flat_map(|c| c.descendants()).filter(Node::is_element) {
         for &(attr, count) in numeric_attributes(node.tag_name().name()) {
             let Some(value) = node.attribute(attr) else {
                 continue;
@@ -218,6 +222,8 @@ fn number(node: Node<'_, '_>, attr: &str) -> Option<f64> {
 struct Reader<'a, 'input> {
     doc: &'a Document<'input>,
     warnings: &'a mut Vec<UrdfWarning>,
+    /// `<robot version>` is 1.1 or later: `quat_xyzw` is read.
+    quaternions: bool,
 }
 
 impl<'a, 'input> Reader<'a, 'input> {
@@ -268,7 +274,17 @@ impl<'a, 'input> Reader<'a, 'input> {
         };
         self.children(node, [], &[]);
         let xyz = numbers::<3>(node, "xyz").unwrap_or([0.0; 3]);
-        let rot = match (numbers::<3>(node, "rpy"), numbers::<4>(node, "quat_xyzw")) {
+        let mut quat = numbers::<4>(node, "quat_xyzw");
+        if quat.is_some() && !self.quaternions {
+            // as urdfdom and urdf-rs: a version-1.0 document has no quaternions
+            self.warnings.push(UrdfWarning::IgnoredAttribute {
+                element: describe(node, self.doc),
+                attribute: "quat_xyzw",
+                reason: "read only in a <robot version=\"1.1\"> or later document",
+            });
+            quat = None;
+        }
+        let rot = match (numbers::<3>(node, "rpy"), quat) {
             (Some(_), Some(_)) => {
                 return Err(Error::Urdf {
                     element: describe(node, self.doc),
@@ -277,8 +293,10 @@ impl<'a, 'input> Reader<'a, 'input> {
             }
             (Some([r, p, y]), None) => rpy(r, p, y),
             (None, Some([x, y, z, w])) => {
-                let q = nalgebra::Quaternion::new(w, x, y, z);
-                if q.norm() == 0.0 {
+                // scaled by the largest entry first: no overflow or underflow
+                let largest = [x, y, z, w].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let q = nalgebra::Quaternion::new(w, x, y, z) / largest.max(f64::MIN_POSITIVE);
+                if largest == 0.0 {
                     return Err(Error::Urdf {
                         element: describe(node, self.doc),
                         message: "'quat_xyzw' is the zero quaternion".into(),
@@ -353,20 +371,16 @@ impl<'a, 'input> Reader<'a, 'input> {
         };
         let parent = link_of("parent", parent)?;
         let child = link_of("child", child)?;
-        // urdfdom's default axis, also for an <axis> without xyz
+        // urdfdom's default axis; an <axis> without xyz is refused (urdfdom
+        // would keep a zero axis)
         let axis = match axis {
             None => Vec3::x(),
-            Some(a) => match numbers::<3>(a, "xyz") {
-                Some([x, y, z]) => Vec3::new(x, y, z),
-                None => {
-                    self.warnings.push(UrdfWarning::Defaulted {
-                        element: describe(a, self.doc),
-                        attribute: "xyz",
-                        default: "1 0 0",
-                    });
-                    Vec3::x()
-                }
-            },
+            Some(a) => {
+                self.children(a, [], &[]);
+                let [x, y, z] =
+                    numbers::<3>(a, "xyz").ok_or_else(|| self.missing(a, "'xyz' attribute"))?;
+                Vec3::new(x, y, z)
+            }
         };
         let limit = limit.map_or_else(Limit::default, |l| Limit {
             lower: number(l, "lower"),
@@ -397,6 +411,9 @@ impl<'a, 'input> Reader<'a, 'input> {
 
 /// Reads the document, pushing what it ignores onto `warnings`.
 pub(super) fn parse(text: &str, warnings: &mut Vec<UrdfWarning>) -> Result<Robot, Error> {
+    // roxmltree's defaults: a <!DOCTYPE> is refused (no entity expansion
+    // to bound), and so is an undeclared namespace prefix (`xacro:` without
+    // its xmlns), which tinyxml2 would read
     let doc = Document::parse(text).map_err(|e| {
         let p = e.pos();
         Error::Xml {
@@ -415,9 +432,15 @@ pub(super) fn parse(text: &str, warnings: &mut Vec<UrdfWarning>) -> Result<Robot
         });
     }
     check_numbers(&doc)?;
+    let version = root.attribute("version").unwrap_or("1.0");
+    let quaternions = version
+        .split_once('.')
+        .and_then(|(a, b)| Some((a.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?)))
+        .is_some_and(|v| v >= (1, 1));
     let mut r = Reader {
         doc: &doc,
         warnings,
+        quaternions,
     };
     let name = r.required_attr(root, "name")?.to_owned();
     let mut robot = Robot {

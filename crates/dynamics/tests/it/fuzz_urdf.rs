@@ -101,7 +101,17 @@ fn exercise(model: &Model) {
     let _ = coriolis_matrix(model, &mut data, &q, &qd);
     for f in 0..model.frames().len() {
         let _ = frame_jacobian(model, &mut data, &q, FrameId(f), ReferenceFrame::World);
+        let _ = frame_jacobian_time_variation(
+            model,
+            &mut data,
+            &q,
+            &qd,
+            FrameId(f),
+            ReferenceFrame::Local,
+        );
     }
+    let _ = kinetic_energy(model, &mut data, &q, &qd);
+    let _ = potential_energy(model, &mut data, &q);
 }
 
 proptest! {
@@ -118,6 +128,11 @@ proptest! {
         let text = apply(robots::ALL[robot].1, &muts);
         if let Ok(model) = Model::from_urdf_str(&text) {
             exercise(&model);
+        }
+        // and with mimic joints coupled (the tree robot has one)
+        let coupled = UrdfOptions::default().with_mimic(MimicMode::Coupled);
+        if let Ok(loaded) = Model::load_urdf_str(&text, coupled) {
+            exercise(&loaded.model);
         }
     }
 }

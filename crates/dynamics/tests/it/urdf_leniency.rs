@@ -94,12 +94,11 @@ fn a_clearly_negative_inertia_is_refused() {
 fn the_tolerance_is_relative_to_the_robot_not_the_link() {
     // TIAGo's antenna link as written (mass 1 mg; its own tensor is far
     // from semi-definite, eigenvalue −3.5e-8 kg m²), on a robot whose
-    // largest principal inertia is 0.5 kg m²: 7e-8 of the robot's scale
+    // largest moving principal inertia is 0.5 kg m²: 7e-8 of the robot's scale
     let antenna = r#"<inertial><mass value="0.000001"/><inertia ixx="0.00000002371" ixy="0.00000006119" ixz="0.00000001179" iyy="0.00000002833" iyz="0.00000000774" izz="0.00000003849"/></inertial>"#;
-    let heavy = robot(antenna, "").replace(
-        r#"<link name="base"/>"#,
-        r#"<link name="base"><inertial><mass value="30"/><inertia ixx="0.5" ixy="0" ixz="0" iyy="0.4" iyz="0" izz="0.3"/></inertial></link>"#,
-    );
+    let heavy_l2 = r#"ixx="0.5" ixy="0" ixz="0" iyy="0.4" iyz="0" izz="0.3""#;
+    let l2 = r#"ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02""#;
+    let heavy = robot(antenna, "").replace(l2, heavy_l2);
     let loaded = load(&heavy);
     assert!(
         matches!(&loaded.warnings[..], [UrdfWarning::InertiaNotPositive { link, min_eigenvalue, .. }]
@@ -116,6 +115,16 @@ fn the_tolerance_is_relative_to_the_robot_not_the_link() {
         );
     assert!(matches!(
         Model::from_urdf_str(&light).unwrap_err(),
+        Error::InvalidInertia { link, .. } if link == "l1"
+    ));
+    // a heavy base never moves: it does not widen the tolerance for the
+    // light moving links (refused, as on the light robot)
+    let heavy_base = light.replace(
+        r#"<link name="base"/>"#,
+        &format!(r#"<link name="base"><inertial><mass value="30"/><inertia {heavy_l2}/></inertial></link>"#),
+    );
+    assert!(matches!(
+        Model::from_urdf_str(&heavy_base).unwrap_err(),
         Error::InvalidInertia { link, .. } if link == "l1"
     ));
 }
@@ -311,6 +320,20 @@ fn mimic_chains_resolve_and_bad_tags_are_named() {
         "{:?}",
         coupled(&looped).map(|l| l.model.nv())
     );
+    // a tag on a fixed joint (Talos's reduced models): nothing to couple,
+    // ignored with a warning in both modes, as Pinocchio ignores it
+    let on_fixed = robot(L1_INERTIAL, "").replace(
+        "</robot>",
+        r#"<link name="tip"/><joint name="to_tip" type="fixed"><parent link="l2"/><child link="tip"/><mimic joint="j1"/></joint></robot>"#,
+    );
+    for loaded in [load(&on_fixed), coupled(&on_fixed).unwrap()] {
+        assert!(
+            matches!(&loaded.warnings[..], [UrdfWarning::MimicIgnored { joint, reason }] if joint == "to_tip" && reason.contains("fixed")),
+            "{:?}",
+            loaded.warnings
+        );
+        assert_eq!(loaded.model.nv(), 2);
+    }
     // a robot without mimic tags is the same model in both modes
     let plain = robot(L1_INERTIAL, "");
     assert_eq!(coupled(&plain).unwrap().model, load(&plain).model);

@@ -55,7 +55,7 @@ fn continuous(duration: f64, x0: Vec<f64>, tol: f64) -> SimConfig {
 fn free_arm_conserves_energy_under_dormand_prince() {
     // the RRP arm of §2.4 (3 DoF, a prismatic joint): 10 s free motion
     let model = Model::from_urdf_str(robots::RRP).unwrap();
-    let n = model.n_joints();
+    let n = model.nv();
     let arm = RigidArm::new(model.clone());
     let mut x0 = vec![0.3; n];
     x0.extend(vec![0.5; n]);
