@@ -126,10 +126,11 @@ impl Data {
     }
 
     pub(crate) fn check(&self, model: &Model) -> Result<(), Error> {
+        // (a coupled model has fewer degrees of freedom than joints, an
+        // independent one as many: the counts tell the two Data apart)
         if self.n != model.n_joints()
             || self.n_dof != model.nv()
             || self.n_frames != model.frames.len()
-            || self.dof.is_some() != model.coupling.is_some()
         {
             return Err(self.mismatch(model));
         }

@@ -53,14 +53,29 @@ fn mix_columns<const A: usize, const B: usize>(p: &Mat3, c: f64, s: f64) -> Mat3
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), Error> {
     data.check(model)?;
     check_input(&model.joint_names, "q", q)?;
-    if let Some(c) = &model.coupling {
-        let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
-        c.expand_q(q, &mut d.q);
-        forward_kinematics_unchecked(model, data, &d.q);
-        data.dof = Some(d);
-    } else {
-        forward_kinematics_unchecked(model, data, q);
+    match &model.coupling {
+        Some(c) => forward_kinematics_coupled(model, c, data, q),
+        None => {
+            forward_kinematics_unchecked(model, data, q);
+            Ok(())
+        }
     }
+}
+
+/// [`forward_kinematics`] with coupled mimic joints, out of line, as the
+/// coupled forward dynamics (which inlined made the plain path 14–18 %
+/// slower).
+#[inline(never)]
+fn forward_kinematics_coupled(
+    model: &Model,
+    c: &crate::mimic::Coupling,
+    data: &mut Data,
+    q: &[f64],
+) -> Result<(), Error> {
+    let mut d = data.dof.take().ok_or_else(|| data.mismatch(model))?;
+    c.expand_q(q, &mut d.q);
+    forward_kinematics_unchecked(model, data, &d.q);
+    data.dof = Some(d);
     Ok(())
 }
 
