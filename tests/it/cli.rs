@@ -741,3 +741,40 @@ fn repro_all_reports_every_case_with_its_claims_and_plots() {
     assert!(sweep.starts_with("| ι | robot work share |"), "{sweep}");
     assert!(report.contains(&sweep));
 }
+
+#[test]
+fn dynamics_info_prints_the_warnings_and_models_mimic_joints_as_asked() {
+    let urdf = robot("tree");
+    let o = shri(&["dynamics", "info", "--urdf", &urdf]);
+    assert!(o.status.success());
+    let (out, err) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert!(out.starts_with("robot tree : 10 joints,"), "{out}");
+    assert!(
+        err.lines().any(|l| l.starts_with("warning: ")
+            && l.contains("joint 'r_wrist_1' mimics 'r_elbow'")),
+        "{err}"
+    );
+    let o = shri(&["dynamics", "info", "--urdf", &urdf, "--mimic", "coupled"]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("9 degrees of freedom (10 moving joints, 1 coupled mimic)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("r_wrist_1") && out.contains("(mimics r_elbow, coupled)"),
+        "{out}"
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning:"));
+    for bad in ["-1", "nan", "x"] {
+        let arg = format!("--inertia-tolerance={bad}");
+        let o = shri(&["dynamics", "info", "--urdf", &urdf, &arg]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("expected a number ≥ 0"));
+    }
+    let o = shri(&["dynamics", "info", "--urdf", &urdf, "--mimic", "both"]);
+    assert_eq!(o.status.code(), Some(2));
+}

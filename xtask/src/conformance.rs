@@ -236,7 +236,10 @@ fn parse_info(stdout: &str) -> (Option<String>, Option<usize>) {
 struct Cmp {
     passed: usize,
     failed: usize,
-    /// The largest relative error over all quantities, and its quantity.
+    /// The largest error over all quantities as a fraction of its element's
+    /// tolerance `max(atol, rtol · |reference|)` (≤ 1 passes), and its
+    /// quantity. (The relative error alone is large on entries near zero,
+    /// where `atol` rules.)
     worst: Option<(f64, String)>,
     failed_checks: Vec<String>,
     /// What was left out, and why (`qdd_aba` where M(q) is singular).
@@ -259,7 +262,7 @@ fn parse_compare(v: &Value) -> Result<Cmp> {
         if c["ok"].as_bool() != Some(true) {
             failed_checks.push(name.clone());
         }
-        if let Some(r) = c["max_rel_err"].as_f64()
+        if let Some(r) = c["max_err_over_tol"].as_f64()
             && worst.as_ref().is_none_or(|(w, _)| r > *w)
         {
             worst = Some((r, name));
@@ -351,7 +354,7 @@ impl Row {
         let cmp = cmp.map(|c| {
             json!({"checks_passed": c.passed, "checks_total": c.passed + c.failed,
                 "failed_checks": c.failed_checks, "left_out": c.left_out,
-                "worst_rel_err": c.worst.as_ref().map(|w| w.0),
+                "worst_err_over_tol": c.worst.as_ref().map(|w| w.0),
                 "worst_quantity": c.worst.as_ref().map(|w| &w.1)})
         });
         let kinds: Vec<Value> = self
@@ -389,7 +392,7 @@ fn last_line(rows: &[Row]) -> String {
 
 fn table(rows: &[Row]) -> String {
     let mut md = String::from(
-        "| file | robot | mimic | shri | nv | warnings | Pinocchio | worst rel. error |\n\
+        "| file | robot | mimic | shri | nv | warnings | Pinocchio | worst error / tolerance |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
@@ -709,7 +712,8 @@ pub(crate) fn conformance(ws: &Workspace, args: &[String]) -> Result<()> {
          and mimic mode (`--mimic both`: robots with `<mimic>` tags in both modes, schema-v2.md). \
          *shri*: `shri dynamics info` loads the URDF or refuses it (its reason); *warnings*: its \
          `warning: ` lines, by kind (all of them in `<file>.warnings.txt`); *Pinocchio*: compare.py's \
-         checks passed (structure + 16 quantities), worst relative error over all quantities and its \
+         checks passed (structure + 16 quantities), the worst error over all elements as a fraction of \
+         its tolerance (≤ 1 passes) and its \
          quantity. A URDF refused for its inertias gets a second row loaded with \
          `--inertia-tolerance inf` (mode `{FORCED}`), compared all the same. Files of each row in \
          `{out}`.\n\n**{default_loads} of {n} URDFs load with the default options.**\n\n{}\n{}\n",

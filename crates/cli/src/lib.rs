@@ -16,11 +16,11 @@
 //!              [--ros2 [--domain N] [--namespace NS] [--controller NAME] [--router EP | --connect EP]]
 //! shri bridge demo SCENARIO.toml --out DIR [--rate HZ]
 //! shri bridge bench [--samples N] [--realtime-seconds S] [--rate HZ] [--cross-process] [--json]
-//! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json
+//! shri dynamics eval  --urdf R.urdf --inputs IN.json --out OUT.json [--inertia-tolerance X] [--no-aba]
 //! shri dynamics bench --urdf R.urdf [--calls N] [--ee LINK] [--json]
 //! shri dynamics check --urdf R.urdf [--samples N] [--seed S] [--json]
-//! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] --out IN.json
-//! shri dynamics info  --urdf R.urdf
+//! shri dynamics sample --urdf R.urdf [--samples N] [--seed S] [--mimic independent|coupled] --out IN.json
+//! shri dynamics info  --urdf R.urdf [--mimic independent|coupled] [--inertia-tolerance X]
 //! ```
 //!
 //! Exit status: 0 on success, 1 on any error (printed on stderr as

@@ -53,11 +53,11 @@ fn info_and_eval_stderr_are_parsed() {
 #[test]
 fn the_table_has_a_row_per_urdf_and_mode() {
     let bad = json!({"passed": 16, "failed": 1, "checks": [
-        {"name": "structure", "ok": true}, {"name": "M", "ok": true, "max_rel_err": 3e-15},
-        {"name": "C", "ok": false, "max_rel_err": 2e-6}, {"name": "q", "ok": true}]});
+        {"name": "structure", "ok": true}, {"name": "M", "ok": true, "max_err_over_tol": 3e-15},
+        {"name": "C", "ok": false, "max_err_over_tol": 2e-6}, {"name": "q", "ok": true}]});
     let bad = parse_compare(&bad).unwrap();
     assert_eq!(bad.failed_checks, ["C"]);
-    let ok = json!({"passed": 17, "failed": 0, "checks": [{"name": "M", "ok": true, "max_rel_err": 3.2e-15}]});
+    let ok = json!({"passed": 17, "failed": 0, "checks": [{"name": "M", "ok": true, "max_err_over_tol": 3.2e-15}]});
     let ok = parse_compare(&ok).unwrap();
     assert!(parse_compare(&json!({"checks": []})).is_err());
     let row = |file: &str, refused: Option<&str>, verdict| Row {

@@ -372,7 +372,8 @@ impl Scenario {
 }
 
 /// The robot a scenario names: a bundled one, or a URDF file relative to
-/// the scenario's folder `dir`.
+/// the scenario's folder `dir` (mimic joints independent; the file's
+/// warnings printed on stderr, `warning: FILE: …`).
 ///
 /// # Errors
 /// An unreadable or invalid URDF, naming the file.
@@ -381,10 +382,10 @@ pub fn robot_model(robot: &str, dir: &Path) -> Result<Model, CaseError> {
         return Model::from_urdf_str(urdf)
             .map_err(|e| CaseError(format!("bundled robot '{robot}': {e}")));
     }
+    // a user's URDF: its warnings (what was ignored or accepted within a
+    // tolerance) on stderr, as `shri dynamics info` prints them
     let p = dir.join(robot);
-    let text =
-        std::fs::read_to_string(&p).map_err(|e| CaseError(format!("{}: {e}", p.display())))?;
-    Model::from_urdf_str(&text).map_err(|e| CaseError(format!("{}: {e}", p.display())))
+    Ok(crate::dynamics::load_model_with(&p, shri_dynamics::UrdfOptions::default())?.model)
 }
 
 /// A scenario file and the robot it names.
